@@ -1,0 +1,7 @@
+"""Environments: the multi-UAV MEC scenario (PettingZoo) and its SB3 adapter (SuperSuit)."""
+
+from sb3_mat.envs import uav_mec_v0
+from sb3_mat.envs.config import MecConfig
+from sb3_mat.envs.vec_env import MecVecEnv, make_vec_env
+
+__all__ = ["MecConfig", "MecVecEnv", "make_vec_env", "uav_mec_v0"]

@@ -1,0 +1,215 @@
+"""The scenario's parameters: one frozen dataclass with the paper's defaults (Table III).
+
+Every field is validated when the dataclass is built; an invalid value raises
+:class:`ValueError` naming the field, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+# The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
+PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
+UE_LAYOUTS = ("fixed", "random")
+
+
+def default_uav_starts(num_uavs: int, side_length: float) -> tuple[tuple[float, float], ...]:
+    """Start positions of ``num_uavs`` UAVs on a square of side ``side_length``.
+
+    The first four are the paper's corners, scaled from its 100 m side to ``side_length``.
+    Further UAVs sit on a regular ``k x k`` grid over ``[0.1 L, 0.9 L]^2`` (``k`` the smallest
+    integer with ``k^2 >= num_uavs``), the paper's corners first and the grid's other points
+    in row-major order. Each point is inside the area and, for ``k >= 2``, at least
+    ``0.8 L / (k - 1)`` from every other.
+    """
+    scale = side_length / 100.0
+    corners = [(x * scale, y * scale) for x, y in PAPER_UAV_STARTS]
+    if num_uavs <= len(corners):
+        return tuple(corners[:num_uavs])
+    k = math.ceil(math.sqrt(num_uavs))
+    ticks = np.linspace(0.1 * side_length, 0.9 * side_length, k)
+    grid = [(float(x), float(y)) for y in ticks for x in ticks]
+    corner_set = {(round(x, 9), round(y, 9)) for x, y in corners}
+    rest = [p for p in grid if (round(p[0], 9), round(p[1], 9)) not in corner_set]
+    return tuple(corners + rest[: num_uavs - len(corners)])
+
+
+def _fail(name: str, value: Any, allowed: str) -> None:
+    raise ValueError(f"MecConfig.{name}={value!r} is invalid: allowed {allowed}")
+
+
+@dataclass(frozen=True)
+class MecConfig:
+    """System-model parameters of the multi-UAV MEC scenario (MODEL.md, paper Table III).
+
+    :param num_uavs: M, the number of UAVs (agents).
+    :param num_ues: N, the number of ground UEs.
+    :param num_slots: T, the number of time slots in an episode.
+    :param side_length: l^max, the side of the square area, m.
+    :param max_flight: d^max, the farthest a UAV flies in one slot, m.
+    :param coverage_radius: R^max, the horizontal coverage radius of a UAV, m.
+    :param min_separation: R^u, the least allowed horizontal distance between two UAVs, m.
+    :param altitude: H, the UAVs' flight altitude, m.
+    :param bandwidth: B, the channel bandwidth, Hz.
+    :param tx_power: P_n, the UE transmit power, W.
+    :param noise_dbm: sigma^2, the noise power, dBm.
+    :param energy_coeff: k_n, the UE's effective switched-capacitance coefficient.
+    :param energy_exponent: v_n, the exponent of the UE's CPU energy model.
+    :param g0: g_0, the channel power gain at the 1 m reference distance.
+    :param G0: G_0, the constant of the channel model (about 2.2846).
+    :param slot_duration: T^max, the length of a slot and the deadline of its task, s.
+    :param task_kbits: ``(low, high)`` of D_n / 1000, drawn uniformly each slot, kilobits.
+    :param cycles_per_bit: ``(low, high)`` of F_n / D_n, drawn uniformly each slot, cycles/bit.
+    :param ue_cpu_hz: f^l, the UE's local CPU frequency, Hz (the paper gives none).
+    :param penalty: p, the penalty of a UAV that would leave the area or come too close, reward units.
+    :param uav_starts: ``M`` start positions ``(X, Y)`` in metres, or ``None`` for :func:`default_uav_starts`.
+    :param ue_layout: ``"fixed"`` (drawn once from ``layout_seed``) or ``"random"`` (drawn on every reset).
+    :param layout_seed: the seed of the fixed UE layout.
+    :param obs_time: append ``t / T`` to each observation (opt-in, not in the paper).
+    :param obs_ue_positions: append the UE positions ``x_n / L, y_n / L`` to each observation (opt-in).
+    """
+
+    num_uavs: int = 4
+    num_ues: int = 50
+    num_slots: int = 20
+    side_length: float = 100.0
+    max_flight: float = 20.0
+    coverage_radius: float = 20.0
+    min_separation: float = 1.0
+    altitude: float = 50.0
+    bandwidth: float = 10e6
+    tx_power: float = 0.1
+    noise_dbm: float = -90.0
+    energy_coeff: float = 1e-28
+    energy_exponent: float = 3.0
+    g0: float = 1.42e-4
+    G0: float = 2.2846
+    slot_duration: float = 1.0
+    task_kbits: tuple[float, float] = (10.0, 14.0)
+    cycles_per_bit: tuple[float, float] = (1800.0, 2000.0)
+    ue_cpu_hz: float = 1e9
+    penalty: float = 10.0
+    uav_starts: tuple[tuple[float, float], ...] | None = field(default=None)
+    ue_layout: str = "fixed"
+    layout_seed: int = 0
+    obs_time: bool = False
+    obs_ue_positions: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("num_uavs", "num_ues", "num_slots"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                _fail(name, value, "an integer >= 1")
+        positive = (
+            "side_length", "max_flight", "coverage_radius", "altitude", "bandwidth", "tx_power",
+            "energy_coeff", "g0", "G0", "slot_duration", "ue_cpu_hz",
+        )  # fmt: skip
+        for name in positive:
+            value = getattr(self, name)
+            if not _is_real(value) or not math.isfinite(value) or value <= 0:
+                _fail(name, value, "a finite number > 0")
+        for name in ("min_separation", "penalty"):
+            value = getattr(self, name)
+            if not _is_real(value) or not math.isfinite(value) or value < 0:
+                _fail(name, value, "a finite number >= 0")
+        if not _is_real(self.noise_dbm) or not math.isfinite(self.noise_dbm):
+            _fail("noise_dbm", self.noise_dbm, "a finite number (dBm)")
+        if not _is_real(self.energy_exponent) or not math.isfinite(self.energy_exponent) or self.energy_exponent < 1:
+            _fail("energy_exponent", self.energy_exponent, "a finite number >= 1")
+        for name in ("task_kbits", "cycles_per_bit"):
+            value = getattr(self, name)
+            ok = (
+                isinstance(value, Sequence)
+                and len(value) == 2
+                and all(_is_real(v) and math.isfinite(v) for v in value)
+                and 0 < value[0] <= value[1]
+            )
+            if not ok:
+                _fail(name, value, "a pair (low, high) of finite numbers with 0 < low <= high")
+            object.__setattr__(self, name, (float(value[0]), float(value[1])))
+        if self.ue_layout not in UE_LAYOUTS:
+            _fail("ue_layout", self.ue_layout, f"one of {UE_LAYOUTS}")
+        if isinstance(self.layout_seed, bool) or not isinstance(self.layout_seed, (int, np.integer)) or self.layout_seed < 0:
+            _fail("layout_seed", self.layout_seed, "an integer >= 0")
+        for name in ("obs_time", "obs_ue_positions"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                _fail(name, getattr(self, name), "True or False")
+        self._check_starts()
+
+    def _check_starts(self) -> None:
+        starts = self.uav_starts
+        if starts is None:
+            starts = default_uav_starts(self.num_uavs, self.side_length)
+        try:
+            arr = np.asarray(starts, dtype=np.float64)
+        except (TypeError, ValueError):
+            _fail("uav_starts", starts, f"a sequence of {self.num_uavs} (X, Y) pairs")
+        if arr.shape != (self.num_uavs, 2):
+            _fail("uav_starts", starts, f"{self.num_uavs} (X, Y) pairs (num_uavs={self.num_uavs}), got shape {arr.shape}")
+        if not np.isfinite(arr).all() or (arr < 0).any() or (arr > self.side_length).any():
+            _fail("uav_starts", starts, f"points inside [0, {self.side_length}]^2 (side_length)")
+        if self.num_uavs > 1:
+            gap = np.linalg.norm(arr[:, None, :] - arr[None, :, :], axis=-1)
+            gap[np.diag_indices(self.num_uavs)] = np.inf
+            i, j = np.unravel_index(np.argmin(gap), gap.shape)
+            if gap[i, j] < self.min_separation:
+                _fail(
+                    "uav_starts",
+                    starts,
+                    f"points pairwise at least min_separation={self.min_separation} m apart "
+                    f"(UAV {i} and UAV {j} are {gap[i, j]:.3g} m apart)",
+                )
+        if self.uav_starts is not None:
+            object.__setattr__(self, "uav_starts", tuple((float(x), float(y)) for x, y in arr))
+
+    @property
+    def start_positions(self) -> np.ndarray:
+        """The UAV start positions as a float64 array of shape (M, 2), in metres."""
+        starts = self.uav_starts if self.uav_starts is not None else default_uav_starts(self.num_uavs, self.side_length)
+        return np.array(starts, dtype=np.float64)
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> MecConfig:
+        """Build a config from keyword arguments, naming any unknown field."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(kwargs) - known)
+        if unknown:
+            raise ValueError(f"unknown MecConfig field(s) {unknown}: allowed fields are {sorted(known)}")
+        return cls(**kwargs)
+
+    def replace(self, **changes: Any) -> MecConfig:
+        """A copy with ``changes`` applied (validated like a new config)."""
+        return MecConfig.from_kwargs(**{**self.to_dict(), **changes})
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python fields (lists for tuples), fit for YAML and JSON."""
+        out: dict[str, Any] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, tuple):
+                value = [list(v) if isinstance(v, tuple) else v for v in value]
+            out[f.name] = value
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> MecConfig:
+        """Inverse of :meth:`to_dict`."""
+        data = dict(data)
+        for name in ("task_kbits", "cycles_per_bit"):
+            if name in data and data[name] is not None:
+                data[name] = tuple(data[name])
+        if data.get("uav_starts") is not None:
+            data["uav_starts"] = tuple(tuple(p) for p in data["uav_starts"])
+        return cls.from_kwargs(**data)
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+__all__ = ["PAPER_UAV_STARTS", "UE_LAYOUTS", "MecConfig", "default_uav_starts"]

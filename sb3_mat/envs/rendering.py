@@ -1,0 +1,60 @@
+"""Drawing of a scene: the area, the UEs coloured by times served, UAV trajectories and coverage.
+
+Used by the env's ``render()`` and by the trajectory figures (paper Figs 6-7). matplotlib is
+imported by the callers, lazily.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from sb3_mat.envs.config import MecConfig
+
+UAV_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive")
+
+
+def draw_scene(
+    ax: Any,
+    config: MecConfig,
+    ue_positions: np.ndarray,
+    served: np.ndarray,
+    trajectory: np.ndarray,
+    t: int,
+    title: str | None = None,
+    colorbar: bool = False,
+) -> None:
+    """Draw one scene on a matplotlib ``Axes``.
+
+    :param ax: the axes to draw on.
+    :param config: the scenario (area side, coverage radius, slot count).
+    :param ue_positions: UE positions, shape (N, 2), m.
+    :param served: S_n, slots in which each UE offloaded so far, shape (N,).
+    :param trajectory: UAV positions from the start on, shape (t + 1, M, 2), m.
+    :param t: the current slot.
+    :param title: the axes title; a default names the slot.
+    :param colorbar: add a colour bar of the served counts.
+    """
+    from matplotlib.patches import Circle
+
+    side = config.side_length
+    ax.set_xlim(0, side)
+    ax.set_ylim(0, side)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title or f"slot {t}/{config.num_slots}")
+    points = ax.scatter(
+        ue_positions[:, 0], ue_positions[:, 1], c=served, cmap="viridis", vmin=0, vmax=config.num_slots, s=18, zorder=2
+    )
+    if colorbar:
+        ax.figure.colorbar(points, ax=ax, label="times served")
+    for m in range(trajectory.shape[1]):
+        color = UAV_COLORS[m % len(UAV_COLORS)]
+        path = trajectory[:, m]
+        ax.plot(path[:, 0], path[:, 1], "-", color=color, lw=1.2, alpha=0.8, zorder=3)
+        ax.plot(path[0, 0], path[0, 1], "s", color=color, ms=5, zorder=4)
+        ax.plot(path[-1, 0], path[-1, 1], "^", color=color, ms=8, zorder=4, label=f"UAV {m}")
+        ax.add_patch(Circle(tuple(path[-1]), config.coverage_radius, fill=False, ls="--", color=color, alpha=0.7))
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.6)

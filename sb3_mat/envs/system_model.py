@@ -1,0 +1,165 @@
+"""The paper's system model as pure, vectorized numpy functions (MODEL.md, paper Section II).
+
+Names follow the paper's symbols. Shapes: ``N`` UEs, ``M`` UAVs. No function loops over
+UEs; the env (:mod:`sb3_mat.envs.uav_mec_v0`) is a thin layer over this module.
+
+Units: positions and distances in m, data in bits, work in CPU cycles, rates in bit/s,
+times in s, powers in W, energies in J.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+LOCAL = 0  # z_n = 0: the UE executes its task itself; z_n = m + 1: offloaded to uav_m
+
+
+def noise_power_w(noise_dbm: float) -> float:
+    """sigma^2 in W from dBm: ``10^(dBm / 10) / 1000``."""
+    return 10.0 ** (noise_dbm / 10.0) / 1000.0
+
+
+def snr_coefficient(g0: float, G0: float, noise_dbm: float) -> float:
+    """rho = g_0 G_0 / sigma^2, in 1/W (times m^2 through the path loss)."""
+    return g0 * G0 / noise_power_w(noise_dbm)
+
+
+def action_to_motion(actions: np.ndarray, max_flight: float) -> tuple[np.ndarray, np.ndarray]:
+    """Map actions in ``[-1, 1]^2`` (shape (M, 2), already clipped) to (alpha, d).
+
+    ``alpha = pi (a_0 + 1)`` in [0, 2 pi] rad and ``d = d^max (a_1 + 1) / 2`` in [0, d^max] m.
+    """
+    alpha = np.pi * (actions[:, 0] + 1.0)
+    distance = max_flight * (actions[:, 1] + 1.0) * 0.5
+    return alpha, distance
+
+
+def move_uavs(
+    positions: np.ndarray,
+    alpha: np.ndarray,
+    distance: np.ndarray,
+    side_length: float,
+    min_separation: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Simultaneous motion of all UAVs with the boundary and collision rules.
+
+    The candidate ``c_m = p_m + d_m (cos alpha_m, sin alpha_m)``. UAV ``m`` stays at ``p_m``
+    when ``c_m`` lies outside ``[0, L]^2`` or closer than ``R^u`` to the position of another
+    UAV ``j`` (``c_j`` if ``c_j`` is inside the area, else ``p_j``). One pass, no cascade.
+
+    :param positions: p, shape (M, 2), m.
+    :param alpha: flight angles, shape (M,), rad.
+    :param distance: flight distances, shape (M,), m.
+    :param side_length: L, m.
+    :param min_separation: R^u, m.
+    :return: the new positions, shape (M, 2), and a bool mask of the UAVs that stayed
+        and are penalized, shape (M,).
+    """
+    candidate = positions + distance[:, None] * np.stack((np.cos(alpha), np.sin(alpha)), axis=1)
+    inside = ((candidate >= 0.0) & (candidate <= side_length)).all(axis=1)
+    intended = np.where(inside[:, None], candidate, positions)
+    gap = pairwise_distance(intended)
+    np.fill_diagonal(gap, np.inf)
+    too_close = (gap < min_separation).any(axis=1)
+    stays = ~inside | too_close
+    return np.where(stays[:, None], positions, candidate), stays
+
+
+def pairwise_distance(positions: np.ndarray) -> np.ndarray:
+    """R_{m,m'}: horizontal distances between all pairs of points, shape (M, M), m."""
+    delta = positions[:, None, :] - positions[None, :, :]
+    return np.sqrt((delta * delta).sum(axis=-1))
+
+
+def horizontal_distance(ue_positions: np.ndarray, uav_positions: np.ndarray) -> np.ndarray:
+    """R_{n,m}: horizontal UE-UAV distances, shape (N, M), m."""
+    dx = ue_positions[:, 0:1] - uav_positions[:, 0]
+    dy = ue_positions[:, 1:2] - uav_positions[:, 1]
+    return np.sqrt(dx * dx + dy * dy)
+
+
+def uplink_rate(distance: np.ndarray, bandwidth: float, tx_power: float, rho: float, altitude: float) -> np.ndarray:
+    """r_{n,m} = B log2(1 + rho P / (H^2 + R_{n,m}^2)), bit/s (paper eq. 7)."""
+    return bandwidth * np.log2(1.0 + rho * tx_power / (altitude * altitude + distance * distance))
+
+
+def local_execution(
+    cycles: np.ndarray, ue_cpu_hz: float, energy_coeff: float, energy_exponent: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Local execution of F cycles at f^l Hz: time ``T^C = F / f^l`` (s) and energy ``E^C = k (f^l)^v T^C`` (J)."""
+    time = cycles / ue_cpu_hz
+    return time, energy_coeff * ue_cpu_hz**energy_exponent * time
+
+
+def offloading(bits: np.ndarray, rate: np.ndarray, tx_power: float) -> tuple[np.ndarray, np.ndarray]:
+    """Offloading D bits at rate r (shape (N, M)): time ``T^Tr = D / r`` (s) and energy ``E^Tr = P T^Tr`` (J)."""
+    time = bits[:, None] / rate
+    return time, tx_power * time
+
+
+def uav_cpu_allocation(cycles: np.ndarray, transmit_time: np.ndarray, slot_duration: float) -> np.ndarray:
+    """f_{n,m} = F_n / (T^max - T^Tr_{n,m}), Hz: the UAV finishes the task exactly at the deadline."""
+    return cycles[:, None] / (slot_duration - transmit_time)
+
+
+def offloading_decision(
+    local_energy: np.ndarray,
+    local_feasible: np.ndarray,
+    offload_energy: np.ndarray,
+    offload_feasible: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Paper eq. 31: each UE takes its feasible option of least energy.
+
+    Ties go to the lowest index, local first (``np.argmin`` returns the first minimum).
+
+    :param local_energy: E^C_n, shape (N,).
+    :param local_feasible: T^C_n <= T^max, shape (N,).
+    :param offload_energy: E^Tr_{n,m}, shape (N, M).
+    :param offload_feasible: R_{n,m} <= R^max and T^Tr_{n,m} < T^max, shape (N, M).
+    :return: z, shape (N,), ints in 0..M (0 local, m + 1 for uav_m), and E_n, shape (N,), J.
+        E_n is ``inf`` where no option is feasible; the caller must raise.
+    """
+    options = np.concatenate((local_energy[:, None], offload_energy), axis=1)
+    feasible = np.concatenate((local_feasible[:, None], offload_feasible), axis=1)
+    options = np.where(feasible, options, np.inf)
+    z = options.argmin(axis=1)
+    return z, options[np.arange(options.shape[0]), z]
+
+
+def ue_load(z: np.ndarray, num_uavs: int) -> np.ndarray:
+    """c_{m,t} = #{n : z_n = m + 1} / N, shape (M,) (paper eq. 18)."""
+    counts = np.bincount(z, minlength=num_uavs + 1)
+    return counts[1:] / z.shape[0]
+
+
+def jain_index(x: np.ndarray) -> float:
+    """Jain's fairness ``(sum x)^2 / (len(x) sum x^2)``, and 0 while all ``x`` are 0."""
+    square_sum = float(np.dot(x, x))
+    if square_sum == 0.0:
+        return 0.0
+    total = float(x.sum())
+    return total * total / (x.shape[0] * square_sum)
+
+
+def reward(fairness_load: float, fairness_ue: float, energy: np.ndarray, penalties: np.ndarray) -> np.ndarray:
+    """Paper eq. 26: ``r_m = f^u_t f^e_t / ((1/N) sum_n E_n) - p_m``, shape (M,)."""
+    return fairness_load * fairness_ue / float(energy.mean()) - penalties
+
+
+__all__ = [
+    "LOCAL",
+    "action_to_motion",
+    "horizontal_distance",
+    "jain_index",
+    "local_execution",
+    "move_uavs",
+    "noise_power_w",
+    "offloading",
+    "offloading_decision",
+    "pairwise_distance",
+    "reward",
+    "snr_coefficient",
+    "uav_cpu_allocation",
+    "ue_load",
+    "uplink_rate",
+]

@@ -1,0 +1,363 @@
+"""# Multi-UAV mobile edge computing (``uav_mec_v0``)
+
+``M`` UAVs fly at altitude ``H`` over ``N`` ground UEs in a square of side ``L``. In each of
+``T`` slots every UE has one computing task, which it runs itself or offloads to the
+in-range UAV that costs it the least energy. Each agent steers one UAV; all share the
+reward of the paper's eq. 26: UE fairness times UAV-load fairness over the mean UE energy.
+
+This is the environment of Wang et al., "Multi-Agent Deep Reinforcement Learning Based
+Trajectory Planning for Multi-UAV Assisted Mobile Edge Computing" (IEEE TCCN 2021),
+pinned down equation by equation in the project's ``MODEL.md``.
+
+| | |
+|---|---|
+| Import | ``from sb3_mat.envs import uav_mec_v0`` |
+| API | Parallel (``parallel_env``); AEC through ``env`` |
+| Agents | ``uav_0 .. uav_{M-1}`` (``possible_agents``), all act every slot |
+| Action space | ``Box(-1, 1, (2,), float32)`` |
+| Observation space | ``Box(0, 1, (2 + (M - 1) + N + M,), float32)`` (extras appended, see below) |
+| State space | ``Box(0, 1, (M * obs_dim,), float32)``: all observations, agent by agent |
+
+## Observation of agent ``m`` (float32, in this order)
+
+| index | value |
+|---|---|
+| ``0, 1`` | ``X_m / L``, ``Y_m / L`` |
+| ``2 .. M`` | ``R_{m,j} / (sqrt(2) L)`` for every other UAV ``j``, in increasing ``j`` |
+| ``M + 1 .. M + N`` | ``S_n / T``: slots so far in which UE ``n`` offloaded to any UAV |
+| ``M + N + 1 .. 2M + N`` | ``C_j / T``: cumulative UE-load of every UAV ``j`` |
+| then, if ``obs_time`` | ``t / T`` |
+| then, if ``obs_ue_positions`` | ``x_0 / L, y_0 / L, ..., x_{N-1} / L, y_{N-1} / L`` |
+
+## Action
+
+``a in [-1, 1]^2`` (out-of-range values are clipped; NaN/inf is an error): the heading
+``alpha = pi (a_0 + 1)`` and the distance ``d = d^max (a_1 + 1) / 2``. A UAV whose move would
+leave the area, or come closer than ``R^u`` to another UAV's next position, stays where it
+is and is penalized.
+
+## Reward
+
+``r_m = f^u_t f^e_t / ((1/N) sum_n E_n) - p_m`` with ``f^u_t`` Jain's index over the UAVs'
+cumulative loads, ``f^e_t`` Jain's index over the UEs' served counts, ``E_n`` the energy of
+UE ``n`` in this slot (J) and ``p_m`` the penalty (``penalty`` if UAV ``m`` stayed, else 0).
+
+## Termination and truncation
+
+No agent terminates. All agents are truncated together after ``num_slots`` steps.
+
+## Info of every agent, every step
+
+``fairness_ue`` (f^e_t), ``fairness_load`` (f^u_t), ``energy`` (sum_n E_n in this slot, J),
+``offload`` (int array (N,), 0 local, ``m + 1`` for ``uav_m``), ``task_bits`` (D_n, (N,)),
+``task_cycles`` (F_n, (N,)), ``penalty`` (this agent's p_m), ``position`` ((X, Y) after the move, m).
+
+## Arguments
+
+``parallel_env(render_mode=None, config=None, **fields)``: ``config`` a
+:class:`~sb3_mat.envs.config.MecConfig`, or any of its fields as keywords (``num_uavs``,
+``num_ues``, ``num_slots``, ``side_length``, ``max_flight``, ``coverage_radius``,
+``min_separation``, ``altitude``, ``bandwidth``, ``tx_power``, ``noise_dbm``,
+``energy_coeff``, ``energy_exponent``, ``g0``, ``G0``, ``slot_duration``, ``task_kbits``,
+``cycles_per_bit``, ``ue_cpu_hz``, ``penalty``, ``uav_starts``, ``ue_layout``,
+``layout_seed``, ``obs_time``, ``obs_ue_positions``). ``reset(seed, options)`` takes
+``options={"ue_positions": array (N, 2)}`` to place the UEs explicitly.
+
+## Version history
+
+* v0: initial release.
+
+## Example
+
+>>> from sb3_mat.envs import uav_mec_v0
+>>> env = uav_mec_v0.parallel_env(num_uavs=3)
+>>> observations, infos = env.reset(seed=0)
+>>> observations["uav_0"].shape
+(57,)
+>>> actions = {agent: env.action_space(agent).sample() for agent in env.agents}
+>>> observations, rewards, terminations, truncations, infos = env.step(actions)
+>>> sorted(infos["uav_0"])
+['energy', 'fairness_load', 'fairness_ue', 'offload', 'penalty', 'position', 'task_bits', 'task_cycles']
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec
+
+from sb3_mat.envs import system_model as sm
+from sb3_mat.envs.config import MecConfig
+
+
+class InfeasibleTaskError(RuntimeError):
+    """A UE's task cannot finish within ``T^max`` by any option (possible only with a non-default config)."""
+
+
+class raw_env(ParallelEnv):
+    """The multi-UAV MEC environment (PettingZoo Parallel API). See the module docstring."""
+
+    metadata = {"name": "uav_mec_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True, "render_fps": 4}
+
+    def __init__(self, render_mode: str | None = None, config: MecConfig | None = None, **fields: Any) -> None:
+        if config is None:
+            config = MecConfig.from_kwargs(**fields)
+        elif fields:
+            config = config.replace(**fields)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is invalid: allowed None or one of {self.metadata['render_modes']}")
+        self.config = config
+        self.render_mode = render_mode
+        c = config
+        self.possible_agents = [f"uav_{m}" for m in range(c.num_uavs)]
+        self.agents: list[str] = []
+        self._agent_index = {agent: m for m, agent in enumerate(self.possible_agents)}
+
+        # Constants of the system model, computed once.
+        self._rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)  # rho = g0 G0 / sigma^2
+        self._starts = c.start_positions
+        self._offdiag = ~np.eye(c.num_uavs, dtype=bool)
+        self._dist_scale = 1.0 / (math.sqrt(2.0) * c.side_length)
+
+        self.obs_dim = (
+            2 + (c.num_uavs - 1) + c.num_ues + c.num_uavs + int(c.obs_time) + 2 * c.num_ues * int(c.obs_ue_positions)
+        )
+        obs_space = spaces.Box(0.0, 1.0, (self.obs_dim,), np.float32)
+        act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.observation_spaces = dict.fromkeys(self.possible_agents, obs_space)
+        self.action_spaces = dict.fromkeys(self.possible_agents, act_space)
+        self.state_space = spaces.Box(0.0, 1.0, (c.num_uavs * self.obs_dim,), np.float32)
+
+        self._rng = np.random.default_rng()
+        self._fixed_layout = np.random.default_rng(c.layout_seed).uniform(0.0, c.side_length, (c.num_ues, 2))
+        self.ue_positions = self._fixed_layout.copy()
+        self.positions = self._starts.copy()
+        self.served = np.zeros(c.num_ues)  # S_n
+        self.load = np.zeros(c.num_uavs)  # C_m
+        self.t = 0
+        self.trajectory: list[np.ndarray] = [self.positions.copy()]
+        self._obs = np.zeros((c.num_uavs, self.obs_dim), np.float32)
+        self._fig: Any = None
+
+    # ------------------------------------------------------------------ spaces
+    def observation_space(self, agent: str) -> gymnasium.Space:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> gymnasium.Space:
+        return self.action_spaces[agent]
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
+        c = self.config
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        if options and options.get("ue_positions") is not None:
+            self.ue_positions = self._check_ue_positions(options["ue_positions"])
+        elif c.ue_layout == "random":
+            self.ue_positions = self._rng.uniform(0.0, c.side_length, (c.num_ues, 2))
+        else:
+            self.ue_positions = self._fixed_layout.copy()
+        self.agents = self.possible_agents[:]
+        self.positions = self._starts.copy()
+        self.served = np.zeros(c.num_ues)
+        self.load = np.zeros(c.num_uavs)
+        self.t = 0
+        self.trajectory = [self.positions.copy()]
+        self._obs = self._observe()
+        observations = dict(zip(self.agents, self._obs, strict=False))
+        infos: dict[str, dict] = {agent: {"position": self.positions[m].copy()} for m, agent in enumerate(self.agents)}
+        if self.render_mode == "human":
+            self.render()
+        return observations, infos
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        c = self.config
+        if not self.agents:
+            raise RuntimeError("uav_mec_v0: step() called on a finished episode (all agents truncated); call reset() first")
+        a = self._check_actions(actions)
+
+        # Motion (MODEL.md "Action -> motion")
+        alpha, distance = sm.action_to_motion(a, c.max_flight)
+        self.positions, stays = sm.move_uavs(self.positions, alpha, distance, c.side_length, c.min_separation)
+        penalties = stays * c.penalty  # p_m
+
+        # Tasks: D_n bits, F_n cycles, one per UE, drawn every slot from the env's RNG
+        draws = self._rng.random((2, c.num_ues))
+        bits = 1000.0 * (c.task_kbits[0] + (c.task_kbits[1] - c.task_kbits[0]) * draws[0])  # D_n
+        cycles = bits * (c.cycles_per_bit[0] + (c.cycles_per_bit[1] - c.cycles_per_bit[0]) * draws[1])  # F_n
+
+        # Offloading decision (paper eq. 31)
+        distance_nm = sm.horizontal_distance(self.ue_positions, self.positions)  # R_{n,m}
+        rate = sm.uplink_rate(distance_nm, c.bandwidth, c.tx_power, self._rho, c.altitude)  # r_{n,m}
+        time_local, energy_local = sm.local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
+        time_tr, energy_tr = sm.offloading(bits, rate, c.tx_power)
+        z, energy = sm.offloading_decision(
+            energy_local,
+            time_local <= c.slot_duration,
+            energy_tr,
+            (distance_nm <= c.coverage_radius) & (time_tr < c.slot_duration),
+        )
+        if not np.isfinite(energy).all():
+            self._raise_infeasible(energy, time_local, time_tr, distance_nm)
+
+        # Fairness (paper eqs. 19-20) and reward (eq. 26)
+        self.load += sm.ue_load(z, c.num_uavs)  # C_m += c_{m,t}
+        self.served += z > sm.LOCAL  # S_n
+        self.t += 1
+        fairness_load = sm.jain_index(self.load)  # f^u_t
+        fairness_ue = sm.jain_index(self.served)  # f^e_t
+        reward = sm.reward(fairness_load, fairness_ue, energy, penalties)
+        total_energy = float(energy.sum())
+
+        self.trajectory.append(self.positions.copy())
+        self._obs = self._observe()
+        agents = self.agents
+        observations = dict(zip(agents, self._obs, strict=False))
+        rewards = dict(zip(agents, reward.tolist(), strict=False))
+        done = self.t >= c.num_slots
+        terminations = dict.fromkeys(agents, False)
+        truncations = dict.fromkeys(agents, done)
+        shared = {
+            "fairness_ue": fairness_ue,
+            "fairness_load": fairness_load,
+            "energy": total_energy,
+            "offload": z,
+            "task_bits": bits,
+            "task_cycles": cycles,
+        }
+        infos = {
+            agent: {**shared, "penalty": p, "position": pos}
+            for agent, p, pos in zip(agents, penalties.tolist(), self.positions.copy(), strict=False)
+        }
+        if done:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        """The global state s_t: all agents' observations, agent by agent, shape (M * obs_dim,)."""
+        return self._obs.reshape(-1).copy()
+
+    # ------------------------------------------------------------------ helpers
+    def _observe(self) -> np.ndarray:
+        c = self.config
+        m = c.num_uavs
+        obs = np.empty((m, self.obs_dim), np.float32)
+        obs[:, :2] = self.positions / c.side_length
+        obs[:, 2 : m + 1] = sm.pairwise_distance(self.positions)[self._offdiag].reshape(m, m - 1) * self._dist_scale
+        k = m + 1
+        obs[:, k : k + c.num_ues] = self.served / c.num_slots
+        k += c.num_ues
+        obs[:, k : k + m] = self.load / c.num_slots
+        k += m
+        if c.obs_time:
+            obs[:, k] = self.t / c.num_slots
+            k += 1
+        if c.obs_ue_positions:
+            obs[:, k:] = (self.ue_positions / c.side_length).reshape(-1)
+        return obs
+
+    def _check_actions(self, actions: dict[str, Any]) -> np.ndarray:
+        try:
+            a = np.array([actions[agent] for agent in self.agents], dtype=np.float64)
+            ok = len(actions) == len(self.agents) and a.shape == (len(self.agents), 2) and np.isfinite(a).all()
+        except (KeyError, ValueError, TypeError):
+            ok = False
+        if not ok:
+            self._diagnose_actions(actions)
+        return np.clip(a, -1.0, 1.0)
+
+    def _diagnose_actions(self, actions: Any) -> None:
+        if not isinstance(actions, dict):
+            raise TypeError(f"uav_mec_v0: actions must be a dict from agent name to action, got {type(actions).__name__}")
+        unknown = sorted(set(actions) - set(self.agents), key=str)
+        if unknown:
+            raise ValueError(f"uav_mec_v0: unknown agent name(s) {unknown}: the live agents are {self.agents}")
+        missing = [agent for agent in self.agents if agent not in actions]
+        if missing:
+            raise ValueError(f"uav_mec_v0: no action for agent(s) {missing}: every live agent acts every slot")
+        for agent in self.agents:
+            try:
+                value = np.asarray(actions[agent], dtype=np.float64)
+            except (ValueError, TypeError) as err:
+                raise ValueError(f"uav_mec_v0: action of {agent} is not numeric: {actions[agent]!r}") from err
+            if value.shape != (2,):
+                raise ValueError(f"uav_mec_v0: action of {agent} has shape {value.shape}: allowed shape (2,) in [-1, 1]")
+            if not np.isfinite(value).all():
+                raise ValueError(f"uav_mec_v0: action of {agent} is {value.tolist()}: NaN and inf are not allowed")
+        raise AssertionError("unreachable: actions passed every check")  # pragma: no cover
+
+    def _check_ue_positions(self, value: Any) -> np.ndarray:
+        c = self.config
+        arr = np.asarray(value, dtype=np.float64)
+        if arr.shape != (c.num_ues, 2):
+            raise ValueError(f"reset options['ue_positions'] has shape {arr.shape}: allowed ({c.num_ues}, 2) (num_ues, 2)")
+        if not np.isfinite(arr).all() or (arr < 0).any() or (arr > c.side_length).any():
+            raise ValueError(f"reset options['ue_positions'] must lie inside [0, {c.side_length}]^2 (side_length)")
+        return arr.copy()
+
+    def _raise_infeasible(self, energy: np.ndarray, time_local: np.ndarray, time_tr: np.ndarray, distance: np.ndarray) -> None:
+        c = self.config
+        n = int(np.flatnonzero(~np.isfinite(energy))[0])
+        m = int(distance[n].argmin())
+        raise InfeasibleTaskError(
+            f"UE {n}'s task cannot finish within T^max={c.slot_duration} s (slot_duration): local time "
+            f"{time_local[n]:.4g} s at ue_cpu_hz={c.ue_cpu_hz:g}, nearest UAV {m} at {distance[n, m]:.4g} m "
+            f"(coverage_radius={c.coverage_radius}) with transmission time {time_tr[n, m]:.4g} s"
+        )
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> np.ndarray | None:
+        """Draw the area, the UEs coloured by times served, and each UAV's trajectory and coverage."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("uav_mec_v0: render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        from sb3_mat.envs.rendering import draw_scene
+
+        if self._fig is None:
+            if self.render_mode == "rgb_array":
+                from matplotlib.backends.backend_agg import FigureCanvasAgg
+                from matplotlib.figure import Figure
+
+                self._fig = Figure(figsize=(5, 5), dpi=100)
+                FigureCanvasAgg(self._fig)
+            else:
+                import matplotlib.pyplot as plt
+
+                self._fig = plt.figure(figsize=(5, 5))
+        self._fig.clear()
+        ax = self._fig.add_subplot(1, 1, 1)
+        draw_scene(ax, self.config, self.ue_positions, self.served, np.array(self.trajectory), self.t)
+        if self.render_mode == "rgb_array":
+            self._fig.canvas.draw()
+            return np.asarray(self._fig.canvas.buffer_rgba())[..., :3].copy()
+        import matplotlib.pyplot as plt
+
+        plt.pause(1.0 / self.metadata["render_fps"])
+        return None
+
+    def close(self) -> None:
+        if self._fig is not None and self.render_mode == "human":
+            import matplotlib.pyplot as plt
+
+            plt.close(self._fig)
+        self._fig = None
+
+
+def parallel_env(render_mode: str | None = None, config: MecConfig | None = None, **fields: Any) -> raw_env:
+    """The Parallel API environment; see the module docstring for the arguments."""
+    return raw_env(render_mode=render_mode, config=config, **fields)
+
+
+def env(render_mode: str | None = None, config: MecConfig | None = None, **fields: Any):
+    """The AEC API environment, through ``parallel_to_aec``."""
+    return parallel_to_aec(parallel_env(render_mode=render_mode, config=config, **fields))
+
+
+__all__ = ["InfeasibleTaskError", "env", "parallel_env", "raw_env"]

@@ -1,0 +1,142 @@
+"""The SB3 adapter: ``uav_mec_v0`` as a Stable-Baselines3 ``VecEnv`` through SuperSuit.
+
+Layout: the VecEnv has ``num_envs * M`` sub-envs; **sub-env ``i`` is agent ``i % M`` of env copy
+``i // M``**. :class:`sb3_mat.MAT` regroups them into joint transitions by this rule.
+
+Two SuperSuit 3.11 pitfalls are handled here:
+
+* ``ConcatVecEnv`` has no ``seed()``, so an SB3 model given ``seed=`` crashes on
+  ``env.seed(seed)``. :class:`MecVecEnv` stores the seed and passes it to the next
+  ``reset()``; copy ``k`` is reset with ``seed + k``. Unseeded, a fresh seed is drawn once,
+  because SuperSuit makes the copies by pickling one env and they would otherwise share
+  their random streams.
+* SuperSuit never sets ``TimeLimit.truncated``. The paper's objective (problem P1) is a finite
+  sum over the ``T`` slots, so by default (``horizon="terminal"``) the last slot ends the
+  problem: its transition is stored with ``done = 1`` and nothing is bootstrapped past it.
+  ``horizon="truncated"`` reads the horizon as a time limit instead: the last transition
+  carries ``TimeLimit.truncated = True`` and SB3's replay buffers (and MAT's) bootstrap from
+  its ``terminal_observation``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import supersuit as ss
+from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvStepReturn
+
+from sb3_mat.envs import uav_mec_v0
+from sb3_mat.envs.config import MecConfig
+
+HORIZONS = ("terminal", "truncated")
+
+
+class MecVecEnv(VecEnvWrapper):
+    """SuperSuit's SB3 VecEnv with working seeding and an explicit slot-horizon rule.
+
+    :param venv: the output of ``concat_vec_envs_v1(..., base_class="stable_baselines3")``.
+    :param num_agents: M, the agents per env copy.
+    :param config: the scenario of every copy.
+    :param horizon: ``"terminal"`` or ``"truncated"``; see the module docstring.
+    """
+
+    def __init__(self, venv: VecEnv, num_agents: int, config: MecConfig, horizon: str = "terminal") -> None:
+        if horizon not in HORIZONS:
+            raise ValueError(f"horizon={horizon!r} is invalid: allowed one of {HORIZONS}")
+        self.num_agents = num_agents
+        self.num_copies = venv.num_envs // num_agents
+        self.config = config
+        self._copies = [markov.par_env for markov in venv.venv.vec_envs]
+        super().__init__(venv)
+        self.horizon = horizon
+        self._truncated = horizon == "truncated"
+        self._pending_seed: int | None = None
+        self._seeded = False
+
+    def seed(self, seed: int | None = None) -> list[int | None]:  # type: ignore[override]
+        """Seed the next ``reset()``: copy ``k`` gets ``seed + k``."""
+        if seed is None:
+            seed = int(np.random.SeedSequence().generate_state(1)[0])
+        self._pending_seed = int(seed)
+        return [self._pending_seed + i // self.num_agents for i in range(self.num_envs)]
+
+    def reset(self) -> np.ndarray:
+        if self._pending_seed is None and not self._seeded:
+            self.seed(None)
+        concat = self.venv.venv  # SuperSuit's ConcatVecEnv under its SB3 wrapper
+        observations, infos = concat.reset(seed=self._pending_seed)
+        self._seeded = self._seeded or self._pending_seed is not None
+        self._pending_seed = None
+        self.venv.reset_infos = infos
+        self.reset_infos = infos
+        return observations
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        observations, rewards, dones, infos = self.venv.step_wait()
+        if dones.any():
+            for i in np.flatnonzero(dones):
+                infos[i]["TimeLimit.truncated"] = self._truncated
+        return observations, rewards, dones, infos
+
+    def _copy_of(self, indices: Any) -> list[Any]:
+        return [self._copies[i // self.num_agents] for i in self._get_indices(indices)]
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        """An attribute of the env copy behind each sub-env (the M sub-envs of a copy share it)."""
+        return [getattr(copy, attr_name) for copy in self._copy_of(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        for copy in self._copy_of(indices):
+            setattr(copy, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list[Any]:
+        return [getattr(copy, method_name)(*method_args, **method_kwargs) for copy in self._copy_of(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def joint(self, flat: np.ndarray) -> np.ndarray:
+        """Regroup a per-sub-env array (num_envs * M, ...) into (num_envs, M, ...)."""
+        return flat.reshape(self.num_copies, self.num_agents, *flat.shape[1:])
+
+
+def make_vec_env(
+    num_envs: int = 1,
+    seed: int | None = None,
+    horizon: str = "terminal",
+    monitor_file: str | None = None,
+    config: MecConfig | None = None,
+    **fields: Any,
+) -> VecMonitor:
+    """``num_envs`` copies of ``uav_mec_v0`` as one SB3 ``VecEnv`` of ``num_envs * M`` sub-envs.
+
+    Sub-env ``i`` is agent ``i % M`` of copy ``i // M``. The result is wrapped in SB3's
+    ``VecMonitor`` (per-agent episode returns, ``monitor_file`` for rl-zoo3's CSVs).
+
+    :param num_envs: the number of env copies (>= 1).
+    :param seed: the seed of the first reset (copy ``k`` gets ``seed + k``); ``None`` draws one.
+    :param horizon: ``"terminal"`` (default) or ``"truncated"``; see the module docstring.
+    :param monitor_file: where ``VecMonitor`` writes its CSV, or ``None``.
+    :param config: the scenario; or give its fields as keywords.
+    """
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ValueError(f"num_envs={num_envs!r} is invalid: allowed an integer >= 1")
+    if config is None:
+        config = MecConfig.from_kwargs(**fields)
+    elif fields:
+        config = config.replace(**fields)
+    par_env = uav_mec_v0.parallel_env(config=config)
+    markov = ss.pettingzoo_env_to_vec_env_v1(par_env)
+    venv = ss.concat_vec_envs_v1(markov, num_envs, num_cpus=0, base_class="stable_baselines3")
+    env = MecVecEnv(venv, num_agents=config.num_uavs, config=config, horizon=horizon)
+    if seed is not None:
+        env.seed(seed)
+    return VecMonitor(env, filename=monitor_file, info_keywords=("fairness_ue", "fairness_load"))
+
+
+__all__ = ["HORIZONS", "MecVecEnv", "make_vec_env"]

@@ -1,0 +1,79 @@
+"""The SuperSuit adapter: layout convention, seeding, horizon rule, and SB3 compatibility."""
+
+import numpy as np
+import pytest
+from stable_baselines3 import DDPG
+
+from sb3_mat.envs import make_vec_env, uav_mec_v0
+
+
+def test_shapes_and_convention():
+    venv = make_vec_env(3, seed=0, num_uavs=2, num_ues=10)
+    assert venv.num_envs == 6 and venv.num_agents == 2 and venv.num_copies == 3
+    obs = venv.reset()
+    assert obs.shape == (6, 2 + 1 + 10 + 2) and obs.dtype == np.float32
+    # Sub-env i is agent i % M of copy i // M: compare with a parallel_env reset with seed + copy.
+    for copy in range(3):
+        env = uav_mec_v0.parallel_env(num_uavs=2, num_ues=10)
+        ref, _ = env.reset(seed=0 + copy)
+        for m in range(2):
+            np.testing.assert_array_equal(obs[copy * 2 + m], ref[f"uav_{m}"])
+    # and stepping keeps the mapping: give copy 1's agent 0 a distinctive move
+    actions = np.zeros((6, 2), np.float32)
+    actions[:, 1] = -1.0  # everybody hovers
+    actions[2] = [-1.0, 1.0]  # copy 1, uav_0: east 20 m
+    obs, rewards, dones, infos = venv.step(actions)
+    assert rewards.shape == (6,) and dones.shape == (6,)
+    assert infos[2]["position"].tolist() == pytest.approx([30.0, 10.0])
+    assert infos[0]["position"].tolist() == pytest.approx([10.0, 10.0])
+    assert venv.get_attr("t") == [1] * 6
+
+
+def test_seeded_reset_is_reproducible():
+    def run(seed):
+        venv = make_vec_env(2, seed=seed, ue_layout="random")
+        first = venv.reset()
+        actions = np.random.default_rng(0).uniform(-1, 1, (25, 8, 2)).astype(np.float32)
+        return np.array([first] + [venv.step(a)[0] for a in actions])  # across an episode boundary
+
+    np.testing.assert_array_equal(run(7), run(7))
+    assert not np.array_equal(run(7), run(8))
+
+
+def test_unseeded_copies_differ():
+    venv = make_vec_env(2, ue_layout="random", num_uavs=1)
+    venv.reset()
+    venv.step(np.zeros((2, 2), np.float32))
+    positions = venv.get_attr("ue_positions")
+    assert not np.array_equal(positions[0], positions[1])
+
+
+@pytest.mark.parametrize(("horizon", "truncated"), [("terminal", False), ("truncated", True)])
+def test_horizon_rule(horizon, truncated):
+    venv = make_vec_env(1, seed=0, num_uavs=2, num_slots=3, horizon=horizon)
+    venv.reset()
+    for _t in range(3):
+        _, _, dones, infos = venv.step(np.zeros((2, 2), np.float32))
+    assert dones.all()
+    assert all(info["TimeLimit.truncated"] is truncated for info in infos)
+    assert all("terminal_observation" in info for info in infos)
+    assert infos[0]["episode"]["l"] == 3
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="horizon"):
+        make_vec_env(1, horizon="forever")
+    with pytest.raises(ValueError, match="num_envs"):
+        make_vec_env(0)
+    with pytest.raises(ValueError, match="num_uavs"):
+        make_vec_env(1, num_uavs=-2)
+
+
+def test_sb3_ddpg_learns_with_seed():
+    def train():
+        venv = make_vec_env(2, num_uavs=2, num_ues=10)
+        model = DDPG("MlpPolicy", venv, seed=0, learning_starts=50, policy_kwargs={"net_arch": [16]}, verbose=0)
+        model.learn(200)
+        return model.policy.actor.mu[0].weight.detach().numpy().copy()
+
+    np.testing.assert_array_equal(train(), train())
