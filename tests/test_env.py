@@ -221,8 +221,9 @@ def test_default_starts_valid(m):
         ({"uav_0": "up", "uav_1": [0, 0], "uav_2": [0, 0], "uav_3": [0, 0]}, "uav_0 is not numeric"),
     ],
 )
-def test_bad_actions(actions, message):
-    env = uav_mec_v0.parallel_env()
+@pytest.mark.parametrize("backend", uav_mec_v0.BACKENDS)
+def test_bad_actions(actions, message, backend):
+    env = uav_mec_v0.parallel_env(backend=backend)
     env.reset(seed=0)
     with pytest.raises(ValueError, match=message):
         env.step(actions)
@@ -236,6 +237,8 @@ def test_bad_reset_options():
         env.reset(options={"ue_positions": np.full((3, 2), 101.0)})
 
 
-def test_bad_render_mode():
+def test_bad_render_mode_and_backend():
     with pytest.raises(ValueError, match="render_mode"):
         uav_mec_v0.parallel_env(render_mode="ansi")
+    with pytest.raises(ValueError, match="backend='jax'"):
+        uav_mec_v0.parallel_env(backend="jax")

@@ -20,8 +20,13 @@ E_LOCAL = 1e-28 * (1e9) ** 3 * (F / 1e9)  # k f^v T^C = 1e-28 * 1e27 * 0.0228 s 
 STAY = -1.0  # a[1] = -1 -> d = 0
 
 
-def fixed_task_env(**kw):
-    return uav_mec_v0.parallel_env(task_kbits=(12, 12), cycles_per_bit=(1900, 1900), **kw)
+@pytest.fixture(params=uav_mec_v0.BACKENDS)
+def backend(request):
+    return request.param
+
+
+def fixed_task_env(backend, **kw):
+    return uav_mec_v0.parallel_env(backend=backend, task_kbits=(12, 12), cycles_per_bit=(1900, 1900), **kw)
 
 
 def test_noise_and_rho():
@@ -29,8 +34,8 @@ def test_noise_and_rho():
     assert sm.snr_coefficient(1.42e-4, 2.2846, -90.0) == pytest.approx(3.244132e8, rel=1e-6)
 
 
-def test_ue_directly_under_uav():
-    env = fixed_task_env(num_uavs=1, num_ues=1, uav_starts=[(40.0, 60.0)])
+def test_ue_directly_under_uav(backend):
+    env = fixed_task_env(backend, num_uavs=1, num_ues=1, uav_starts=[(40.0, 60.0)])
     env.reset(seed=0, options={"ue_positions": np.array([[40.0, 60.0]])})
     _, rewards, _, _, infos = env.step({"uav_0": np.array([0.0, STAY], np.float32)})
     # r = B log2(1 + rho P / H^2) = 1e7 * log2(1 + 12976.53) bit/s
@@ -47,8 +52,8 @@ def test_ue_directly_under_uav():
 
 
 @pytest.mark.parametrize(("offset", "offloads"), [(19.999, True), (20.001, False)])
-def test_coverage_edge(offset, offloads):
-    env = fixed_task_env(num_uavs=1, num_ues=1, uav_starts=[(50.0, 50.0)])
+def test_coverage_edge(offset, offloads, backend):
+    env = fixed_task_env(backend, num_uavs=1, num_ues=1, uav_starts=[(50.0, 50.0)])
     env.reset(seed=0, options={"ue_positions": np.array([[50.0 + offset, 50.0]])})
     _, rewards, _, _, infos = env.step({"uav_0": np.array([0.0, STAY], np.float32)})
     info = infos["uav_0"]
@@ -70,9 +75,9 @@ def test_local_energy_known_task():
     assert energy[0] == pytest.approx(2.28e-3)
 
 
-def test_argmin_picks_nearest_uav_and_load():
+def test_argmin_picks_nearest_uav_and_load(backend):
     # Two UAVs at x=40 and x=60; UE 0 at x=45 (nearer UAV 0), UE 1 at x=58 (nearer UAV 1), UE 2 far.
-    env = fixed_task_env(num_uavs=2, num_ues=3, uav_starts=[(40.0, 50.0), (60.0, 50.0)])
+    env = fixed_task_env(backend, num_uavs=2, num_ues=3, uav_starts=[(40.0, 50.0), (60.0, 50.0)])
     env.reset(seed=0, options={"ue_positions": np.array([[45.0, 50.0], [58.0, 50.0], [50.0, 95.0]])})
     stay = np.array([0.0, STAY], np.float32)
     _, rewards, _, _, infos = env.step({"uav_0": stay, "uav_1": stay})
@@ -114,9 +119,9 @@ def test_cpu_allocation_meets_deadline():
     assert f[0, 0] == pytest.approx(2.28e7 / (1.0 - 0.0228))
 
 
-def test_infeasible_task_raises():
+def test_infeasible_task_raises(backend):
     # A 1 MHz UE CPU needs 22.8 s for the task, and the only UAV is out of range.
-    env = fixed_task_env(num_uavs=1, num_ues=1, ue_cpu_hz=1e6, uav_starts=[(0.0, 0.0)])
+    env = fixed_task_env(backend, num_uavs=1, num_ues=1, ue_cpu_hz=1e6, uav_starts=[(0.0, 0.0)])
     env.reset(seed=0, options={"ue_positions": np.array([[100.0, 100.0]])})
     with pytest.raises(uav_mec_v0.InfeasibleTaskError, match="UE 0"):
         env.step({"uav_0": np.array([0.0, STAY], np.float32)})
@@ -129,8 +134,12 @@ def test_action_mapping():
 
 
 class TestMotion:
+    @pytest.fixture(autouse=True)
+    def _backend(self, backend):
+        self.backend = backend
+
     def env(self, starts):
-        env = fixed_task_env(num_uavs=len(starts), num_ues=5, uav_starts=starts)
+        env = fixed_task_env(self.backend, num_uavs=len(starts), num_ues=5, uav_starts=starts)
         env.reset(seed=0)
         return env
 

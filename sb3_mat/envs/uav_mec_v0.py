@@ -94,6 +94,9 @@ from pettingzoo.utils import parallel_to_aec
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 
+BACKENDS = ("numba", "numpy")
+_DRAW_BLOCK = 64
+
 
 class InfeasibleTaskError(RuntimeError):
     """A UE's task cannot finish within ``T^max`` by any option (possible only with a non-default config)."""
@@ -104,15 +107,20 @@ class raw_env(ParallelEnv):
 
     metadata = {"name": "uav_mec_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True, "render_fps": 4}
 
-    def __init__(self, render_mode: str | None = None, config: MecConfig | None = None, **fields: Any) -> None:
+    def __init__(
+        self, render_mode: str | None = None, config: MecConfig | None = None, backend: str = "numba", **fields: Any
+    ) -> None:
         if config is None:
             config = MecConfig.from_kwargs(**fields)
         elif fields:
             config = config.replace(**fields)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is invalid: allowed None or one of {self.metadata['render_modes']}")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend={backend!r} is invalid: allowed one of {BACKENDS}")
         self.config = config
         self.render_mode = render_mode
+        self.backend = backend
         c = config
         self.possible_agents = [f"uav_{m}" for m in range(c.num_uavs)]
         self.agents: list[str] = []
@@ -143,6 +151,11 @@ class raw_env(ParallelEnv):
         self.trajectory: list[np.ndarray] = [self.positions.copy()]
         self._obs = np.zeros((c.num_uavs, self.obs_dim), np.float32)
         self._fig: Any = None
+        if backend == "numba":
+            from sb3_mat.envs import fast_slot
+
+            self._fused_slot = fast_slot.packed_slot
+            self._params = fast_slot.pack_params(c, self._rho)
 
     # ------------------------------------------------------------------ spaces
     def observation_space(self, agent: str) -> gymnasium.Space:
@@ -168,6 +181,8 @@ class raw_env(ParallelEnv):
         self.load = np.zeros(c.num_uavs)
         self.t = 0
         self.trajectory = [self.positions.copy()]
+        self._state = np.concatenate((self.positions.reshape(-1), self.served, self.load))  # packed, for the fused slot
+        self._draws = np.empty((0, 2, c.num_ues))
         self._obs = self._observe()
         observations = dict(zip(self.agents, self._obs, strict=False))
         infos: dict[str, dict] = {agent: {"position": self.positions[m].copy()} for m, agent in enumerate(self.agents)}
@@ -179,6 +194,8 @@ class raw_env(ParallelEnv):
         c = self.config
         if not self.agents:
             raise RuntimeError("uav_mec_v0: step() called on a finished episode (all agents truncated); call reset() first")
+        if self.backend == "numba":
+            return self._step_fused(actions)
         a = self._check_actions(actions)
 
         # Motion (MODEL.md "Action -> motion")
@@ -187,7 +204,7 @@ class raw_env(ParallelEnv):
         penalties = stays * c.penalty  # p_m
 
         # Tasks: D_n bits, F_n cycles, one per UE, drawn every slot from the env's RNG
-        draws = self._rng.random((2, c.num_ues))
+        draws = self._task_draws()
         bits = 1000.0 * (c.task_kbits[0] + (c.task_kbits[1] - c.task_kbits[0]) * draws[0])  # D_n
         cycles = bits * (c.cycles_per_bit[0] + (c.cycles_per_bit[1] - c.cycles_per_bit[0]) * draws[1])  # F_n
 
@@ -214,8 +231,56 @@ class raw_env(ParallelEnv):
         reward = sm.reward(fairness_load, fairness_ue, energy, penalties)
         total_energy = float(energy.sum())
 
-        self.trajectory.append(self.positions.copy())
         self._obs = self._observe()
+        return self._outputs(reward, penalties, fairness_ue, fairness_load, total_energy, z, bits, cycles)
+
+    def _step_fused(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """The same slot through :func:`sb3_mat.envs.fast_slot.fused_slot`."""
+        c = self.config
+        agents = self.agents
+        try:
+            a = np.array([actions[agent] for agent in agents])
+            ok = len(actions) == len(agents) and a.shape == (len(agents), 2)
+            if a.dtype != np.float32 and a.dtype != np.float64:  # the kernel is compiled for these two
+                a = a.astype(np.float64)
+        except (KeyError, ValueError, TypeError):
+            ok = False
+        if not ok:
+            self._diagnose_actions(actions)
+        draws = self._task_draws()
+        m, n = c.num_uavs, c.num_ues
+        state = self._state.copy()
+        obs = np.empty((m, self.obs_dim), np.float32)
+        out = np.empty(2 * n + 2 * m)
+        z = np.empty(n, np.int64)
+        status, f_u, f_e, total_energy = self._fused_slot(
+            state, a, draws, self.ue_positions, self._params, self.t + 1, obs, out, z
+        )
+        positions = state[: 2 * m].reshape(m, 2)
+        if status != 0:
+            if status < 0:
+                self._diagnose_actions(actions)
+            self._raise_infeasible_fused(status - 1, out[n : 2 * n], out[:n], positions)
+        self._state = state
+        self.positions, self.served, self.load, self._obs = positions, state[2 * m : 2 * m + n], state[2 * m + n :], obs
+        self.t += 1
+        rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]
+        return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
+
+    def _outputs(
+        self,
+        reward: np.ndarray,
+        penalties: np.ndarray,
+        fairness_ue: float,
+        fairness_load: float,
+        total_energy: float,
+        z: np.ndarray,
+        bits: np.ndarray,
+        cycles: np.ndarray,
+    ) -> tuple[dict, dict, dict, dict, dict]:
+        """Assemble the step's dicts (both backends)."""
+        c = self.config
+        self.trajectory.append(self.positions)  # a fresh array every step, never written again
         agents = self.agents
         observations = dict(zip(agents, self._obs, strict=False))
         rewards = dict(zip(agents, reward.tolist(), strict=False))
@@ -245,6 +310,18 @@ class raw_env(ParallelEnv):
         return self._obs.reshape(-1).copy()
 
     # ------------------------------------------------------------------ helpers
+    def _task_draws(self) -> np.ndarray:
+        """This slot's (2, N) uniforms for D_n and F_n / D_n.
+
+        Drawn from the env's RNG in blocks of up to 64 slots: the same stream as one
+        ``random((2, N))`` call per slot, with less overhead per step.
+        """
+        k = self.t % _DRAW_BLOCK
+        if k == 0 or k >= len(self._draws):
+            c = self.config
+            self._draws = self._rng.random((min(_DRAW_BLOCK, c.num_slots - self.t), 2, c.num_ues))
+        return self._draws[k]
+
     def _observe(self) -> np.ndarray:
         c = self.config
         m = c.num_uavs
@@ -302,6 +379,16 @@ class raw_env(ParallelEnv):
             raise ValueError(f"reset options['ue_positions'] must lie inside [0, {c.side_length}]^2 (side_length)")
         return arr.copy()
 
+    def _raise_infeasible_fused(self, n: int, cycles: np.ndarray, bits: np.ndarray, positions: np.ndarray) -> None:
+        c = self.config
+        distance = sm.horizontal_distance(self.ue_positions, positions)
+        rate = sm.uplink_rate(distance, c.bandwidth, c.tx_power, self._rho, c.altitude)
+        time_local, _ = sm.local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
+        time_tr, _ = sm.offloading(bits, rate, c.tx_power)
+        energy = np.zeros(c.num_ues)
+        energy[n] = np.inf
+        self._raise_infeasible(energy, time_local, time_tr, distance)
+
     def _raise_infeasible(self, energy: np.ndarray, time_local: np.ndarray, time_tr: np.ndarray, distance: np.ndarray) -> None:
         c = self.config
         n = int(np.flatnonzero(~np.isfinite(energy))[0])
@@ -350,14 +437,16 @@ class raw_env(ParallelEnv):
         self._fig = None
 
 
-def parallel_env(render_mode: str | None = None, config: MecConfig | None = None, **fields: Any) -> raw_env:
+def parallel_env(
+    render_mode: str | None = None, config: MecConfig | None = None, backend: str = "numba", **fields: Any
+) -> raw_env:
     """The Parallel API environment; see the module docstring for the arguments."""
-    return raw_env(render_mode=render_mode, config=config, **fields)
+    return raw_env(render_mode=render_mode, config=config, backend=backend, **fields)
 
 
-def env(render_mode: str | None = None, config: MecConfig | None = None, **fields: Any):
+def env(render_mode: str | None = None, config: MecConfig | None = None, backend: str = "numba", **fields: Any):
     """The AEC API environment, through ``parallel_to_aec``."""
-    return parallel_to_aec(parallel_env(render_mode=render_mode, config=config, **fields))
+    return parallel_to_aec(parallel_env(render_mode=render_mode, config=config, backend=backend, **fields))
 
 
-__all__ = ["InfeasibleTaskError", "env", "parallel_env", "raw_env"]
+__all__ = ["BACKENDS", "InfeasibleTaskError", "env", "parallel_env", "raw_env"]
