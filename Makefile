@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/python -m sb3_mat.cli run
+	$(BIN)/sb3-mat rollout --out results/rollout
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

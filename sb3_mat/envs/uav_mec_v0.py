@@ -420,7 +420,7 @@ class raw_env(ParallelEnv):
                 self._fig = plt.figure(figsize=(5, 5))
         self._fig.clear()
         ax = self._fig.add_subplot(1, 1, 1)
-        draw_scene(ax, self.config, self.ue_positions, self.served, np.array(self.trajectory), self.t)
+        draw_scene(ax, self.config, self.ue_positions, self.served, np.array(self.trajectory), self.t, colorbar=True)
         if self.render_mode == "rgb_array":
             self._fig.canvas.draw()
             return np.asarray(self._fig.canvas.buffer_rgba())[..., :3].copy()

@@ -1,0 +1,275 @@
+"""Replay buffers of joint transitions for MAT, uniform and prioritized (paper Section III-B).
+
+The VecEnv of :func:`sb3_mat.envs.make_vec_env` has ``K * M`` sub-envs, sub-env ``i`` being
+agent ``i % M`` of copy ``i // M``. These buffers regroup each step into ``K`` joint
+transitions ``(s_t, a_t, r_t, s_{t+1}, done)``: the state is all ``M`` observations, the
+action all ``M`` actions, and the reward one entry per agent.
+
+Samples come per agent, with a leading agent dimension ``M``: agent ``m``'s batch is drawn
+from its own priorities (the paper's buffer ``B_m``); the uniform buffer draws one batch
+of joint transitions and gives it to every agent.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.vec_env import VecNormalize
+
+
+class MultiAgentReplayBufferSamples(NamedTuple):
+    """A batch per agent. ``M`` agents, ``B`` samples each, ``D`` = M * obs_dim, ``A`` = M * act_dim.
+
+    The first five fields keep SB3's ``ReplayBufferSamples`` names, with an agent dimension in front.
+    """
+
+    observations: th.Tensor  # (M, B, D): the joint state s_t
+    actions: th.Tensor  # (M, B, A): the joint action a_t
+    next_observations: th.Tensor  # (M, B, D): s_{t+1}
+    dones: th.Tensor  # (M, B, 1): 1 where nothing is bootstrapped past this transition
+    rewards: th.Tensor  # (M, B, 1): agent m's own reward r_{m,t}
+    discounts: th.Tensor | None = None  # SB3's n-step field; always None here (1-step returns)
+    weights: th.Tensor | None = None  # (M, B, 1): importance weights, None when uniform
+    indices: np.ndarray | None = None  # (M, B): flat buffer slots, for priority updates
+
+
+class MultiAgentReplayBuffer(ReplayBuffer):
+    """Uniform replay of joint transitions.
+
+    :param buffer_size: the number of joint transitions kept (over all env copies).
+    :param observation_space: one agent's observation space (a flat ``Box``).
+    :param action_space: one agent's action space (a flat ``Box``).
+    :param device: PyTorch device.
+    :param n_envs: the VecEnv's sub-envs, ``K * M``.
+    :param optimize_memory_usage: not supported (must be False).
+    :param handle_timeout_termination: bootstrap past ``TimeLimit.truncated`` transitions.
+    :param num_agents: M.
+    """
+
+    rewards: np.ndarray  # (buffer_size, K, M)
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        num_agents: int = 1,
+    ) -> None:
+        if optimize_memory_usage:
+            raise ValueError("optimize_memory_usage=True is not supported by MultiAgentReplayBuffer: allowed False")
+        if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
+            raise ValueError(f"observation_space={observation_space} is not supported: allowed a flat Box")
+        if num_agents < 1 or n_envs % num_agents != 0:
+            raise ValueError(
+                f"n_envs={n_envs} is not a multiple of num_agents={num_agents}: sub-env i is agent i % M of copy i // M"
+            )
+        self.num_agents = num_agents
+        self.num_copies = n_envs // num_agents
+        self.agent_obs_dim = int(observation_space.shape[0])
+        self.agent_action_dim = int(np.prod(action_space.shape))
+        joint_obs = spaces.Box(
+            np.tile(observation_space.low, num_agents),
+            np.tile(observation_space.high, num_agents),
+            dtype=observation_space.dtype,
+        )
+        joint_action = spaces.Box(
+            np.tile(np.ravel(action_space.low), num_agents), np.tile(np.ravel(action_space.high), num_agents), dtype=np.float32
+        )
+        super().__init__(
+            buffer_size,
+            joint_obs,
+            joint_action,
+            device=device,
+            n_envs=self.num_copies,
+            optimize_memory_usage=False,
+            handle_timeout_termination=handle_timeout_termination,
+        )
+        self.rewards = np.zeros((self.buffer_size, self.num_copies, num_agents), dtype=np.float32)
+
+    @property
+    def num_slots(self) -> int:
+        """The number of filled flat slots (row ``pos`` and copy ``k`` is slot ``pos * K + k``)."""
+        return (self.buffer_size if self.full else self.pos) * self.num_copies
+
+    def add(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """Store one VecEnv step (arrays over the ``K * M`` sub-envs) as ``K`` joint transitions."""
+        k, m = self.num_copies, self.num_agents
+        self.observations[self.pos] = np.asarray(obs).reshape(k, -1)
+        self.next_observations[self.pos] = np.asarray(next_obs).reshape(k, -1)
+        self.actions[self.pos] = np.asarray(action).reshape(k, -1)
+        self.rewards[self.pos] = np.asarray(reward).reshape(k, m)
+        # All agents of a copy end together; agent 0's flags stand for the copy.
+        self.dones[self.pos] = np.asarray(done).reshape(k, m)[:, 0]
+        if self.handle_timeout_termination:
+            self.timeouts[self.pos] = [infos[c * m].get("TimeLimit.truncated", False) for c in range(k)]
+        self._on_add(self.pos)
+        self.pos += 1
+        if self.pos == self.buffer_size:
+            self.full = True
+            self.pos = 0
+
+    def _on_add(self, row: int) -> None:
+        """Hook for subclasses: row ``row`` was just written."""
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> MultiAgentReplayBufferSamples:  # type: ignore[override]
+        """One uniform batch of joint transitions, given to every agent."""
+        slots = np.random.randint(0, self.num_slots, size=batch_size)
+        return self._get_samples(np.broadcast_to(slots, (self.num_agents, batch_size)), env=env)
+
+    def _get_samples(  # type: ignore[override]
+        self, slots: np.ndarray, env: VecNormalize | None = None, weights: np.ndarray | None = None
+    ) -> MultiAgentReplayBufferSamples:
+        """Gather the flat ``slots`` (M, B) into per-agent tensors."""
+        if env is not None:
+            raise ValueError("VecNormalize is not supported by MultiAgentReplayBuffer: allowed env=None")
+        m = self.num_agents
+        obs = self.observations.reshape(-1, self.observations.shape[-1])
+        next_obs = self.next_observations.reshape(-1, self.next_observations.shape[-1])
+        actions = self.actions.reshape(-1, self.actions.shape[-1])
+        rewards = self.rewards.reshape(-1, m)[slots, np.arange(m)[:, None]]  # agent m's own reward
+        dones = (self.dones.reshape(-1) * (1 - self.timeouts.reshape(-1)))[slots]
+        return MultiAgentReplayBufferSamples(
+            observations=self.to_torch(obs[slots]),
+            actions=self.to_torch(actions[slots]),
+            next_observations=self.to_torch(next_obs[slots]),
+            dones=self.to_torch(dones[..., None]),
+            rewards=self.to_torch(rewards[..., None]),
+            weights=None if weights is None else self.to_torch(weights[..., None]),
+            indices=np.array(slots),
+        )
+
+
+class SumTrees:
+    """``G`` sum trees over ``capacity`` leaves each, as one array; every operation is vectorized.
+
+    ``tree[g, 1]`` is tree ``g``'s total; the children of node ``i`` are ``2 i`` and ``2 i + 1``;
+    leaf ``j`` is node ``size + j`` with ``size`` the capacity rounded up to a power of two.
+    """
+
+    def __init__(self, num_trees: int, capacity: int) -> None:
+        self.capacity = capacity
+        self.size = 1 << max(0, int(capacity - 1).bit_length())
+        self.depth = self.size.bit_length() - 1
+        self.tree = np.zeros((num_trees, 2 * self.size))
+
+    def total(self) -> np.ndarray:
+        """The sum of each tree's leaves, shape (G,)."""
+        return self.tree[:, 1]
+
+    def leaves(self, leaf: np.ndarray) -> np.ndarray:
+        """Leaf values: ``leaf`` (G, B) -> (G, B)."""
+        return np.take_along_axis(self.tree, leaf + self.size, axis=1)
+
+    def update(self, leaf: np.ndarray, value: np.ndarray) -> None:
+        """Set leaves ``leaf`` (G, B) to ``value`` (G, B) and recompute their ancestors."""
+        rows = np.arange(self.tree.shape[0])[:, None]
+        node = leaf + self.size
+        self.tree[rows, node] = value
+        for _ in range(self.depth):
+            node = node >> 1
+            self.tree[rows, node] = self.tree[rows, 2 * node] + self.tree[rows, 2 * node + 1]
+
+    def find(self, mass: np.ndarray) -> np.ndarray:
+        """The leaf holding each prefix-sum ``mass`` (G, B), with 0 <= mass < total."""
+        rows = np.arange(self.tree.shape[0])[:, None]
+        node = np.ones(mass.shape, dtype=np.int64)
+        mass = mass.copy()
+        for _ in range(self.depth):
+            left = self.tree[rows, 2 * node]
+            right = mass >= left
+            mass -= left * right
+            node = 2 * node + right
+        return node - self.size
+
+
+class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
+    """Prioritized replay (Schaul et al., 2016) with one sum tree per agent (the paper's ``B_m``).
+
+    Priority ``p = (|delta_m| + epsilon)^alpha``; a new transition gets the agent's current
+    maximum priority; agent ``m`` samples with ``P = p / sum p`` (stratified, one draw per
+    equal segment of the total); importance weights ``w = (K P)^-beta`` are divided by their
+    maximum over the batch (so the constant ``K`` cancels), and ``beta`` may be annealed
+    linearly to 1 over ``beta_anneal_steps`` samples (off by default, as in the paper).
+
+    :param alpha: the priority exponent (the paper's beta = 0.6).
+    :param beta: the importance exponent (the paper's mu = 0.4).
+    :param epsilon: added to |delta| so that no priority is 0 (the paper's 0.001).
+    :param beta_anneal_steps: anneal beta to 1 over this many ``sample`` calls; 0 keeps it fixed.
+    See :class:`MultiAgentReplayBuffer` for the other parameters.
+    """
+
+    def __init__(
+        self,
+        *args: Any,
+        alpha: float = 0.6,
+        beta: float = 0.4,
+        epsilon: float = 1e-3,
+        beta_anneal_steps: int = 0,
+        **kwargs: Any,
+    ) -> None:
+        for name, value, lo in (("alpha", alpha, 0.0), ("beta", beta, 0.0), ("epsilon", epsilon, 0.0)):
+            if not np.isfinite(value) or value < lo:
+                raise ValueError(f"{name}={value!r} is invalid: allowed a finite number >= {lo}")
+        if epsilon == 0:
+            raise ValueError("epsilon=0 is invalid: allowed a finite number > 0")
+        if beta_anneal_steps < 0:
+            raise ValueError(f"beta_anneal_steps={beta_anneal_steps!r} is invalid: allowed an integer >= 0")
+        super().__init__(*args, **kwargs)
+        self.alpha = alpha
+        self.beta0 = beta
+        self.epsilon = epsilon
+        self.beta_anneal_steps = beta_anneal_steps
+        self.num_samples = 0
+        self.trees = SumTrees(self.num_agents, self.buffer_size * self.num_copies)
+        self.max_priority = np.ones(self.num_agents)
+
+    @property
+    def beta(self) -> float:
+        """The current importance exponent."""
+        if self.beta_anneal_steps == 0:
+            return self.beta0
+        frac = min(1.0, self.num_samples / self.beta_anneal_steps)
+        return self.beta0 + frac * (1.0 - self.beta0)
+
+    def _on_add(self, row: int) -> None:
+        slots = row * self.num_copies + np.arange(self.num_copies)
+        leaf = np.broadcast_to(slots, (self.num_agents, self.num_copies))
+        self.trees.update(leaf, np.broadcast_to(self.max_priority[:, None], leaf.shape))
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> MultiAgentReplayBufferSamples:  # type: ignore[override]
+        """One batch per agent, each drawn from that agent's priorities."""
+        total = self.trees.total()[:, None]
+        segment = total / batch_size
+        mass = (np.arange(batch_size) + np.random.random((self.num_agents, batch_size))) * segment
+        mass = np.minimum(mass, np.nextafter(total, 0))
+        slots = np.minimum(self.trees.find(mass), self.num_slots - 1)
+        probs = self.trees.leaves(slots) / total  # P_{m,k}
+        weights = (self.num_slots * probs) ** -self.beta
+        weights /= weights.max(axis=1, keepdims=True)
+        self.num_samples += 1
+        return self._get_samples(slots, env=env, weights=weights.astype(np.float32))
+
+    def update_priorities(self, slots: np.ndarray, td_errors: np.ndarray) -> None:
+        """Set the priorities of ``slots`` (M, B) from their TD errors ``delta`` (M, B)."""
+        priorities = (np.abs(td_errors) + self.epsilon) ** self.alpha
+        self.trees.update(slots, priorities)
+        self.max_priority = np.maximum(self.max_priority, priorities.max(axis=1))
+
+
+__all__ = ["MultiAgentReplayBuffer", "MultiAgentReplayBufferSamples", "PrioritizedMultiAgentReplayBuffer", "SumTrees"]

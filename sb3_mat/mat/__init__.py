@@ -1,0 +1,4 @@
+from sb3_mat.mat.mat import MAT
+from sb3_mat.policies.mat_policy import MATPolicy, MlpPolicy
+
+__all__ = ["MAT", "MATPolicy", "MlpPolicy"]

@@ -1,0 +1,324 @@
+"""MAT: multi-agent DDPG with centralized critics and prioritized replay (paper Algorithm 1)."""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from stable_baselines3 import DDPG
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise, VectorizedActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_learning_rate
+
+from sb3_mat.buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.noise import DecayingNormalNoise
+from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic
+
+SelfMAT = TypeVar("SelfMAT", bound="MAT")
+
+
+class MAT(DDPG):
+    """
+    MAT: multi-agent DDPG (MADDPG) with centralized critics and prioritized replay.
+
+    Wang et al., "Multi-Agent Deep Reinforcement Learning Based Trajectory Planning for
+    Multi-UAV Assisted Mobile Edge Computing", IEEE TCCN 2021, https://arxiv.org/abs/2009.11277
+    (Algorithm 1); MADDPG: Lowe et al., 2017, https://arxiv.org/abs/1706.02275.
+
+    It trains on a VecEnv of ``K * M`` sub-envs where sub-env ``i`` is agent ``i % M`` of env copy
+    ``i // M`` (:func:`sb3_mat.envs.make_vec_env`). Each VecEnv step becomes ``K`` joint
+    transitions. Agent ``m`` has a decentralized actor ``pi_m(o_m)`` and a centralized critic
+    ``Q_m(s, a)`` on the joint state (all observations) and joint action, with target networks.
+    Timesteps count sub-env steps, as SB3 counts them for any VecEnv: one VecEnv step is
+    ``K * M`` timesteps; ``gradient_steps`` counts updates of all ``M`` agents.
+
+    With ``n_critics=2`` (in ``policy_kwargs``), ``policy_delay=2`` and a positive
+    ``target_policy_noise`` it is MATD3.
+
+    :param policy: ``"MlpPolicy"`` or a :class:`~sb3_mat.policies.MATPolicy` subclass.
+    :param env: the VecEnv.
+    :param learning_rate: the critics' learning rate (the paper: 1e-4), or a schedule.
+    :param actor_learning_rate: the actors' learning rate (the paper: 3e-5); ``None``: as ``learning_rate``.
+    :param buffer_size: joint transitions kept (the paper: 1e5).
+    :param learning_starts: timesteps of uniform random actions before learning.
+    :param batch_size: joint transitions per agent per update (the paper's K: 256).
+    :param tau: the soft-update rate (the paper: 0.01).
+    :param gamma: the discount (the paper: 0.95).
+    :param train_freq: update every ``train_freq`` VecEnv steps (or ``(n, "episode")``).
+    :param gradient_steps: updates after each rollout (-1: as many as VecEnv steps).
+    :param action_noise: exploration noise; ``None`` builds :class:`~sb3_mat.noise.DecayingNormalNoise`
+        from the three ``noise_*`` arguments.
+    :param noise_sigma: sigma0 of the default noise (the paper: 1).
+    :param noise_decay: its decay factor (the paper: 0.9995).
+    :param noise_decay_unit: ``"step"`` or ``"episode"``: what the decay counts.
+    :param prioritized: prioritized replay with one sum tree per agent; False: uniform joint sampling.
+    :param replay_buffer_class: overrides ``prioritized`` when given.
+    :param replay_buffer_kwargs: e.g. ``alpha``, ``beta``, ``epsilon``, ``beta_anneal_steps``.
+    :param optimize_memory_usage: not supported (must be False).
+    :param policy_delay: critic updates per actor and target update (1: MADDPG).
+    :param target_policy_noise: std of the noise on target actions (0: none, as MADDPG).
+    :param target_noise_clip: its clip.
+    :param num_agents: M; taken from ``env.num_agents`` when omitted.
+    :param stats_window_size: episodes averaged in the rollout logs.
+    :param tensorboard_log: TensorBoard folder.
+    :param policy_kwargs: ``net_arch``, ``share_actor``, ``share_critic``, ``n_critics``, ...
+    :param verbose: 0, 1 or 2.
+    :param seed: seed of torch, numpy, the action space and the env.
+    :param device: torch device.
+    :param _init_setup_model: build the networks now.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MATPolicy}
+    policy: MATPolicy
+    actor: MultiAgentActor
+    actor_target: MultiAgentActor
+    critic: MultiAgentCritic
+    critic_target: MultiAgentCritic
+    replay_buffer: MultiAgentReplayBuffer
+
+    def __init__(
+        self,
+        policy: str | type[MATPolicy],
+        env: GymEnv | str | None,
+        learning_rate: float | Schedule = 1e-4,
+        actor_learning_rate: float | Schedule | None = 3e-5,
+        buffer_size: int = 100_000,
+        learning_starts: int = 1_000,
+        batch_size: int = 256,
+        tau: float = 0.01,
+        gamma: float = 0.95,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        action_noise: ActionNoise | None = None,
+        noise_sigma: float = 1.0,
+        noise_decay: float = 0.9995,
+        noise_decay_unit: str = "step",
+        prioritized: bool = True,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        policy_delay: int = 1,
+        target_policy_noise: float = 0.0,
+        target_noise_clip: float = 0.0,
+        num_agents: int | None = None,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        super().__init__(
+            policy=policy,
+            env=env,  # type: ignore[arg-type]
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+        )
+        # DDPG fixes these TD3 settings; MAT exposes them again (MATD3).
+        self.policy_delay = policy_delay
+        self.target_policy_noise = target_policy_noise
+        self.target_noise_clip = target_noise_clip
+        self.stats_window_size = stats_window_size
+        self.actor_learning_rate = learning_rate if actor_learning_rate is None else actor_learning_rate
+        self.noise_sigma = noise_sigma
+        self.noise_decay = noise_decay
+        self.noise_decay_unit = noise_decay_unit
+        self.prioritized = prioritized
+        if num_agents is None and self.env is not None:
+            num_agents = getattr(self.env, "num_agents", None)
+            if num_agents is None:
+                raise ValueError("num_agents is required: the env has no num_agents attribute (use sb3_mat.envs.make_vec_env)")
+        self.num_agents = num_agents
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        m = self.num_agents
+        if isinstance(m, bool) or not isinstance(m, int) or m < 1:
+            raise ValueError(f"num_agents={m!r} is invalid: allowed an integer >= 1")
+        if self.n_envs % m != 0:
+            raise ValueError(
+                f"the env has {self.n_envs} sub-envs, not a multiple of num_agents={m} (sub-env i is agent i % M of copy i // M)"
+            )
+        for name in ("policy_delay",):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name}={getattr(self, name)!r} is invalid: allowed an integer >= 1")
+        if self.replay_buffer_class is None:
+            self.replay_buffer_class = PrioritizedMultiAgentReplayBuffer if self.prioritized else MultiAgentReplayBuffer
+        if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
+            raise ValueError(
+                f"replay_buffer_class={self.replay_buffer_class.__name__} is invalid: allowed a MultiAgentReplayBuffer subclass"
+            )
+        self.replay_buffer_kwargs["num_agents"] = m
+        self.policy_kwargs["num_agents"] = m
+        self.policy_kwargs.setdefault("n_critics", 1)
+        super()._setup_model()
+        self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
+        if self.action_noise is None:
+            # SB3 gives each of the n_envs sub-envs its own copy (VectorizedActionNoise).
+            self.action_noise = DecayingNormalNoise(
+                int(self.action_space.shape[0]),
+                self.noise_sigma,
+                self.noise_decay,
+                self.noise_decay_unit,  # type: ignore[index]
+            )
+        self._episode_energy = np.zeros(self.n_envs // m)
+        self._episode_metrics: deque[tuple[float, float, float]] = deque(maxlen=self.stats_window_size)
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        self.policy.set_training_mode(True)
+        update_learning_rate(self.critic.optimizer, self.lr_schedule(self._current_progress_remaining))
+        update_learning_rate(self.actor.optimizer, self.actor_lr_schedule(self._current_progress_remaining))
+        m = self.num_agents
+        agents = th.arange(m, device=self.device)
+        own = th.eye(m, dtype=th.bool, device=self.device)[
+            :, None, :, None
+        ]  # (M, 1, M, 1): agent m's slot in the joint action
+        critic_params = list(self.critic.parameters())
+        critic_losses, actor_losses, q_means = [], [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            data: MultiAgentReplayBufferSamples = self.replay_buffer.sample(batch_size)  # type: ignore[assignment]
+            b = data.observations.shape[1]
+            with th.no_grad():
+                # Every agent's target action at s_{t+1}, for every agent's batch: (M_batch, B, M, act)
+                next_obs = data.next_observations.view(m, b, m, -1)
+                next_actions = self.actor_target(next_obs.permute(2, 0, 1, 3).reshape(m, m * b, -1))
+                next_actions = next_actions.view(m, m, b, -1).permute(1, 2, 0, 3)
+                if self.target_policy_noise > 0:
+                    noise = th.randn_like(next_actions) * self.target_policy_noise
+                    next_actions = (next_actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
+                next_q = th.stack(self.critic_target(data.next_observations, next_actions.reshape(m, b, -1)), dim=0)
+                target_q = data.rewards + (1 - data.dones) * self.gamma * next_q.min(dim=0).values
+
+            current_q = self.critic(data.observations, data.actions)
+            td_error = target_q - current_q[0]
+            weights = data.weights if data.weights is not None else 1.0
+            # eq. 30: importance-weighted squared TD error, mean over each agent's batch, summed over agents
+            critic_loss = sum(((weights * (target_q - q) ** 2).mean(dim=(1, 2))).sum() for q in current_q)
+            assert isinstance(critic_loss, th.Tensor)
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            self.critic.optimizer.step()
+            critic_losses.append(critic_loss.detach() / m)
+            q_means.append(current_q[0].detach().mean())
+            if isinstance(self.replay_buffer, PrioritizedMultiAgentReplayBuffer):
+                assert data.indices is not None
+                self.replay_buffer.update_priorities(data.indices, td_error.detach().squeeze(-1).cpu().numpy())
+
+            if self._n_updates % self.policy_delay == 0:
+                obs = data.observations.view(m, b, m, -1)
+                new_actions = self.actor(obs[agents, :, agents])  # (M, B, act): agent m acts on its own o_m
+                joint = th.where(own, new_actions[:, :, None, :], data.actions.view(m, b, m, -1))
+                for p in critic_params:  # no critic weight gradients in the actor step
+                    p.requires_grad_(False)
+                actor_loss = -self.critic.q1_forward(data.observations, joint.reshape(m, b, -1)).mean(dim=(1, 2)).sum()
+                self.actor.optimizer.zero_grad()
+                actor_loss.backward()
+                self.actor.optimizer.step()
+                for p in critic_params:
+                    p.requires_grad_(True)
+                actor_losses.append(actor_loss.detach() / m)
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/critic_loss", th.stack(critic_losses).mean().item())
+        self.logger.record("train/q_mean", th.stack(q_means).mean().item())
+        if actor_losses:
+            self.logger.record("train/actor_loss", th.stack(actor_losses).mean().item())
+        self._record_per_agent_losses(data, target_q, current_q[0])
+        sigma = self.exploration_sigma
+        if sigma is not None:
+            self.logger.record("train/noise_sigma", sigma)
+
+    @property
+    def exploration_sigma(self) -> float | None:
+        """The current sigma of the default exploration noise (None for other noise)."""
+        noise = self.action_noise
+        if isinstance(noise, VectorizedActionNoise):
+            noise = noise.noises[0]
+        return noise.sigma if isinstance(noise, DecayingNormalNoise) else None
+
+    def _record_per_agent_losses(self, data: MultiAgentReplayBufferSamples, target_q: th.Tensor, q: th.Tensor) -> None:
+        """Per-agent critic and actor losses of the last batch, for TensorBoard (cheap: no backward)."""
+        if self._n_updates % 100 != 1 and self.verbose < 2:
+            return
+        with th.no_grad():
+            weights = data.weights if data.weights is not None else 1.0
+            per_agent = (weights * (target_q - q) ** 2).mean(dim=(1, 2))
+            m, b = self.num_agents, data.observations.shape[1]
+            obs = data.observations.view(m, b, m, -1)
+            agents = th.arange(m, device=self.device)
+            own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]
+            joint = th.where(own, self.actor(obs[agents, :, agents])[:, :, None, :], data.actions.view(m, b, m, -1))
+            actor_per_agent = -self.critic.q1_forward(data.observations, joint.reshape(m, b, -1)).mean(dim=(1, 2))
+        for i in range(m):
+            self.logger.record(f"train/critic_loss_{i}", per_agent[i].item())
+            self.logger.record(f"train/actor_loss_{i}", actor_per_agent[i].item())
+
+    def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
+        """SB3's episode statistics, plus the paper's metrics per finished episode of each env copy."""
+        super()._update_info_buffer(infos, dones)
+        m = self.num_agents
+        for copy in range(len(infos) // m):
+            info = infos[copy * m]
+            if "energy" not in info:
+                continue
+            self._episode_energy[copy] += info["energy"]
+            if dones is not None and dones[copy * m]:
+                self._episode_metrics.append((info["fairness_ue"], info["fairness_load"], self._episode_energy[copy]))
+                self._episode_energy[copy] = 0.0
+
+    def dump_logs(self) -> None:
+        if self._episode_metrics:
+            metrics = np.array(self._episode_metrics)
+            self.logger.record("rollout/fairness_ue", float(metrics[:, 0].mean()))
+            self.logger.record("rollout/fairness_load", float(metrics[:, 1].mean()))
+            self.logger.record("rollout/ue_energy", float(metrics[:, 2].mean()))
+        super().dump_logs()
+
+    def learn(
+        self: SelfMAT,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "MAT",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfMAT:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_episode_energy", "_episode_metrics"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy", "actor.optimizer", "critic.optimizer"], []

@@ -1,0 +1,69 @@
+"""Exploration noise of MAT: Gaussian ``N(0, sigma)`` with sigma decaying geometrically (paper Section III-B)."""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3.common.noise import ActionNoise
+
+DECAY_UNITS = ("step", "episode")
+
+
+class DecayingNormalNoise(ActionNoise):
+    """``N(0, sigma^2)`` noise for one agent with ``sigma = max(min_sigma, sigma0 * decay^n)``.
+
+    ``n`` counts the env steps (``unit="step"``) or the finished episodes (``unit="episode"``)
+    of the sub-env it serves; SB3 gives each sub-env its own copy (``VectorizedActionNoise``),
+    so all copies decay alike. The paper gives sigma0 = 1 and decay = 0.9995 without saying which.
+
+    :param action_dim: one agent's action size.
+    :param sigma: sigma0.
+    :param decay: the factor per unit, in (0, 1].
+    :param unit: ``"step"`` or ``"episode"``.
+    :param min_sigma: the floor of sigma.
+    """
+
+    def __init__(
+        self,
+        action_dim: int = 2,
+        sigma: float = 1.0,
+        decay: float = 0.9995,
+        unit: str = "step",
+        min_sigma: float = 0.0,
+    ) -> None:
+        if unit not in DECAY_UNITS:
+            raise ValueError(f"noise unit={unit!r} is invalid: allowed one of {DECAY_UNITS}")
+        if not (0.0 < decay <= 1.0):
+            raise ValueError(f"noise decay={decay!r} is invalid: allowed 0 < decay <= 1")
+        if not (sigma >= 0.0 and np.isfinite(sigma)):
+            raise ValueError(f"noise sigma={sigma!r} is invalid: allowed a finite number >= 0")
+        if not (0.0 <= min_sigma <= sigma):
+            raise ValueError(f"noise min_sigma={min_sigma!r} is invalid: allowed 0 <= min_sigma <= sigma ({sigma})")
+        super().__init__()
+        self.action_dim = action_dim
+        self.sigma0 = sigma
+        self.decay = decay
+        self.unit = unit
+        self.min_sigma = min_sigma
+        self.steps = 0
+        self.episodes = 0.0
+
+    @property
+    def sigma(self) -> float:
+        """The current standard deviation."""
+        n = self.steps if self.unit == "step" else self.episodes
+        return max(self.min_sigma, self.sigma0 * self.decay**n)
+
+    def __call__(self) -> np.ndarray:
+        sample = np.random.normal(0.0, self.sigma, size=self.action_dim).astype(np.float32)
+        self.steps += 1
+        return sample
+
+    def reset(self) -> None:
+        """Called by SB3 when the sub-env's episode ends."""
+        self.episodes += 1
+
+    def __repr__(self) -> str:
+        return f"DecayingNormalNoise(sigma0={self.sigma0}, decay={self.decay}, unit={self.unit!r}, sigma={self.sigma:.4g})"
+
+
+__all__ = ["DECAY_UNITS", "DecayingNormalNoise"]

@@ -1,0 +1,277 @@
+"""Policies for MAT: decentralized actors and centralized critics, batched over agents.
+
+``M`` agents' networks of one role (actor or critic) are held as one stack of weights of
+shape (G, in, out), with ``G = M`` for per-agent networks (the paper) or ``G = 1`` for a
+parameter-shared network that is told agents apart by a one-hot agent id in its input.
+A forward pass is then one batched matrix product per layer for all agents at once.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+
+DEFAULT_NET_ARCH = [400, 300, 200, 200]
+
+
+class BatchedMLP(nn.Module):
+    """``G`` independent MLPs evaluated together.
+
+    :param num_members: G, the number of MLPs.
+    :param in_dim: input features.
+    :param hidden: hidden layer widths.
+    :param out_dim: output features.
+    :param activation_fn: the hidden activation.
+    :param squash: apply ``tanh`` to the output.
+    """
+
+    def __init__(
+        self,
+        num_members: int,
+        in_dim: int,
+        hidden: list[int],
+        out_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        squash: bool = False,
+    ) -> None:
+        super().__init__()
+        dims = [in_dim, *hidden, out_dim]
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in zip(dims[:-1], dims[1:], strict=True):
+            # The default init of nn.Linear: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases.
+            bound = 1.0 / math.sqrt(fan_in)
+            self.weights.append(nn.Parameter(th.empty(num_members, fan_in, fan_out).uniform_(-bound, bound)))
+            self.biases.append(nn.Parameter(th.empty(num_members, 1, fan_out).uniform_(-bound, bound)))
+        self.activation = activation_fn()
+        self.squash = squash
+        self.num_members = num_members
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        """``x`` (G or any batch of groups, B, in) -> (.., B, out); a G = 1 stack broadcasts."""
+        last = len(self.weights) - 1
+        for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
+            if weight.shape[0] == x.shape[0]:
+                x = th.baddbmm(bias, x, weight)
+            else:
+                x = th.matmul(x, weight) + bias
+            if i < last:
+                x = self.activation(x)
+        return th.tanh(x) if self.squash else x
+
+
+class MultiAgentActor(nn.Module):
+    """Decentralized actors ``pi_m(o_m)``, per-agent or shared.
+
+    :param num_agents: M.
+    :param obs_dim: one agent's observation size.
+    :param action_dim: one agent's action size.
+    :param net_arch: hidden widths.
+    :param activation_fn: hidden activation.
+    :param shared: one network for all agents, with a one-hot agent id appended to its input.
+    """
+
+    def __init__(
+        self, num_agents: int, obs_dim: int, action_dim: int, net_arch: list[int], activation_fn: type[nn.Module], shared: bool
+    ) -> None:
+        super().__init__()
+        self.num_agents = num_agents
+        self.shared = shared
+        self.mlp = BatchedMLP(
+            1 if shared else num_agents,
+            obs_dim + (num_agents if shared else 0),
+            net_arch,
+            action_dim,
+            activation_fn,
+            squash=True,
+        )
+        self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """Own observations (M, B, obs_dim), agent-major -> actions (M, B, action_dim) in [-1, 1]."""
+        if self.shared:
+            obs = th.cat((obs, self.agent_ids[:, None, :].expand(-1, obs.shape[1], -1)), dim=-1)
+        return self.mlp(obs)
+
+
+class MultiAgentCritic(nn.Module):
+    """Centralized critics ``Q_m(s, a)`` on the joint state and joint action, ``n_critics`` per agent.
+
+    :param num_agents: M.
+    :param state_dim: the joint state size (M * obs_dim).
+    :param joint_action_dim: the joint action size (M * action_dim).
+    :param net_arch: hidden widths.
+    :param activation_fn: hidden activation.
+    :param shared: one network for all agents, with a one-hot agent id appended to its input.
+    :param n_critics: critics per agent (2 for the TD3 variant).
+    """
+
+    def __init__(
+        self,
+        num_agents: int,
+        state_dim: int,
+        joint_action_dim: int,
+        net_arch: list[int],
+        activation_fn: type[nn.Module],
+        shared: bool,
+        n_critics: int = 1,
+    ) -> None:
+        super().__init__()
+        self.num_agents = num_agents
+        self.shared = shared
+        in_dim = state_dim + joint_action_dim + (num_agents if shared else 0)
+        groups = 1 if shared else num_agents
+        self.q_networks = nn.ModuleList(BatchedMLP(groups, in_dim, net_arch, 1, activation_fn) for _ in range(n_critics))
+        self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
+
+    def _inputs(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
+        parts = [state, joint_action]
+        if self.shared:
+            parts.append(self.agent_ids[:, None, :].expand(-1, state.shape[1], -1))
+        return th.cat(parts, dim=-1)
+
+    def forward(self, state: th.Tensor, joint_action: th.Tensor) -> tuple[th.Tensor, ...]:
+        """``state`` (M, B, state_dim), ``joint_action`` (M, B, joint_action_dim) -> n_critics x (M, B, 1)."""
+        x = self._inputs(state, joint_action)
+        return tuple(q(x) for q in self.q_networks)
+
+    def q1_forward(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
+        """The first critic only (for the actor update), (M, B, 1)."""
+        return self.q_networks[0](self._inputs(state, joint_action))
+
+
+class MATPolicy(BasePolicy):
+    """Actors, critics and their targets for MAT.
+
+    :param observation_space: one agent's observation space.
+    :param action_space: one agent's action space.
+    :param lr_schedule: learning-rate schedule (the critic's; MAT sets the actor's).
+    :param num_agents: M (MAT fills it in from the env).
+    :param net_arch: hidden widths for both, or ``{"pi": [...], "qf": [...]}``; the paper's [400, 300, 200, 200] by default.
+    :param activation_fn: hidden activation.
+    :param share_actor: one parameter-shared actor for all agents.
+    :param share_critic: one parameter-shared critic for all agents.
+    :param n_critics: critics per agent (1: MADDPG, 2: MATD3).
+    :param optimizer_class: optimizer.
+    :param optimizer_kwargs: its extra arguments.
+    """
+
+    actor: MultiAgentActor
+    actor_target: MultiAgentActor
+    critic: MultiAgentCritic
+    critic_target: MultiAgentCritic
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        num_agents: int = 1,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        share_actor: bool = False,
+        share_critic: bool = False,
+        n_critics: int = 1,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            squash_output=True,
+            normalize_images=False,
+        )
+        if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
+            raise ValueError(f"observation_space={observation_space} is not supported by MATPolicy: allowed a flat Box")
+        if isinstance(num_agents, bool) or not isinstance(num_agents, int) or num_agents < 1:
+            raise ValueError(f"num_agents={num_agents!r} is invalid: allowed an integer >= 1")
+        if n_critics < 1:
+            raise ValueError(f"n_critics={n_critics!r} is invalid: allowed an integer >= 1")
+        if net_arch is None:
+            net_arch = DEFAULT_NET_ARCH
+        if isinstance(net_arch, dict):
+            actor_arch, critic_arch = list(net_arch["pi"]), list(net_arch["qf"])
+        else:
+            actor_arch = critic_arch = list(net_arch)
+        self.num_agents = num_agents
+        self.obs_dim = int(observation_space.shape[0])
+        self.action_dim = int(action_space.shape[0])
+        self.net_arch = net_arch
+        self.activation_fn = activation_fn
+        self.share_actor = share_actor
+        self.share_critic = share_critic
+        self.n_critics = n_critics
+        self._actor_args = (num_agents, self.obs_dim, self.action_dim, actor_arch, activation_fn, share_actor)
+        self._critic_args = (
+            num_agents,
+            num_agents * self.obs_dim,
+            num_agents * self.action_dim,
+            critic_arch,
+            activation_fn,
+            share_critic,
+            n_critics,
+        )
+        self._build(lr_schedule)
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        self.actor = MultiAgentActor(*self._actor_args)
+        self.actor_target = MultiAgentActor(*self._actor_args)
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)  # type: ignore[call-arg]
+        self.critic = MultiAgentCritic(*self._critic_args)
+        self.critic_target = MultiAgentCritic(*self._critic_args)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic.optimizer = self.optimizer_class(self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)  # type: ignore[call-arg]
+        self.actor_target.train(False)
+        self.critic_target.train(False)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            num_agents=self.num_agents,
+            net_arch=self.net_arch,
+            activation_fn=self.activation_fn,
+            share_actor=self.share_actor,
+            share_critic=self.share_critic,
+            n_critics=self.n_critics,
+            optimizer_class=self.optimizer_class,
+            optimizer_kwargs=self.optimizer_kwargs,
+        )
+        return data
+
+    def agent_major(self, obs: th.Tensor) -> th.Tensor:
+        """Per-sub-env rows (K * M, d), copy-major as the VecEnv gives them -> (M, K, d)."""
+        m = self.num_agents
+        if obs.shape[0] % m != 0:
+            raise ValueError(
+                f"MAT expects the VecEnv's per-agent observations: {obs.shape[0]} rows is not a multiple of "
+                f"num_agents={m} (row i is agent i % M of env copy i // M)"
+            )
+        return obs.reshape(obs.shape[0] // m, m, -1).transpose(0, 1)
+
+    def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:
+        return self._predict(obs, deterministic=deterministic)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        """Decentralized execution: each agent's actor sees only its own observation. (K * M, obs) -> (K * M, act)."""
+        assert isinstance(observation, th.Tensor)
+        actions = self.actor(self.agent_major(observation))  # (M, K, act)
+        return actions.transpose(0, 1).reshape(-1, self.action_dim)
+
+    def set_training_mode(self, mode: bool) -> None:
+        self.actor.train(mode)
+        self.critic.train(mode)
+        self.training = mode
+
+
+MlpPolicy = MATPolicy
+
+__all__ = ["BatchedMLP", "MATPolicy", "MlpPolicy", "MultiAgentActor", "MultiAgentCritic"]
