@@ -144,13 +144,14 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         actions = self.actions.reshape(-1, self.actions.shape[-1])
         rewards = self.rewards.reshape(-1, m)[slots, np.arange(m)[:, None]]  # agent m's own reward
         dones = (self.dones.reshape(-1) * (1 - self.timeouts.reshape(-1)))[slots]
+        # Fancy indexing already made fresh arrays: no second copy.
         return MultiAgentReplayBufferSamples(
-            observations=self.to_torch(obs[slots]),
-            actions=self.to_torch(actions[slots]),
-            next_observations=self.to_torch(next_obs[slots]),
-            dones=self.to_torch(dones[..., None]),
-            rewards=self.to_torch(rewards[..., None]),
-            weights=None if weights is None else self.to_torch(weights[..., None]),
+            observations=self.to_torch(obs[slots], copy=False),
+            actions=self.to_torch(actions[slots], copy=False),
+            next_observations=self.to_torch(next_obs[slots], copy=False),
+            dones=self.to_torch(dones[..., None], copy=False),
+            rewards=self.to_torch(rewards[..., None], copy=False),
+            weights=None if weights is None else self.to_torch(weights[..., None], copy=False),
             indices=np.array(slots),
         )
 

@@ -11,9 +11,11 @@ DECAY_UNITS = ("step", "episode")
 class DecayingNormalNoise(ActionNoise):
     """``N(0, sigma^2)`` noise for one agent with ``sigma = max(min_sigma, sigma0 * decay^n)``.
 
-    ``n`` counts the env steps (``unit="step"``) or the finished episodes (``unit="episode"``)
-    of the sub-env it serves; SB3 gives each sub-env its own copy (``VectorizedActionNoise``),
-    so all copies decay alike. The paper gives sigma0 = 1 and decay = 0.9995 without saying which.
+    ``n`` counts env steps (``unit="step"``) or finished episodes (``unit="episode"``) of one
+    env copy; MAT calls :meth:`update` after every env step (SB3's ``_on_step``, the hook DQN
+    uses for its exploration schedule). SB3 gives each sub-env its own copy of this noise
+    (``VectorizedActionNoise``); MAT updates them all alike. The paper gives sigma0 = 1 and
+    decay = 0.9995 without saying per step or per episode.
 
     :param action_dim: one agent's action size.
     :param sigma: sigma0.
@@ -44,23 +46,15 @@ class DecayingNormalNoise(ActionNoise):
         self.decay = decay
         self.unit = unit
         self.min_sigma = min_sigma
-        self.steps = 0
-        self.episodes = 0.0
+        self.sigma = sigma
 
-    @property
-    def sigma(self) -> float:
-        """The current standard deviation."""
-        n = self.steps if self.unit == "step" else self.episodes
-        return max(self.min_sigma, self.sigma0 * self.decay**n)
+    def update(self, steps: float, episodes: float) -> None:
+        """Set sigma for ``steps`` env steps and ``episodes`` finished episodes so far."""
+        n = steps if self.unit == "step" else episodes
+        self.sigma = max(self.min_sigma, self.sigma0 * self.decay**n)
 
     def __call__(self) -> np.ndarray:
-        sample = np.random.normal(0.0, self.sigma, size=self.action_dim).astype(np.float32)
-        self.steps += 1
-        return sample
-
-    def reset(self) -> None:
-        """Called by SB3 when the sub-env's episode ends."""
-        self.episodes += 1
+        return np.random.normal(0.0, self.sigma, size=self.action_dim).astype(np.float32)
 
     def __repr__(self) -> str:
         return f"DecayingNormalNoise(sigma0={self.sigma0}, decay={self.decay}, unit={self.unit!r}, sigma={self.sigma:.4g})"

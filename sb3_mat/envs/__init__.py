@@ -2,6 +2,6 @@
 
 from sb3_mat.envs import uav_mec_v0
 from sb3_mat.envs.config import MecConfig
-from sb3_mat.envs.vec_env import MecVecEnv, make_vec_env
+from sb3_mat.envs.vec_env import MecVecEnv, make_vec_env, vec_env_from_parallel
 
-__all__ = ["MecConfig", "MecVecEnv", "make_vec_env", "uav_mec_v0"]
+__all__ = ["MecConfig", "MecVecEnv", "make_vec_env", "uav_mec_v0", "vec_env_from_parallel"]

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 import supersuit as ss
+from pettingzoo import ParallelEnv
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvStepReturn
 
@@ -38,11 +39,11 @@ class MecVecEnv(VecEnvWrapper):
 
     :param venv: the output of ``concat_vec_envs_v1(..., base_class="stable_baselines3")``.
     :param num_agents: M, the agents per env copy.
-    :param config: the scenario of every copy.
+    :param config: the scenario of every copy (None for other PettingZoo envs).
     :param horizon: ``"terminal"`` or ``"truncated"``; see the module docstring.
     """
 
-    def __init__(self, venv: VecEnv, num_agents: int, config: MecConfig, horizon: str = "terminal") -> None:
+    def __init__(self, venv: VecEnv, num_agents: int, config: MecConfig | None = None, horizon: str = "terminal") -> None:
         if horizon not in HORIZONS:
             raise ValueError(f"horizon={horizon!r} is invalid: allowed one of {HORIZONS}")
         self.num_agents = num_agents
@@ -124,19 +125,33 @@ def make_vec_env(
     :param monitor_file: where ``VecMonitor`` writes its CSV, or ``None``.
     :param config: the scenario; or give its fields as keywords.
     """
-    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-        raise ValueError(f"num_envs={num_envs!r} is invalid: allowed an integer >= 1")
     if config is None:
         config = MecConfig.from_kwargs(**fields)
     elif fields:
         config = config.replace(**fields)
-    par_env = uav_mec_v0.parallel_env(config=config)
+    return vec_env_from_parallel(
+        uav_mec_v0.parallel_env(config=config), num_envs, seed=seed, horizon=horizon, monitor_file=monitor_file, config=config
+    )
+
+
+def vec_env_from_parallel(
+    par_env: ParallelEnv,
+    num_envs: int = 1,
+    seed: int | None = None,
+    horizon: str = "terminal",
+    monitor_file: str | None = None,
+    config: MecConfig | None = None,
+) -> VecMonitor:
+    """Any PettingZoo ``ParallelEnv`` (all agents alive, same spaces) as MAT's VecEnv; see :func:`make_vec_env`."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ValueError(f"num_envs={num_envs!r} is invalid: allowed an integer >= 1")
     markov = ss.pettingzoo_env_to_vec_env_v1(par_env)
     venv = ss.concat_vec_envs_v1(markov, num_envs, num_cpus=0, base_class="stable_baselines3")
-    env = MecVecEnv(venv, num_agents=config.num_uavs, config=config, horizon=horizon)
+    env = MecVecEnv(venv, num_agents=len(par_env.possible_agents), config=config, horizon=horizon)
     if seed is not None:
         env.seed(seed)
-    return VecMonitor(env, filename=monitor_file, info_keywords=("fairness_ue", "fairness_load"))
+    keywords = ("fairness_ue", "fairness_load") if config is not None else ()
+    return VecMonitor(env, filename=monitor_file, info_keywords=keywords)
 
 
-__all__ = ["HORIZONS", "MecVecEnv", "make_vec_env"]
+__all__ = ["HORIZONS", "MecVecEnv", "make_vec_env", "vec_env_from_parallel"]

@@ -159,17 +159,16 @@ class MAT(DDPG):
             raise ValueError(f"num_agents={m!r} is invalid: allowed an integer >= 1")
         if self.n_envs % m != 0:
             raise ValueError(
-                f"the env has {self.n_envs} sub-envs, not a multiple of num_agents={m} (sub-env i is agent i % M of copy i // M)"
+                f"the env has {self.n_envs} sub-envs, not a multiple of num_agents={m} "
+                "(sub-env i is agent i % M of copy i // M)"
             )
-        for name in ("policy_delay",):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name}={getattr(self, name)!r} is invalid: allowed an integer >= 1")
+        if self.policy_delay < 1:
+            raise ValueError(f"policy_delay={self.policy_delay!r} is invalid: allowed an integer >= 1")
         if self.replay_buffer_class is None:
             self.replay_buffer_class = PrioritizedMultiAgentReplayBuffer if self.prioritized else MultiAgentReplayBuffer
         if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
-            raise ValueError(
-                f"replay_buffer_class={self.replay_buffer_class.__name__} is invalid: allowed a MultiAgentReplayBuffer subclass"
-            )
+            name = self.replay_buffer_class.__name__
+            raise ValueError(f"replay_buffer_class={name} is invalid: allowed a MultiAgentReplayBuffer subclass")
         self.replay_buffer_kwargs["num_agents"] = m
         self.policy_kwargs["num_agents"] = m
         self.policy_kwargs.setdefault("n_critics", 1)
@@ -184,99 +183,107 @@ class MAT(DDPG):
                 self.noise_decay_unit,  # type: ignore[index]
             )
         self._episode_energy = np.zeros(self.n_envs // m)
+        self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._episode_metrics: deque[tuple[float, float, float]] = deque(maxlen=self.stats_window_size)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         self.policy.set_training_mode(True)
         update_learning_rate(self.critic.optimizer, self.lr_schedule(self._current_progress_remaining))
         update_learning_rate(self.actor.optimizer, self.actor_lr_schedule(self._current_progress_remaining))
-        m = self.num_agents
-        agents = th.arange(m, device=self.device)
-        own = th.eye(m, dtype=th.bool, device=self.device)[
-            :, None, :, None
-        ]  # (M, 1, M, 1): agent m's slot in the joint action
         critic_params = list(self.critic.parameters())
         critic_losses, actor_losses, q_means = [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
             data: MultiAgentReplayBufferSamples = self.replay_buffer.sample(batch_size)  # type: ignore[assignment]
-            b = data.observations.shape[1]
-            with th.no_grad():
-                # Every agent's target action at s_{t+1}, for every agent's batch: (M_batch, B, M, act)
-                next_obs = data.next_observations.view(m, b, m, -1)
-                next_actions = self.actor_target(next_obs.permute(2, 0, 1, 3).reshape(m, m * b, -1))
-                next_actions = next_actions.view(m, m, b, -1).permute(1, 2, 0, 3)
-                if self.target_policy_noise > 0:
-                    noise = th.randn_like(next_actions) * self.target_policy_noise
-                    next_actions = (next_actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
-                next_q = th.stack(self.critic_target(data.next_observations, next_actions.reshape(m, b, -1)), dim=0)
-                target_q = data.rewards + (1 - data.dones) * self.gamma * next_q.min(dim=0).values
-
+            target_q = self._td_target(data)
             current_q = self.critic(data.observations, data.actions)
-            td_error = target_q - current_q[0]
             weights = data.weights if data.weights is not None else 1.0
-            # eq. 30: importance-weighted squared TD error, mean over each agent's batch, summed over agents
-            critic_loss = sum(((weights * (target_q - q) ** 2).mean(dim=(1, 2))).sum() for q in current_q)
-            assert isinstance(critic_loss, th.Tensor)
+            # eq. 30: importance-weighted squared TD error, averaged over each agent's batch, summed over agents
+            per_agent = [(weights * (target_q - q) ** 2).mean(dim=(1, 2)) for q in current_q]
+            critic_loss = th.stack(per_agent).sum()
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
-            critic_losses.append(critic_loss.detach() / m)
+            critic_losses.append(per_agent[0].detach())
             q_means.append(current_q[0].detach().mean())
             if isinstance(self.replay_buffer, PrioritizedMultiAgentReplayBuffer):
                 assert data.indices is not None
-                self.replay_buffer.update_priorities(data.indices, td_error.detach().squeeze(-1).cpu().numpy())
+                td_error = (target_q - current_q[0]).detach().squeeze(-1)  # delta_m
+                self.replay_buffer.update_priorities(data.indices, td_error.cpu().numpy())
 
             if self._n_updates % self.policy_delay == 0:
-                obs = data.observations.view(m, b, m, -1)
-                new_actions = self.actor(obs[agents, :, agents])  # (M, B, act): agent m acts on its own o_m
-                joint = th.where(own, new_actions[:, :, None, :], data.actions.view(m, b, m, -1))
                 for p in critic_params:  # no critic weight gradients in the actor step
                     p.requires_grad_(False)
-                actor_loss = -self.critic.q1_forward(data.observations, joint.reshape(m, b, -1)).mean(dim=(1, 2)).sum()
+                per_agent_actor = -self.critic.q1_forward(data.observations, self._actor_joint_action(data)).mean(dim=(1, 2))
                 self.actor.optimizer.zero_grad()
-                actor_loss.backward()
+                per_agent_actor.sum().backward()
                 self.actor.optimizer.step()
                 for p in critic_params:
                     p.requires_grad_(True)
-                actor_losses.append(actor_loss.detach() / m)
+                actor_losses.append(per_agent_actor.detach())
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/critic_loss", th.stack(critic_losses).mean().item())
+        critic_mean = th.stack(critic_losses).mean(dim=0).tolist()
+        self.logger.record("train/critic_loss", float(np.mean(critic_mean)))
         self.logger.record("train/q_mean", th.stack(q_means).mean().item())
         if actor_losses:
-            self.logger.record("train/actor_loss", th.stack(actor_losses).mean().item())
-        self._record_per_agent_losses(data, target_q, current_q[0])
+            actor_mean = th.stack(actor_losses).mean(dim=0).tolist()
+            self.logger.record("train/actor_loss", float(np.mean(actor_mean)))
+            for i, value in enumerate(actor_mean):
+                self.logger.record(f"train/actor_loss_{i}", value)
+        for i, value in enumerate(critic_mean):
+            self.logger.record(f"train/critic_loss_{i}", value)
         sigma = self.exploration_sigma
         if sigma is not None:
             self.logger.record("train/noise_sigma", sigma)
 
+    def _td_target(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
+        """``y_m = r_m + gamma (1 - done) min_c Q'_{m,c}(s', pi'_1(o'_1), ..., pi'_M(o'_M))``, shape (M, B, 1)."""
+        m, b = self.num_agents, data.observations.shape[1]
+        with th.no_grad():
+            # Every agent's target action at s', for every agent's batch: actor j runs on o'_j of all M batches.
+            next_obs = data.next_observations.view(m, b, m, -1).permute(2, 0, 1, 3).reshape(m, m * b, -1)
+            next_actions = self.actor_target(next_obs).view(m, m, b, -1).permute(1, 2, 0, 3)  # (M_batch, B, M, act)
+            if self.target_policy_noise > 0:
+                noise = (th.randn_like(next_actions) * self.target_policy_noise).clamp(
+                    -self.target_noise_clip, self.target_noise_clip
+                )
+                next_actions = (next_actions + noise).clamp(-1, 1)
+            next_q = th.stack(self.critic_target(data.next_observations, next_actions.reshape(m, b, -1)), dim=0)
+            return data.rewards + (1 - data.dones) * self.gamma * next_q.min(dim=0).values
+
+    def _actor_joint_action(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
+        """The joint action for agent m's actor step: ``pi_m(o_m)`` in agent m's slot, the batch's actions elsewhere.
+
+        Only agent m's own action depends on its actor, so Q_m's gradient reaches actor m alone. Shape (M, B, M * act).
+        """
+        m, b = self.num_agents, data.observations.shape[1]
+        agents = th.arange(m, device=self.device)
+        own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]  # (M, 1, M, 1): agent m's slot
+        own_obs = data.observations.view(m, b, m, -1)[agents, :, agents]  # (M, B, obs): o_m from agent m's batch
+        joint = th.where(own, self.actor(own_obs)[:, :, None, :], data.actions.view(m, b, m, -1))
+        return joint.reshape(m, b, -1)
+
+    def _decaying_noises(self) -> list[DecayingNormalNoise]:
+        noise = self.action_noise
+        noises = noise.noises if isinstance(noise, VectorizedActionNoise) else [noise]
+        return [n for n in noises if isinstance(n, DecayingNormalNoise)]
+
     @property
     def exploration_sigma(self) -> float | None:
         """The current sigma of the default exploration noise (None for other noise)."""
-        noise = self.action_noise
-        if isinstance(noise, VectorizedActionNoise):
-            noise = noise.noises[0]
-        return noise.sigma if isinstance(noise, DecayingNormalNoise) else None
+        noises = self._decaying_noises()
+        return noises[0].sigma if noises else None
 
-    def _record_per_agent_losses(self, data: MultiAgentReplayBufferSamples, target_q: th.Tensor, q: th.Tensor) -> None:
-        """Per-agent critic and actor losses of the last batch, for TensorBoard (cheap: no backward)."""
-        if self._n_updates % 100 != 1 and self.verbose < 2:
-            return
-        with th.no_grad():
-            weights = data.weights if data.weights is not None else 1.0
-            per_agent = (weights * (target_q - q) ** 2).mean(dim=(1, 2))
-            m, b = self.num_agents, data.observations.shape[1]
-            obs = data.observations.view(m, b, m, -1)
-            agents = th.arange(m, device=self.device)
-            own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]
-            joint = th.where(own, self.actor(obs[agents, :, agents])[:, :, None, :], data.actions.view(m, b, m, -1))
-            actor_per_agent = -self.critic.q1_forward(data.observations, joint.reshape(m, b, -1)).mean(dim=(1, 2))
-        for i in range(m):
-            self.logger.record(f"train/critic_loss_{i}", per_agent[i].item())
-            self.logger.record(f"train/actor_loss_{i}", actor_per_agent[i].item())
+    def _on_step(self) -> None:
+        """After each VecEnv step: advance the exploration-noise schedule (as DQN does its epsilon)."""
+        super()._on_step()
+        steps = self.num_timesteps // self.n_envs  # steps of each env copy
+        episodes = self._copy_episodes / (self.n_envs // self.num_agents)  # episodes of each env copy
+        for noise in self._decaying_noises():
+            noise.update(steps, episodes)
 
     def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
         """SB3's episode statistics, plus the paper's metrics per finished episode of each env copy."""
@@ -288,6 +295,7 @@ class MAT(DDPG):
                 continue
             self._episode_energy[copy] += info["energy"]
             if dones is not None and dones[copy * m]:
+                self._copy_episodes += 1
                 self._episode_metrics.append((info["fairness_ue"], info["fairness_load"], self._episode_energy[copy]))
                 self._episode_energy[copy] = 0.0
 

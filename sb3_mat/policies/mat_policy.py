@@ -8,6 +8,7 @@ A forward pass is then one batched matrix product per layer for all agents at on
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any
 
@@ -23,12 +24,17 @@ DEFAULT_NET_ARCH = [400, 300, 200, 200]
 class BatchedMLP(nn.Module):
     """``G`` independent MLPs evaluated together.
 
+    The first layer may take a second input ``side`` (the critic's joint action): it computes
+    ``x W_x + side W_side + b``, the same as one layer on ``[x, side]`` (and initialised the same),
+    but a gradient asked of ``side`` alone costs only ``side``'s columns.
+
     :param num_members: G, the number of MLPs.
-    :param in_dim: input features.
+    :param in_dim: input features of ``x``.
     :param hidden: hidden layer widths.
     :param out_dim: output features.
-    :param activation_fn: the hidden activation.
+    :param activation_fn: the hidden activation (in place where it supports it).
     :param squash: apply ``tanh`` to the output.
+    :param side_dim: features of the second input of the first layer (0: none).
     """
 
     def __init__(
@@ -39,28 +45,45 @@ class BatchedMLP(nn.Module):
         out_dim: int,
         activation_fn: type[nn.Module] = nn.ReLU,
         squash: bool = False,
+        side_dim: int = 0,
     ) -> None:
         super().__init__()
         dims = [in_dim, *hidden, out_dim]
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
-        for fan_in, fan_out in zip(dims[:-1], dims[1:], strict=True):
-            # The default init of nn.Linear: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases.
-            bound = 1.0 / math.sqrt(fan_in)
+        for i, (fan_in, fan_out) in enumerate(itertools.pairwise(dims)):
+            # The default init of nn.Linear: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases,
+            # fan_in counting the side input in the first layer.
+            bound = 1.0 / math.sqrt(fan_in + (side_dim if i == 0 else 0))
             self.weights.append(nn.Parameter(th.empty(num_members, fan_in, fan_out).uniform_(-bound, bound)))
             self.biases.append(nn.Parameter(th.empty(num_members, 1, fan_out).uniform_(-bound, bound)))
-        self.activation = activation_fn()
+            if i == 0 and side_dim:
+                self.side_weight = nn.Parameter(th.empty(num_members, side_dim, fan_out).uniform_(-bound, bound))
+        self.in_dim = in_dim
+        self.side_dim = side_dim
+        try:
+            self.activation = activation_fn(inplace=True)  # type: ignore[call-arg]
+        except TypeError:
+            self.activation = activation_fn()
         self.squash = squash
         self.num_members = num_members
 
-    def forward(self, x: th.Tensor) -> th.Tensor:
-        """``x`` (G or any batch of groups, B, in) -> (.., B, out); a G = 1 stack broadcasts."""
+    @staticmethod
+    def _affine(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
+        if weight.shape[0] == x.shape[0]:
+            return th.bmm(x, weight) if bias is None else th.baddbmm(bias, x, weight)
+        out = th.matmul(x, weight)  # a shared (G = 1) stack broadcasts over the groups
+        return out if bias is None else out + bias
+
+    def forward(self, x: th.Tensor, side: th.Tensor | None = None) -> th.Tensor:
+        """``x`` (G or any number of groups, B, in) [and ``side`` (.., B, side_dim)] -> (.., B, out)."""
         last = len(self.weights) - 1
         for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
-            if weight.shape[0] == x.shape[0]:
-                x = th.baddbmm(bias, x, weight)
+            if i == 0 and self.side_dim:
+                assert side is not None
+                x = self._affine(x, weight, bias) + self._affine(side, self.side_weight, None)
             else:
-                x = th.matmul(x, weight) + bias
+                x = self._affine(x, weight, bias)
             if i < last:
                 x = self.activation(x)
         return th.tanh(x) if self.squash else x
@@ -125,25 +148,29 @@ class MultiAgentCritic(nn.Module):
         super().__init__()
         self.num_agents = num_agents
         self.shared = shared
-        in_dim = state_dim + joint_action_dim + (num_agents if shared else 0)
+        in_dim = state_dim + (num_agents if shared else 0)
         groups = 1 if shared else num_agents
-        self.q_networks = nn.ModuleList(BatchedMLP(groups, in_dim, net_arch, 1, activation_fn) for _ in range(n_critics))
+        self.q_networks = nn.ModuleList(
+            BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=joint_action_dim) for _ in range(n_critics)
+        )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
 
-    def _inputs(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
-        parts = [state, joint_action]
+    def _state_input(self, state: th.Tensor) -> th.Tensor:
         if self.shared:
-            parts.append(self.agent_ids[:, None, :].expand(-1, state.shape[1], -1))
-        return th.cat(parts, dim=-1)
+            return th.cat((state, self.agent_ids[:, None, :].expand(-1, state.shape[1], -1)), dim=-1)
+        return state
 
     def forward(self, state: th.Tensor, joint_action: th.Tensor) -> tuple[th.Tensor, ...]:
-        """``state`` (M, B, state_dim), ``joint_action`` (M, B, joint_action_dim) -> n_critics x (M, B, 1)."""
-        x = self._inputs(state, joint_action)
-        return tuple(q(x) for q in self.q_networks)
+        """``state`` (M, B, state_dim), ``joint_action`` (M, B, joint_action_dim) -> n_critics x (M, B, 1).
+
+        The input of each Q_m is ``[s, a]`` (plus the one-hot id of m when shared).
+        """
+        x = self._state_input(state)
+        return tuple(q(x, joint_action) for q in self.q_networks)
 
     def q1_forward(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
         """The first critic only (for the actor update), (M, B, 1)."""
-        return self.q_networks[0](self._inputs(state, joint_action))
+        return self.q_networks[0](self._state_input(state), joint_action)
 
 
 class MATPolicy(BasePolicy):
@@ -181,6 +208,8 @@ class MATPolicy(BasePolicy):
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
+        if optimizer_class is th.optim.Adam and optimizer_kwargs is None:
+            optimizer_kwargs = {"fused": True}  # one kernel per step instead of one per tensor op
         super().__init__(
             observation_space,
             action_space,

@@ -1,0 +1,301 @@
+"""MAT: the critic's input, the actor's gradient, the TD target, soft updates, learning, save/load."""
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.logger import Logger, configure
+
+from sb3_mat import MAT
+from sb3_mat.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.envs import make_vec_env, vec_env_from_parallel
+from sb3_mat.noise import DecayingNormalNoise
+from tests.reach_env import ReachEnv
+
+TINY = {"net_arch": [16]}
+
+
+def uav_model(num_envs=1, num_uavs=3, seed=0, **kwargs):
+    env = make_vec_env(num_envs, seed=seed, num_uavs=num_uavs, num_ues=8)
+    kwargs.setdefault("policy_kwargs", TINY)
+    model = MAT("MlpPolicy", env, seed=seed, learning_starts=0, batch_size=8, **kwargs)
+    model.set_logger(Logger(None, []))
+    return model
+
+
+def fill(model, steps):
+    """Store ``steps`` VecEnv steps of random actions in the buffer, without training."""
+    env = model.env
+    obs = env.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        actions = rng.uniform(-1, 1, (env.num_envs, 2)).astype(np.float32)
+        next_obs, rewards, dones, infos = env.step(actions)
+        stored = next_obs.copy()
+        for i in np.flatnonzero(dones):
+            stored[i] = infos[i]["terminal_observation"]
+        model.replay_buffer.add(obs, stored, actions, rewards, dones, infos)
+        obs = next_obs
+
+
+def test_critic_input_is_joint_state_and_action():
+    model = uav_model(num_envs=2, num_uavs=3, prioritized=False)
+    env = model.env
+    obs = env.reset()
+    actions = np.random.default_rng(0).uniform(-1, 1, (6, 2)).astype(np.float32)
+    next_obs, rewards, dones, infos = env.step(actions)
+    model.replay_buffer.add(obs, next_obs, actions, rewards, dones, infos)
+    data = model.replay_buffer._get_samples(np.array([[1], [1], [1]]))  # slot 1: copy 1 of row 0
+    seen = []
+    # Q_m's first layer takes [s, a] as its two inputs (state part, action part).
+    hook = model.critic.q_networks[0].register_forward_pre_hook(lambda mod, args: seen.append(th.cat(args, dim=-1)))
+    model.critic(data.observations, data.actions)
+    hook.remove()
+    x = seen[0]
+    assert x.shape == (3, 1, 3 * obs.shape[1] + 3 * 2)
+    expected = np.concatenate([obs[3:6].reshape(-1), actions[3:6].reshape(-1)])  # copy 1 = sub-envs 3, 4, 5
+    for m in range(3):  # every agent's critic sees the same joint state and joint action
+        np.testing.assert_allclose(x[m, 0].numpy(), expected, rtol=1e-6)
+    assert data.rewards[:, 0, 0].tolist() == pytest.approx(rewards[3:6].tolist())
+
+
+@pytest.mark.parametrize("share_actor", [False, True])
+def test_actor_step_moves_only_own_action(share_actor):
+    model = uav_model(num_uavs=3, policy_kwargs={"net_arch": [16], "share_actor": share_actor})
+    fill(model, 5)
+    data = model.replay_buffer.sample(4)
+    joint = model._actor_joint_action(data).view(3, 4, 3, 2)
+    batch_actions = data.actions.view(3, 4, 3, 2)
+    obs = data.observations.view(3, 4, 3, -1)
+    for m in range(3):
+        own = model.actor(obs[:, :, m])[m]  # actor m on o_m of agent m's batch
+        th.testing.assert_close(joint[m, :, m], own)
+        for j in range(3):
+            if j != m:  # the others' actions come from the batch, detached from every actor
+                assert th.equal(joint[m, :, j], batch_actions[m, :, j])
+    # The gradient of Q_m reaches the actor only through agent m's slot.
+    for m in range(3):
+        model.actor.zero_grad()
+        joint = model._actor_joint_action(data)
+        q = model.critic.q1_forward(data.observations, joint)[m].sum()
+        slot_grad = th.autograd.grad(q, joint, retain_graph=True)[0].view(3, 4, 3, 2)
+        assert slot_grad[[j for j in range(3) if j != m]].abs().sum() == 0
+        q.backward()
+        if not share_actor:
+            weight_grad = model.actor.mlp.weights[0].grad
+            assert weight_grad[m].abs().sum() > 0
+            assert all(weight_grad[j].abs().sum() == 0 for j in range(3) if j != m)
+        else:
+            assert model.actor.mlp.weights[0].grad.abs().sum() > 0
+
+
+@pytest.mark.parametrize("n_critics", [1, 2])
+def test_td_target_by_hand(n_critics):
+    model = uav_model(num_uavs=2, policy_kwargs={"net_arch": [16], "n_critics": n_critics}, gamma=0.95)
+    fill(model, 21)  # an episode boundary is inside
+    # Make each target critic a constant: zero weights, output bias c.
+    constants = [3.0, 2.0]
+    with th.no_grad():
+        for q, c in zip(model.critic_target.q_networks, constants[:n_critics], strict=True):
+            for w in q.weights:
+                w.zero_()
+            for bias in q.biases:
+                bias.zero_()
+            q.biases[-1].fill_(c)
+    data = model.replay_buffer._get_samples(np.tile(np.arange(21), (2, 1)))
+    y = model._td_target(data)
+    c = min(constants[:n_critics])
+    r = data.rewards.numpy()
+    d = data.dones.numpy()
+    assert d.sum() == 2 and d[:, 19].all()  # the last slot of the episode is terminal (horizon="terminal")
+    np.testing.assert_allclose(y.numpy(), r + 0.95 * (1 - d) * c, rtol=1e-6)
+    np.testing.assert_allclose(y.numpy()[:, 19], r[:, 19], rtol=1e-6)  # nothing bootstrapped past slot T
+
+
+def test_soft_update_arithmetic():
+    model = uav_model(num_uavs=2, tau=0.25, prioritized=False)
+    fill(model, 5)
+    before_target = [p.detach().clone() for p in model.critic_target.parameters()]
+    actor_before_target = [p.detach().clone() for p in model.actor_target.parameters()]
+    model.train(gradient_steps=1, batch_size=8)
+    for old, online, target in zip(before_target, model.critic.parameters(), model.critic_target.parameters(), strict=False):
+        np.testing.assert_allclose(
+            target.detach().numpy(), 0.25 * online.detach().numpy() + 0.75 * old.numpy(), rtol=1e-5, atol=1e-7
+        )
+    for old, online, target in zip(
+        actor_before_target, model.actor.parameters(), model.actor_target.parameters(), strict=False
+    ):
+        np.testing.assert_allclose(
+            target.detach().numpy(), 0.25 * online.detach().numpy() + 0.75 * old.numpy(), rtol=1e-5, atol=1e-7
+        )
+
+
+def test_policy_delay_skips_actor():
+    model = uav_model(
+        num_uavs=2,
+        policy_delay=2,
+        policy_kwargs={"net_arch": [16], "n_critics": 2},
+        target_policy_noise=0.2,
+        target_noise_clip=0.5,
+    )
+    fill(model, 5)
+    actor_before = [p.detach().clone() for p in model.actor.parameters()]
+    model._n_updates = 0
+    model.train(gradient_steps=1, batch_size=8)  # update 1: critics only
+    assert all(th.equal(a, b) for a, b in zip(actor_before, model.actor.parameters(), strict=False))
+    model.train(gradient_steps=1, batch_size=8)  # update 2: the actor too
+    assert not all(th.equal(a, b) for a, b in zip(actor_before, model.actor.parameters(), strict=False))
+
+
+def test_priorities_updated_after_training():
+    model = uav_model(num_uavs=2)
+    fill(model, 10)
+    buffer = model.replay_buffer
+    assert isinstance(buffer, PrioritizedMultiAgentReplayBuffer)
+    assert np.allclose(buffer.trees.leaves(np.tile(np.arange(10), (2, 1))), 1.0)  # max priority on insertion
+    model.train(gradient_steps=1, batch_size=8)
+    assert not np.allclose(buffer.trees.leaves(np.tile(np.arange(10), (2, 1))), 1.0)
+
+
+def test_noise_schedules():
+    step = DecayingNormalNoise(2, sigma=1.0, decay=0.9, unit="step")
+    episode = DecayingNormalNoise(2, sigma=1.0, decay=0.9, unit="episode", min_sigma=0.5)
+    step.update(steps=20, episodes=1)
+    episode.update(steps=20, episodes=2)
+    assert step.sigma == pytest.approx(0.9**20)
+    assert episode.sigma == pytest.approx(0.81)
+    episode.update(steps=200, episodes=20)
+    assert episode.sigma == 0.5  # the floor
+    np.random.seed(0)
+    samples = np.array([step() for _ in range(4000)])
+    assert samples.shape == (4000, 2) and samples.std() == pytest.approx(0.9**20, rel=0.05)
+    with pytest.raises(ValueError, match="unit='slot'"):
+        DecayingNormalNoise(2, unit="slot")
+
+
+def test_noise_decays_in_training():
+    model = uav_model(num_envs=2, num_uavs=2, noise_decay=0.99, noise_decay_unit="step")
+    model.learn(2 * 2 * 30)  # 30 VecEnv steps
+    assert model.exploration_sigma == pytest.approx(0.99**30)
+    model = uav_model(num_envs=2, num_uavs=2, noise_decay=0.9, noise_decay_unit="episode")
+    model.learn(2 * 2 * 40)  # 2 episodes of each copy
+    assert model.exploration_sigma == pytest.approx(0.81)
+
+
+def evaluate(model, env, episodes=8):
+    returns = []
+    env.seed(123)
+    obs = env.reset()
+    total = np.zeros(env.num_envs)
+    while len(returns) < episodes:
+        actions, _ = model.predict(obs, deterministic=True)
+        obs, rewards, dones, _ = env.step(actions)
+        total += rewards
+        for i in np.flatnonzero(dones[:: env.num_agents]):
+            returns.append(total[i * env.num_agents])
+            total[i * env.num_agents : (i + 1) * env.num_agents] = 0
+    return float(np.mean(returns))
+
+
+@pytest.mark.parametrize("prioritized", [True, False])
+def test_learns_cooperative_reach(prioritized):
+    env = vec_env_from_parallel(ReachEnv(), num_envs=2, seed=0)
+    model = MAT(
+        "MlpPolicy", env, seed=0, learning_starts=200, batch_size=64, learning_rate=1e-3, actor_learning_rate=1e-3,
+        gamma=0.9, tau=0.02, noise_sigma=0.3, noise_decay=1.0, prioritized=prioritized, policy_kwargs={"net_arch": [64, 64]},
+    )  # fmt: skip
+    eval_env = vec_env_from_parallel(ReachEnv(), num_envs=2)
+    before = evaluate(model, eval_env)
+    model.learn(6000)
+    after = evaluate(model, eval_env)
+    # An episode of 10 steps; the mean distance starts near 1. A policy that heads for its target
+    # gets within ~0.1 after ~4 steps, a return near -2; the untrained policy stays around -8.
+    print(f"reach return: before {before:.2f}, after {after:.2f}")
+    assert after > before + 3.0, (before, after)
+    assert after > -4.0, after  # under half the untrained cost
+
+
+def test_uav_run_logs_metrics(tmp_path):
+    model = uav_model(num_envs=2, num_uavs=3)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(2 * 3 * 45, log_interval=1)
+    import csv
+
+    with open(tmp_path / "progress.csv") as f:
+        rows = list(csv.DictReader(f))
+    keys = rows[-1].keys()
+    expected = ["rollout/fairness_ue", "rollout/fairness_load", "rollout/ue_energy", "rollout/ep_rew_mean"]
+    expected += ["train/noise_sigma", "train/q_mean", "train/critic_loss_0", "train/critic_loss_2", "train/actor_loss_1"]
+    for key in expected:
+        assert key in keys, key
+    last = [r for r in rows if r["rollout/fairness_ue"]][-1]
+    assert 0 <= float(last["rollout/fairness_ue"]) <= 1 and float(last["rollout/ue_energy"]) > 0
+
+
+@pytest.mark.parametrize(
+    "variant",
+    [
+        {},
+        {"policy_kwargs": {"net_arch": [16], "share_actor": True, "share_critic": True}},
+        {
+            "policy_kwargs": {"net_arch": [16], "n_critics": 2},
+            "policy_delay": 2,
+            "target_policy_noise": 0.2,
+            "target_noise_clip": 0.5,
+        },
+        {"prioritized": False},
+    ],
+    ids=["per-agent", "shared", "matd3", "uniform"],
+)
+@pytest.mark.parametrize("with_buffer", [False, True])
+def test_save_load_round_trip(tmp_path, variant, with_buffer):
+    model = uav_model(num_envs=2, num_uavs=2, **variant)
+    model.learn(2 * 2 * 25)
+    obs = model.env.reset()
+    expected, _ = model.predict(obs, deterministic=True)
+    model.save(tmp_path / "model")
+    if with_buffer:
+        model.save_replay_buffer(tmp_path / "buffer")
+    loaded = MAT.load(tmp_path / "model", env=model.env)
+    got, _ = loaded.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(got, expected)
+    assert loaded.num_agents == 2 and loaded.policy.share_actor == model.policy.share_actor
+    assert loaded.policy.n_critics == model.policy.n_critics
+    for a, b in zip(model.critic_target.parameters(), loaded.critic_target.parameters(), strict=False):
+        assert th.equal(a, b)
+    if with_buffer:
+        loaded.load_replay_buffer(tmp_path / "buffer")
+        assert loaded.replay_buffer.size() == model.replay_buffer.size()
+        np.testing.assert_array_equal(loaded.replay_buffer.observations, model.replay_buffer.observations)
+        if isinstance(model.replay_buffer, PrioritizedMultiAgentReplayBuffer):
+            np.testing.assert_array_equal(loaded.replay_buffer.trees.tree, model.replay_buffer.trees.tree)
+            np.testing.assert_array_equal(loaded.replay_buffer.max_priority, model.replay_buffer.max_priority)
+        loaded.learn(2 * 2 * 5, reset_num_timesteps=False)  # training goes on
+
+
+def test_seeded_runs_are_reproducible():
+    def weights():
+        model = uav_model(num_envs=2, num_uavs=2, seed=3)
+        model.learn(2 * 2 * 30)
+        return th.cat([p.detach().flatten() for p in model.actor.parameters()])
+
+    assert th.equal(weights(), weights())
+
+
+def test_predict_checks_rows():
+    model = uav_model(num_uavs=3)
+    obs = model.env.reset()
+    with pytest.raises(ValueError, match="multiple of num_agents=3"):
+        model.predict(obs[:2])
+
+
+def test_bad_settings():
+    env = make_vec_env(1, num_uavs=2, num_ues=5)
+    with pytest.raises(ValueError, match="noise unit"):
+        MAT("MlpPolicy", env, noise_decay_unit="forever")
+    with pytest.raises(ValueError, match="replay_buffer_class"):
+        from stable_baselines3.common.buffers import ReplayBuffer
+
+        MAT("MlpPolicy", env, replay_buffer_class=ReplayBuffer)
+    with pytest.raises(ValueError, match="multiple of num_agents=3"):
+        MAT("MlpPolicy", env, num_agents=3)
+    assert issubclass(MAT("MlpPolicy", env, prioritized=False).replay_buffer.__class__, MultiAgentReplayBuffer)
