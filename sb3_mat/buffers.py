@@ -48,6 +48,7 @@ class MultiAgentReplayBuffer(ReplayBuffer):
     :param optimize_memory_usage: not supported (must be False).
     :param handle_timeout_termination: bootstrap past ``TimeLimit.truncated`` transitions.
     :param num_agents: M.
+    :param reward_scale: rewards are stored multiplied by this (the critic learns the scaled return).
     """
 
     rewards: np.ndarray  # (buffer_size, K, M)
@@ -62,7 +63,10 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         optimize_memory_usage: bool = False,
         handle_timeout_termination: bool = True,
         num_agents: int = 1,
+        reward_scale: float = 1.0,
     ) -> None:
+        if not (np.isfinite(reward_scale) and reward_scale > 0):
+            raise ValueError(f"reward_scale={reward_scale!r} is invalid: allowed a finite number > 0")
         if optimize_memory_usage:
             raise ValueError("optimize_memory_usage=True is not supported by MultiAgentReplayBuffer: allowed False")
         if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
@@ -72,6 +76,7 @@ class MultiAgentReplayBuffer(ReplayBuffer):
                 f"n_envs={n_envs} is not a multiple of num_agents={num_agents}: sub-env i is agent i % M of copy i // M"
             )
         self.num_agents = num_agents
+        self.reward_scale = reward_scale
         self.num_copies = n_envs // num_agents
         self.agent_obs_dim = int(observation_space.shape[0])
         self.agent_action_dim = int(np.prod(action_space.shape))
@@ -113,7 +118,7 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         self.observations[self.pos] = np.asarray(obs).reshape(k, -1)
         self.next_observations[self.pos] = np.asarray(next_obs).reshape(k, -1)
         self.actions[self.pos] = np.asarray(action).reshape(k, -1)
-        self.rewards[self.pos] = np.asarray(reward).reshape(k, m)
+        self.rewards[self.pos] = np.asarray(reward).reshape(k, m) * self.reward_scale
         # All agents of a copy end together; agent 0's flags stand for the copy.
         self.dones[self.pos] = np.asarray(done).reshape(k, m)[:, 0]
         if self.handle_timeout_termination:

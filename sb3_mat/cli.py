@@ -86,6 +86,151 @@ def rollout(
     typer.echo(f"wrote {out / 'rollout.png'} and {out / 'metrics.csv'}")
 
 
+def _num_uavs_env(env: str | None, num_uavs: int) -> str:
+    from sb3_mat.envs.registration import env_id, scenario_config
+
+    name = env or env_id(num_uavs)
+    scenario_config(name)  # validates the id
+    return name
+
+
+@app.command()
+@one_line_errors
+def train(
+    num_uavs: Annotated[int, typer.Option(help="M: trains on UavMec-M<M>-v0")] = 3,
+    env: Annotated[str | None, typer.Option(help="scenario id instead of --num-uavs, e.g. UavMec-M4-v0")] = None,
+    episodes: Annotated[int, typer.Option(help="training episodes over all env copies (the paper: 3000)")] = 3000,
+    seed: Annotated[int, typer.Option(help="seed of the model, the noise and the envs")] = 0,
+    preset: Annotated[str, typer.Option(help="hyperparameters: 'fast' (default) or 'paper'")] = "fast",
+    folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder; the run goes to <folder>/mat/<env>_<N>")] = Path(
+        "logs"
+    ),
+    eval_every: Annotated[int, typer.Option(help="evaluate every this many episodes of each env copy (0: never)")] = 100,
+    eval_episodes: Annotated[int, typer.Option(help="deterministic episodes per evaluation")] = 5,
+    threads: Annotated[int | None, typer.Option(help="torch threads")] = None,
+    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    verbose: Annotated[int, typer.Option(help="SB3 verbosity: 0, 1 or 2")] = 0,
+) -> None:
+    """Train MAT with a preset and write the run in rl-zoo3's layout."""
+    from sb3_mat.presets import PRESETS
+    from sb3_mat.training import train as train_run
+
+    if preset not in PRESETS:
+        raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
+    name = _num_uavs_env(env, num_uavs)
+    args = {
+        "episodes": episodes,
+        "preset": preset,
+        "folder": str(folder),
+        "eval_every": eval_every,
+        "eval_episodes": eval_episodes,
+    }
+    run = train_run(
+        name,
+        preset,
+        episodes,
+        seed,
+        folder,
+        eval_every,
+        eval_episodes,
+        progress_bar=progress,
+        verbose=verbose,
+        threads=threads,
+        args=args,
+    )
+    typer.echo(f"wrote {run}")
+
+
+@app.command()
+@one_line_errors
+def evaluate(
+    folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder (rl-zoo3 layout)")] = Path("logs"),
+    algo: Annotated[str, typer.Option(help="algorithm folder; only 'mat'")] = "mat",
+    env: Annotated[str, typer.Option(help="scenario id, e.g. UavMec-M3-v0")] = "UavMec-M3-v0",
+    exp_id: Annotated[list[int] | None, typer.Option(help="run number(s) N of <env>_<N>; 0 or none: the latest")] = None,
+    load_best: Annotated[bool, typer.Option(help="load best_model.zip instead of the final model")] = False,
+    episodes: Annotated[int, typer.Option(help="seeded evaluation episodes per policy")] = 20,
+    seed: Annotated[int, typer.Option(help="the first episode's seed")] = 0,
+    out: Annotated[Path, typer.Option(help="folder for the results JSON and the figures")] = Path("results/evaluate"),
+) -> None:
+    """Evaluate MAT checkpoints against RANDOM, CIRCLE and GREEDY on the same layout."""
+    from sb3_mat.experiments import evaluate_folder
+
+    if algo != "mat":
+        raise CliError(f"--algo {algo!r} is not supported: allowed 'mat'")
+    _num_uavs_env(env, 1)
+    summary = evaluate_folder(folder, env, out, episodes, seed, exp_id or [0], load_best=load_best)
+    typer.echo(summary["table"])
+    typer.echo(f"wrote {out / ('results_' + env + '.json')} and figures in {out}")
+
+
+def _report(folder: Path, out: Path, seeds: int, episodes: int, seed: int, uav_counts: list[int], command: str) -> None:
+    from sb3_mat.envs.registration import env_id
+    from sb3_mat.experiments import evaluate_folder, write_report
+    from sb3_mat.zoo import ALGO, get_latest_run_id
+
+    summaries = []
+    for m in uav_counts:
+        name = env_id(m)
+        latest = get_latest_run_id(folder / ALGO, name)
+        if latest == 0:
+            raise CliError(f"no run of mat on {name} under {folder / ALGO}: train one with 'sb3-mat train --num-uavs {m}'")
+        exp_ids = list(range(max(1, latest - seeds + 1), latest + 1))
+        summary = evaluate_folder(folder, name, out, episodes, seed, exp_ids)
+        typer.echo(f"\n{name} ({len(exp_ids)} training seeds, {episodes} episodes each)\n{summary['table']}")
+        summaries.append(summary)
+    path = write_report(summaries, out, command)
+    typer.echo(f"\nwrote {path} and the figures beside it")
+
+
+@app.command()
+@one_line_errors
+def reproduce(
+    seeds: Annotated[int, typer.Option(help="training seeds per scenario")] = 3,
+    episodes: Annotated[int, typer.Option(help="training episodes (the paper: 3000)")] = 3000,
+    preset: Annotated[str, typer.Option(help="'fast' (default) or 'paper'")] = "fast",
+    num_uavs: Annotated[list[int] | None, typer.Option(help="scenarios (default: 3 and 4)")] = None,
+    folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder")] = Path("logs"),
+    out: Annotated[Path, typer.Option(help="folder for the report and figures")] = Path("results/reproduce"),
+    eval_episodes: Annotated[int, typer.Option(help="evaluation episodes per policy")] = 20,
+    train_runs: Annotated[
+        bool, typer.Option("--train/--no-train", help="train first, or report the latest runs in --folder")
+    ] = True,
+    threads: Annotated[int | None, typer.Option(help="torch threads")] = None,
+) -> None:
+    """The paper for M=3 and M=4: train over seeds, evaluate against the baselines, write figures and a report."""
+    from sb3_mat.presets import PRESETS
+    from sb3_mat.training import train as train_run
+
+    if preset not in PRESETS:
+        raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
+    counts = num_uavs or [3, 4]
+    if train_runs:
+        for m in counts:
+            for s in range(seeds):
+                name = _num_uavs_env(None, m)
+                run = train_run(
+                    name, preset, episodes, s, folder, eval_every=100, eval_episodes=5, progress_bar=True, threads=threads
+                )
+                typer.echo(f"wrote {run}")
+    command = f"sb3-mat reproduce --seeds {seeds} --episodes {episodes} --preset {preset} --folder {folder} --out {out}"
+    _report(folder, out, seeds, eval_episodes, 0, counts, command)
+
+
+@app.command()
+@one_line_errors
+def run(
+    folder: Annotated[Path, typer.Option("--folder", "-f", help="the shipped checkpoints (rl-zoo3 layout)")] = Path(
+        "pretrained"
+    ),
+    out: Annotated[Path, typer.Option(help="folder for the report and figures")] = Path("results"),
+    seeds: Annotated[int, typer.Option(help="training seeds per scenario to evaluate (the latest runs)")] = 3,
+    episodes: Annotated[int, typer.Option(help="evaluation episodes per policy")] = 20,
+) -> None:
+    """The main job: evaluate the shipped checkpoints against RANDOM, CIRCLE and GREEDY; write figures and a report."""
+    _report(folder, out, seeds, episodes, 0, [3, 4], f"sb3-mat run --folder {folder} --out {out}")
+
+
 def main() -> None:
     """Entry point of ``python -m sb3_mat.cli``."""
     app()

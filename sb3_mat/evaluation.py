@@ -1,0 +1,104 @@
+"""Seeded evaluation episodes of MAT or a baseline, with the per-slot metrics of the paper's figures."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sb3_mat.envs import uav_mec_v0
+from sb3_mat.envs.config import MecConfig
+
+
+@dataclass
+class EpisodeMetrics:
+    """Per-slot metrics of E episodes: f^e_t, f^u_t and the UE energy of each slot, with trajectories.
+
+    Shapes: ``fairness_ue``, ``fairness_load``, ``energy``, ``penalties``, ``reward``: (E, T);
+    ``trajectory``: (E, T + 1, M, 2); ``served``: (E, N), S_n after the last slot.
+    """
+
+    name: str
+    fairness_ue: np.ndarray
+    fairness_load: np.ndarray
+    energy: np.ndarray
+    penalties: np.ndarray
+    reward: np.ndarray
+    trajectory: np.ndarray
+    served: np.ndarray
+    ue_positions: np.ndarray
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        """Total UE energy of each episode, J, (E,)."""
+        return self.energy.sum(axis=1)
+
+    def cumulative_energy(self) -> np.ndarray:
+        """UE energy summed up to each slot, J, (E, T) (the paper's Figs 8c-9c)."""
+        return self.energy.cumsum(axis=1)
+
+    def summary(self) -> dict[str, Any]:
+        """Means and 95% intervals at the last slot, fit for JSON."""
+        out: dict[str, Any] = {"episodes": int(self.energy.shape[0])}
+        for key, values in (
+            ("fairness_ue", self.fairness_ue[:, -1]),
+            ("fairness_load", self.fairness_load[:, -1]),
+            ("total_energy_j", self.total_energy),
+            ("return_per_agent", self.reward.sum(axis=1)),
+            ("penalties", self.penalties.sum(axis=1)),
+        ):
+            mean, half = mean_ci(values)
+            out[key] = {"mean": mean, "ci95": half}
+        return out
+
+
+def mean_ci(values: np.ndarray) -> tuple[float, float]:
+    """Mean and the half-width of a normal 95% interval of the mean."""
+    values = np.asarray(values, dtype=np.float64)
+    if values.size < 2:
+        return float(values.mean()), 0.0
+    return float(values.mean()), float(1.96 * values.std(ddof=1) / np.sqrt(values.size))
+
+
+def run_episodes(
+    policy: Any, config: MecConfig, episodes: int, seed: int = 0, name: str = "policy", deterministic: bool = True
+) -> EpisodeMetrics:
+    """Fly ``episodes`` episodes (reset seeds ``seed``, ``seed + 1``, ...) under ``policy``.
+
+    :param policy: anything with SB3's ``predict(obs, state, episode_start, deterministic)`` on the
+        VecEnv's per-agent observations: a :class:`~sb3_mat.MAT` or a baseline.
+    :param config: the scenario.
+    :param episodes: E.
+    :param seed: the first reset seed.
+    :param name: the label of the results.
+    :param deterministic: passed to ``predict``.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    env = uav_mec_v0.parallel_env(config=config)
+    t, m = config.num_slots, config.num_uavs
+    shape = (episodes, t)
+    fe, fu, energy, penalties, reward = (np.zeros(shape) for _ in range(5))
+    trajectory = np.zeros((episodes, t + 1, m, 2))
+    served = np.zeros((episodes, config.num_ues))
+    for e in range(episodes):
+        obs, _ = env.reset(seed=seed + e)
+        agents = env.possible_agents
+        state = None
+        episode_start = np.ones(m, dtype=bool)
+        for slot in range(t):
+            stacked = np.stack([obs[a] for a in agents])
+            actions, state = policy.predict(stacked, state=state, episode_start=episode_start, deterministic=deterministic)
+            episode_start = np.zeros(m, dtype=bool)
+            obs, rewards, _, _, infos = env.step(dict(zip(agents, actions, strict=True)))
+            info = infos[agents[0]]
+            fe[e, slot], fu[e, slot], energy[e, slot] = info["fairness_ue"], info["fairness_load"], info["energy"]
+            penalties[e, slot] = sum(infos[a]["penalty"] > 0 for a in agents)
+            reward[e, slot] = float(np.mean([rewards[a] for a in agents]))
+        trajectory[e] = np.array(env.trajectory)
+        served[e] = env.served
+    return EpisodeMetrics(name, fe, fu, energy, penalties, reward, trajectory, served, env.ue_positions.copy())
+
+
+__all__ = ["EpisodeMetrics", "mean_ci", "run_episodes"]

@@ -1,0 +1,132 @@
+"""Figures and the markdown report of an evaluation (the paper's Figs 4-9 and its numbers)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_mat.envs.config import MecConfig
+from sb3_mat.envs.rendering import draw_scene
+from sb3_mat.evaluation import EpisodeMetrics, mean_ci
+
+# What the paper reports at t = T = 20 (MODEL.md, read off its Figs 8-9).
+PAPER_RESULTS: dict[int, dict[str, dict[str, str]]] = {
+    3: {
+        "MAT": {"fairness_ue": "0.85", "fairness_load": "~1.00", "energy_ratio": "~0.68"},
+        "CIRCLE": {"fairness_ue": "0.60", "fairness_load": "~1.00", "energy_ratio": "~0.78"},
+        "RANDOM": {"fairness_ue": "< 0.40", "fairness_load": "~0.75", "energy_ratio": "1"},
+    },
+    4: {
+        "MAT": {"fairness_ue": "0.90", "fairness_load": "~0.99", "energy_ratio": "~0.59"},
+        "CIRCLE": {"fairness_ue": "~0.63", "fairness_load": "~0.98", "energy_ratio": "~0.88"},
+        "RANDOM": {"fairness_ue": "~0.50", "fairness_load": "~0.80", "energy_ratio": "1"},
+    },
+}
+COLORS = {"MAT": "tab:red", "GREEDY": "tab:green", "CIRCLE": "tab:blue", "RANDOM": "tab:gray"}
+
+
+def _figure(*args: Any, **kwargs: Any) -> Any:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(*args, **kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def plot_metrics(results: list[EpisodeMetrics], path: Path, title: str) -> None:
+    """f^e, f^u and cumulative UE energy versus slot, mean and 95% band over episodes (Figs 8-9)."""
+    fig = _figure(figsize=(13, 3.8), dpi=110)
+    axes = fig.subplots(1, 3)
+    panels = (("fairness_ue", "$f^e_t$"), ("fairness_load", "$f^u_t$"), ("energy", "UE energy so far (J)"))
+    for result in results:
+        slots = np.arange(1, result.energy.shape[1] + 1)
+        for ax, (key, label) in zip(axes, panels, strict=True):
+            values = result.cumulative_energy() if key == "energy" else getattr(result, key)
+            mean = values.mean(axis=0)
+            half = 1.96 * values.std(axis=0, ddof=1) / np.sqrt(values.shape[0]) if values.shape[0] > 1 else 0 * mean
+            color = COLORS.get(result.name.split(" ")[0])
+            ax.plot(slots, mean, label=result.name, color=color, lw=1.8)
+            ax.fill_between(slots, mean - half, mean + half, color=color, alpha=0.2)
+            ax.set_xlabel("time slot t")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Path, title: str) -> None:
+    """Each policy's first episode: trajectories and the served-count heat map (Figs 6-7)."""
+    fig = _figure(figsize=(4.2 * len(results), 4.4), dpi=110)
+    axes = np.atleast_1d(fig.subplots(1, len(results)))
+    for ax, result in zip(axes, results, strict=True):
+        t = result.energy.shape[1]
+        draw_scene(ax, config, result.ue_positions, result.served[0], result.trajectory[0], t, title=result.name)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def plot_training_curves(curves: dict[str, list[np.ndarray]], path: Path, title: str, window: int = 50) -> None:
+    """Episode return (per agent) versus training episode, one line per seed, smoothed (Figs 4-5)."""
+    fig = _figure(figsize=(6.5, 4), dpi=110)
+    ax = fig.subplots()
+    for label, runs in curves.items():
+        for i, returns in enumerate(runs):
+            if len(returns) == 0:
+                continue
+            k = min(window, len(returns))
+            smooth = np.convolve(returns, np.ones(k) / k, mode="valid")
+            ax.plot(np.arange(k, len(returns) + 1), smooth, lw=1.2, label=f"{label} seed {i}")
+    ax.set_xlabel("training episode")
+    ax.set_ylabel(f"episode return per agent (mean of {window})")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def summary_table(results: list[EpisodeMetrics], num_uavs: int) -> tuple[list[dict[str, Any]], str]:
+    """Rows (for JSON) and a markdown table: ours at t = T beside the paper's."""
+    random = next((r for r in results if r.name == "RANDOM"), None)
+    random_energy = random.total_energy.mean() if random is not None else float("nan")
+    paper = PAPER_RESULTS.get(num_uavs, {})
+    rows = []
+    lines = [
+        "| policy | f^e at t=T | f^u at t=T | UE energy (J) | energy / RANDOM | penalties | paper f^e | paper f^u | paper energy ratio |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        fe, fe_ci = mean_ci(r.fairness_ue[:, -1])
+        fu, fu_ci = mean_ci(r.fairness_load[:, -1])
+        energy, energy_ci = mean_ci(r.total_energy)
+        penalties = float(r.penalties.sum(axis=1).mean())
+        ratio = energy / random_energy
+        p = paper.get(r.name.split(" ")[0], {})
+        rows.append(
+            {
+                "policy": r.name,
+                "fairness_ue": fe,
+                "fairness_ue_ci95": fe_ci,
+                "fairness_load": fu,
+                "fairness_load_ci95": fu_ci,
+                "total_energy_j": energy,
+                "total_energy_ci95": energy_ci,
+                "energy_ratio_to_random": ratio,
+                "penalties": penalties,
+                "episodes": int(r.energy.shape[0]),
+            }
+        )
+        lines.append(
+            f"| {r.name} | {fe:.3f} ± {fe_ci:.3f} | {fu:.3f} ± {fu_ci:.3f} | {energy:.4f} ± {energy_ci:.4f} | {ratio:.3f} | "
+            f"{penalties:.1f} | {p.get('fairness_ue', '-')} | {p.get('fairness_load', '-')} | {p.get('energy_ratio', '-')} |"
+        )
+    return rows, "\n".join(lines)
+
+
+__all__ = ["PAPER_RESULTS", "plot_metrics", "plot_training_curves", "plot_trajectories", "summary_table"]

@@ -1,0 +1,88 @@
+"""Training MAT on a scenario into rl-zoo3's layout (the library behind ``sb3-mat train``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch as th
+from stable_baselines3.common.callbacks import EvalCallback
+
+from sb3_mat.envs import make_vec_env
+from sb3_mat.envs.registration import scenario_config
+from sb3_mat.mat import MAT
+from sb3_mat.presets import preset, total_timesteps
+from sb3_mat.zoo import new_run_folder, save_env_config, write_yaml
+
+
+def train(
+    env_id: str = "UavMec-M3-v0",
+    preset_name: str = "fast",
+    episodes: int = 3000,
+    seed: int = 0,
+    folder: str | Path = "logs",
+    eval_every: int = 100,
+    eval_episodes: int = 5,
+    progress_bar: bool = False,
+    verbose: int = 0,
+    threads: int | None = None,
+    overrides: dict[str, Any] | None = None,
+    args: dict[str, Any] | None = None,
+) -> Path:
+    """Train MAT and write the run folder; returns it.
+
+    :param env_id: the scenario (``UavMec-M<M>-v0``).
+    :param preset_name: ``"paper"`` or ``"fast"`` (:mod:`sb3_mat.presets`).
+    :param episodes: training episodes over all env copies (the paper: 3000).
+    :param seed: seed of the model, the noise and the envs.
+    :param folder: the logs folder; the run goes to ``<folder>/mat/<env_id>_<N>``, N new.
+    :param eval_every: evaluate every this many episodes of each env copy (0: never).
+    :param eval_episodes: deterministic evaluation episodes each time.
+    :param progress_bar: show SB3's progress bar.
+    :param verbose: SB3 verbosity.
+    :param threads: torch threads (None: torch's default).
+    :param overrides: MAT keyword arguments that replace the preset's.
+    :param args: the command's arguments, saved in ``args.yml``.
+    """
+    if episodes < 1:
+        raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
+    config = scenario_config(env_id)
+    hyperparams = preset(preset_name)
+    hyperparams.update(overrides or {})
+    num_envs = int(hyperparams.pop("num_envs"))
+    if threads is not None:
+        th.set_num_threads(threads)
+
+    run = new_run_folder(folder, env_id)
+    env = make_vec_env(num_envs, seed=seed, monitor_file=str(run / "0"), config=config)
+    model = MAT("MlpPolicy", env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyperparams)
+    n_timesteps = total_timesteps(episodes, config.num_uavs, config.num_slots)
+    write_yaml(
+        run / env_id / "config.yml", {**hyperparams, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
+    )
+    write_yaml(run / env_id / "args.yml", {**(args or {}), "env": env_id, "algo": "mat", "seed": seed})
+    save_env_config(run, env_id, config)
+
+    callbacks = []
+    if eval_every > 0:
+        eval_env = make_vec_env(1, seed=seed + 10_000, config=config)
+        callbacks.append(
+            EvalCallback(
+                eval_env,
+                n_eval_episodes=eval_episodes * config.num_uavs,  # SB3 counts the episodes of each sub-env (agent)
+                eval_freq=eval_every * config.num_slots,  # in VecEnv steps
+                log_path=str(run),
+                best_model_save_path=str(run),
+                deterministic=True,
+                verbose=verbose,
+            )
+        )
+    try:
+        model.learn(n_timesteps, callback=callbacks, progress_bar=progress_bar, tb_log_name="MAT")
+    except KeyboardInterrupt:
+        pass  # as rl-zoo3: keep what was learnt
+    model.save(run / f"{env_id}.zip")
+    return run
+
+
+__all__ = ["train"]

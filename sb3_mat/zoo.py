@@ -1,0 +1,116 @@
+"""Training runs in rl-zoo3's layout, and finding them again as rl-zoo3 does.
+
+A run of algorithm ``mat`` on scenario ``UavMec-M3-v0`` lives in ``<folder>/mat/UavMec-M3-v0_<N>/``:
+
+* ``UavMec-M3-v0.zip``: the final model (no replay buffer); ``best_model.zip``: the best evaluation;
+* ``evaluations.npz``: SB3's ``EvalCallback`` record (timesteps, results, ep_lengths);
+* ``0.monitor.csv``: the per-agent episode returns (SB3's ``VecMonitor``);
+* ``UavMec-M3-v0/config.yml``: the hyperparameters, ``UavMec-M3-v0/args.yml``: the command's
+  arguments, ``UavMec-M3-v0/env_config.yml``: the :class:`MecConfig` that rebuilds the env;
+* ``tb/``: TensorBoard logs.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from sb3_mat.envs.config import MecConfig
+
+ALGO = "mat"
+
+
+def get_latest_run_id(log_path: str | Path, env_name: str) -> int:
+    """The highest ``N`` among the folders ``<log_path>/<env_name>_<N>`` (0 when none), as rl-zoo3."""
+    max_run_id = 0
+    for path in glob.glob(os.path.join(str(log_path), env_name + "_[0-9]*")):
+        suffix = Path(path).name[len(env_name) + 1 :]
+        if suffix.isdigit():
+            max_run_id = max(max_run_id, int(suffix))
+    return max_run_id
+
+
+def new_run_folder(folder: str | Path, env_name: str) -> Path:
+    """Create and return the next run folder ``<folder>/mat/<env_name>_<N+1>`` (never an existing one)."""
+    log_path = Path(folder) / ALGO
+    log_path.mkdir(parents=True, exist_ok=True)
+    run = log_path / f"{env_name}_{get_latest_run_id(log_path, env_name) + 1}"
+    run.mkdir()
+    (run / env_name).mkdir()
+    return run
+
+
+def get_model_path(folder: str | Path, env_name: str, exp_id: int = 0, load_best: bool = False) -> tuple[Path, Path]:
+    """``(run folder, model path)`` of experiment ``exp_id`` (0: the latest), as rl-zoo3's ``get_model_path``."""
+    log_path = Path(folder) / ALGO
+    if not Path(folder).is_dir():
+        raise FileNotFoundError(f"--folder {folder}: no such folder")
+    if exp_id == 0:
+        exp_id = get_latest_run_id(log_path, env_name)
+        if exp_id == 0:
+            raise FileNotFoundError(f"no run of {ALGO} on {env_name} under {log_path} (expected {env_name}_<N> folders)")
+    run = log_path / f"{env_name}_{exp_id}"
+    if not run.is_dir():
+        raise FileNotFoundError(f"--exp-id {exp_id}: {run} does not exist")
+    model = run / ("best_model.zip" if load_best else f"{env_name}.zip")
+    if not model.is_file():
+        raise FileNotFoundError(f"{model} does not exist" + ("" if load_best else " (try --load-best)"))
+    return run, model
+
+
+def write_yaml(path: Path, data: dict[str, Any]) -> None:
+    """rl-zoo3 writes its yml files as sorted lists of (key, value) pairs."""
+    with open(path, "w") as f:
+        yaml.dump([[key, _plain(data[key])] for key in sorted(data)], f)
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    with open(path) as f:
+        return dict(yaml.safe_load(f))
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def save_env_config(run: Path, env_name: str, config: MecConfig) -> None:
+    write_yaml(run / env_name / "env_config.yml", config.to_dict())
+
+
+def load_env_config(run: Path, env_name: str) -> MecConfig:
+    path = run / env_name / "env_config.yml"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist: the run does not say how to rebuild its env")
+    return MecConfig.from_dict(read_yaml(path))
+
+
+def run_env_name(run: Path) -> str:
+    """The env id of a run folder ``.../<env_id>_<N>``."""
+    match = re.match(r"^(.*)_(\d+)$", run.name)
+    if match is None:
+        raise ValueError(f"{run} is not a run folder (<env_id>_<N>)")
+    return match.group(1)
+
+
+__all__ = [
+    "ALGO",
+    "get_latest_run_id",
+    "get_model_path",
+    "load_env_config",
+    "new_run_folder",
+    "read_yaml",
+    "run_env_name",
+    "save_env_config",
+    "write_yaml",
+]

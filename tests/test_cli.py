@@ -1,0 +1,156 @@
+"""The command line: train writes rl-zoo3's layout, evaluate reads it back, errors are one line."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from sb3_mat.cli import app
+from sb3_mat.zoo import get_latest_run_id, read_yaml
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("logs")
+    for _ in range(2):
+        result = runner.invoke(
+            app,
+            [
+                "train",
+                "--num-uavs",
+                "2",
+                "--episodes",
+                "24",
+                "--folder",
+                str(folder),
+                "--eval-every",
+                "2",
+                "--no-progress",
+                "--threads",
+                "1",
+            ],
+        )
+        assert result.exit_code == 0, result.output
+    return folder
+
+
+def test_train_writes_zoo_layout(trained):
+    run = trained / "mat" / "UavMec-M2-v0_2"
+    assert get_latest_run_id(trained / "mat", "UavMec-M2-v0") == 2  # a second run never overwrites the first
+    for name in ("UavMec-M2-v0.zip", "best_model.zip", "evaluations.npz", "0.monitor.csv"):
+        assert (run / name).is_file(), name
+    config = read_yaml(run / "UavMec-M2-v0" / "config.yml")
+    assert config["n_timesteps"] == 24 * 20 * 2 and config["preset"] == "fast"
+    assert read_yaml(run / "UavMec-M2-v0" / "args.yml")["env"] == "UavMec-M2-v0"
+    assert read_yaml(run / "UavMec-M2-v0" / "env_config.yml")["num_uavs"] == 2
+    evaluations = np.load(run / "evaluations.npz")
+    assert evaluations["results"].shape[0] >= 2
+
+
+def test_evaluate_writes_json_and_figures(trained, tmp_path):
+    result = runner.invoke(
+        app,
+        [
+            "evaluate",
+            "--folder",
+            str(trained),
+            "--env",
+            "UavMec-M2-v0",
+            "--episodes",
+            "2",
+            "--load-best",
+            "--out",
+            str(tmp_path),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    data = json.loads((tmp_path / "results_UavMec-M2-v0.json").read_text())
+    names = [row["policy"] for row in data["results"]]
+    assert names == ["MAT (UavMec-M2-v0_2)", "GREEDY", "CIRCLE", "RANDOM"]
+    assert all(0 <= row["fairness_ue"] <= 1 for row in data["results"])
+    for figure in ("metrics", "trajectories", "training"):
+        png = tmp_path / f"{figure}_UavMec-M2-v0.png"
+        assert png.stat().st_size > 10_000
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_evaluate_several_runs_pooled(trained, tmp_path):
+    result = runner.invoke(
+        app,
+        [
+            "evaluate",
+            "-f",
+            str(trained),
+            "--env",
+            "UavMec-M2-v0",
+            "--exp-id",
+            "1",
+            "--exp-id",
+            "2",
+            "--episodes",
+            "1",
+            "--out",
+            str(tmp_path),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    names = [row["policy"] for row in json.loads((tmp_path / "results_UavMec-M2-v0.json").read_text())["results"]]
+    assert names[:3] == ["MAT (UavMec-M2-v0_1)", "MAT (UavMec-M2-v0_2)", "MAT"]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["evaluate", "--folder", "/nonexistent/logs"], "no such folder"),
+        (["evaluate", "--env", "UavMec-M9-v0"], "no run of mat on UavMec-M9-v0"),
+        (["evaluate", "--env", "CartPole-v1"], "env id 'CartPole-v1' is unknown"),
+        (["evaluate", "--algo", "ppo"], "--algo 'ppo' is not supported"),
+        (["evaluate", "--env", "UavMec-M2-v0", "--exp-id", "7"], "--exp-id 7"),
+        (["train", "--preset", "huge"], "--preset 'huge' is unknown"),
+        (["train", "--episodes", "0"], "--episodes 0 is invalid"),
+        (["train", "--num-uavs", "0"], "UavMec-M0-v0|num_uavs"),
+    ],
+)
+def test_error_paths(trained, args, message):
+    if args[0] == "evaluate" and "--folder" not in args:
+        args = [*args, "--folder", str(trained)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1, result.output
+    import re
+
+    assert re.search(message, lines[0]), lines[0]
+
+
+def test_checkpoint_that_does_not_match(trained, tmp_path):
+    # A 2-UAV model placed where a 3-UAV run is expected.
+    folder = tmp_path / "logs"
+    run = folder / "mat" / "UavMec-M3-v0_1"
+    shutil.copytree(trained / "mat" / "UavMec-M2-v0_1", run)
+    (run / "UavMec-M2-v0.zip").rename(run / "UavMec-M3-v0.zip")
+    (run / "UavMec-M2-v0").rename(run / "UavMec-M3-v0")
+    env_config = run / "UavMec-M3-v0" / "env_config.yml"
+    env_config.write_text(env_config.read_text().replace("- - num_uavs\n  - 2", "- - num_uavs\n  - 3"))
+    result = runner.invoke(
+        app, ["evaluate", "-f", str(folder), "--env", "UavMec-M3-v0", "--episodes", "1", "--out", str(tmp_path / "o")]
+    )
+    assert result.exit_code == 2
+    assert "does not match" in result.output and "Traceback" not in result.output
+
+
+def test_unknown_option():
+    result = runner.invoke(app, ["train", "--bogus"])
+    assert result.exit_code == 2 and "No such option" in result.output
+
+
+def test_rollout(tmp_path):
+    result = runner.invoke(app, ["rollout", "--num-uavs", "2", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "rollout.png").stat().st_size > 10_000
+    assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 21
