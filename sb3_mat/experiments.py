@@ -50,13 +50,9 @@ def evaluate_policies(
     models: dict[str, MAT], config: MecConfig, episodes: int, seed: int, baselines: tuple[str, ...] = BASELINE_NAMES
 ) -> list[EpisodeMetrics]:
     """Run each model and each baseline for ``episodes`` seeded episodes on the same layout."""
-    results = [run_episodes(model, config, episodes, seed=seed, name=name) for name, model in models.items()]
     ue_positions = layout_of(config)
-    for name in baselines:
-        results.append(
-            run_episodes(make_baseline(name, config, ue_positions, seed=seed), config, episodes, seed=seed, name=name)
-        )
-    return results
+    policies = {**models, **{name: make_baseline(name, config, ue_positions, seed=seed) for name in baselines}}
+    return [run_episodes(policy, config, episodes, seed=seed, name=name) for name, policy in policies.items()]
 
 
 def pooled(results: list[EpisodeMetrics], name: str) -> EpisodeMetrics:
@@ -151,7 +147,8 @@ def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Pa
             verdict = "beats" if mat["fairness_ue"] > greedy["fairness_ue"] else "does not beat"
             lines.append(
                 f"MAT {verdict} GREEDY on f^e at t=T ({mat['fairness_ue']:.3f} against {greedy['fairness_ue']:.3f}); "
-                f"its energy is {mat['energy_ratio_to_random']:.3f} of RANDOM's (GREEDY: {greedy['energy_ratio_to_random']:.3f})."
+                f"its energy is {mat['energy_ratio_to_random']:.3f} of RANDOM's "
+                f"(GREEDY: {greedy['energy_ratio_to_random']:.3f})."
             )
             lines.append("")
         lines += [

@@ -98,7 +98,8 @@ def summary_table(results: list[EpisodeMetrics], num_uavs: int) -> tuple[list[di
     paper = PAPER_RESULTS.get(num_uavs, {})
     rows = []
     lines = [
-        "| policy | f^e at t=T | f^u at t=T | UE energy (J) | energy / RANDOM | penalties | paper f^e | paper f^u | paper energy ratio |",
+        "| policy | f^e at t=T | f^u at t=T | UE energy (J) | energy / RANDOM | penalties "
+        "| paper f^e | paper f^u | paper energy ratio |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:

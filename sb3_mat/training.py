@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import Any
 
@@ -77,10 +78,8 @@ def train(
                 verbose=verbose,
             )
         )
-    try:
+    with contextlib.suppress(KeyboardInterrupt):  # as rl-zoo3: an interrupted run keeps what it learnt
         model.learn(n_timesteps, callback=callbacks, progress_bar=progress_bar, tb_log_name="MAT")
-    except KeyboardInterrupt:
-        pass  # as rl-zoo3: keep what was learnt
     model.save(run / f"{env_id}.zip")
     return run
 
