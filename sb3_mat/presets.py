@@ -33,8 +33,10 @@ PAPER: dict[str, Any] = {
     "policy_kwargs": {"net_arch": [400, 300, 200, 200]},
 }
 
-# Faster on a CPU: 4 env copies (the paper's 3000 episodes in 750 updates... of 4 joint
-# transitions each), smaller networks, common DDPG learning rates, rewards scaled into O(1).
+# This project's default: 4 env copies (the paper's 3000 episodes are 15,000 VecEnv steps and as
+# many updates), [256, 256] networks, the usual DDPG learning rates, rewards scaled into O(1) in the
+# replay, and less exploration noise (sigma 0.5, x 0.999 per step). It is what measured best among
+# the variants tried (README, "Training"), not a tuned optimum.
 FAST: dict[str, Any] = {
     "num_envs": 4,
     "learning_rate": 1e-3,

@@ -242,3 +242,16 @@ def test_bad_render_mode_and_backend():
         uav_mec_v0.parallel_env(render_mode="ansi")
     with pytest.raises(ValueError, match="backend='jax'"):
         uav_mec_v0.parallel_env(backend="jax")
+
+
+def test_relative_ue_observation():
+    env = uav_mec_v0.parallel_env(num_uavs=2, num_ues=2, uav_starts=[(10, 10), (90, 90)], obs_relative_ues=True)
+    obs, _ = env.reset(seed=0, options={"ue_positions": np.array([[30.0, 50.0], [0.0, 100.0]])})
+    space = env.observation_space("uav_0")
+    assert space.shape == (2 + 1 + 2 + 2 + 4,) and space.low[-4:].tolist() == [-1] * 4 and space.low[0] == 0
+    # UE n relative to UAV m, over L = 100: uav_0 sees (0.2, 0.4) and (-0.1, 0.9); uav_1 (-0.6, -0.4) and (-0.9, 0.1)
+    assert obs["uav_0"][-4:].tolist() == pytest.approx([0.2, 0.4, -0.1, 0.9])
+    assert obs["uav_1"][-4:].tolist() == pytest.approx([-0.6, -0.4, -0.9, 0.1])
+    obs, *_ = env.step({"uav_0": np.array([-1.0, 1.0]), "uav_1": np.array([0.0, -1.0])})  # uav_0 east 20 m
+    assert obs["uav_0"][-4:].tolist() == pytest.approx([0.0, 0.4, -0.3, 0.9])
+    assert space.contains(obs["uav_0"]) and env.state_space.contains(env.state())

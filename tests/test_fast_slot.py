@@ -20,7 +20,7 @@ from sb3_mat.envs import uav_mec_v0
 def test_backends_agree(num_uavs, num_ues, side, coverage, min_separation, extras, seed):
     kwargs = dict(
         num_uavs=num_uavs, num_ues=num_ues, side_length=side, coverage_radius=coverage, num_slots=12,
-        ue_layout="random", obs_time=extras, obs_ue_positions=extras,
+        ue_layout="random", obs_time=extras, obs_ue_positions=extras, obs_relative_ues=extras,
         uav_starts=[
             (side * (m + 1) / (num_uavs + 1), side * ((m * 7) % (num_uavs + 1) + 1) / (num_uavs + 2)) for m in range(num_uavs)
         ],

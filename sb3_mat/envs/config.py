@@ -72,6 +72,8 @@ class MecConfig:
     :param layout_seed: the seed of the fixed UE layout.
     :param obs_time: append ``t / T`` to each observation (opt-in, not in the paper).
     :param obs_ue_positions: append the UE positions ``x_n / L, y_n / L`` to each observation (opt-in).
+    :param obs_relative_ues: append each UE's position relative to the observing UAV,
+        ``(x_n - X_m) / L, (y_n - Y_m) / L`` (opt-in; in [-1, 1]).
     """
 
     num_uavs: int = 4
@@ -99,6 +101,7 @@ class MecConfig:
     layout_seed: int = 0
     obs_time: bool = False
     obs_ue_positions: bool = False
+    obs_relative_ues: bool = False
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -136,7 +139,7 @@ class MecConfig:
             _fail("ue_layout", self.ue_layout, f"one of {UE_LAYOUTS}")
         if isinstance(self.layout_seed, bool) or not isinstance(self.layout_seed, (int, np.integer)) or self.layout_seed < 0:
             _fail("layout_seed", self.layout_seed, "an integer >= 0")
-        for name in ("obs_time", "obs_ue_positions"):
+        for name in ("obs_time", "obs_ue_positions", "obs_relative_ues"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, getattr(self, name), "True or False")
         self._check_starts()

@@ -61,7 +61,7 @@ def fused_slot(
         agent_out[1, m] = penalty if stays[m] else 0.0
         agent_out[0, m] = f_u * f_e / mean_energy - agent_out[1, m]
 
-    fill_observations(obs, positions, served, load, ue_positions, side, n_slots, t, extra_time, extra_ue)
+    fill_observations(obs, positions, served, load, ue_positions, side, n_slots, t, extra_time, extra_ue, params[20] > 0)
     return 0, f_u, f_e, total_energy
 
 
@@ -150,7 +150,7 @@ def _decide(positions, draws, ue_positions, params, tasks, z):
 
 
 @njit(cache=True)
-def fill_observations(obs, positions, served, load, ue_positions, side, n_slots, t, extra_time, extra_ue):
+def fill_observations(obs, positions, served, load, ue_positions, side, n_slots, t, extra_time, extra_ue, extra_relative):
     """Write MODEL.md's observation layout into ``obs`` (M, obs_dim), float32."""
     m_count = positions.shape[0]
     n_count = served.shape[0]
@@ -178,6 +178,11 @@ def fill_observations(obs, positions, served, load, ue_positions, side, n_slots,
             for n in range(n_count):
                 obs[m, k + 2 * n] = ue_positions[n, 0] / side
                 obs[m, k + 2 * n + 1] = ue_positions[n, 1] / side
+            k += 2 * n_count
+        if extra_relative:
+            for n in range(n_count):
+                obs[m, k + 2 * n] = (ue_positions[n, 0] - positions[m, 0]) / side
+                obs[m, k + 2 * n + 1] = (ue_positions[n, 1] - positions[m, 1]) / side
 
 
 @njit(cache=True)
@@ -232,6 +237,7 @@ def pack_params(config, rho: float) -> np.ndarray:
             c.side_length, c.max_flight, c.coverage_radius, c.min_separation, c.altitude, c.bandwidth, c.tx_power, rho,
             c.energy_coeff, c.energy_exponent, c.slot_duration, c.task_kbits[0], c.task_kbits[1], c.cycles_per_bit[0],
             c.cycles_per_bit[1], c.ue_cpu_hz, c.penalty, float(c.num_slots), float(c.obs_time), float(c.obs_ue_positions),
+            float(c.obs_relative_ues),
         ],
         dtype=np.float64,
     )  # fmt: skip

@@ -28,6 +28,7 @@ pinned down equation by equation in the project's ``MODEL.md``.
 | ``M + N + 1 .. 2M + N`` | ``C_j / T``: cumulative UE-load of every UAV ``j`` |
 | then, if ``obs_time`` | ``t / T`` |
 | then, if ``obs_ue_positions`` | ``x_0 / L, y_0 / L, ..., x_{N-1} / L, y_{N-1} / L`` |
+| then, if ``obs_relative_ues`` | ``(x_0 - X_m) / L, (y_0 - Y_m) / L, ...`` for every UE, in [-1, 1] |
 
 ## Action
 
@@ -60,7 +61,7 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 ``min_separation``, ``altitude``, ``bandwidth``, ``tx_power``, ``noise_dbm``,
 ``energy_coeff``, ``energy_exponent``, ``g0``, ``G0``, ``slot_duration``, ``task_kbits``,
 ``cycles_per_bit``, ``ue_cpu_hz``, ``penalty``, ``uav_starts``, ``ue_layout``,
-``layout_seed``, ``obs_time``, ``obs_ue_positions``). ``reset(seed, options)`` takes
+``layout_seed``, ``obs_time``, ``obs_ue_positions``, ``obs_relative_ues``). ``reset(seed, options)`` takes
 ``options={"ue_positions": array (N, 2)}`` to place the UEs explicitly.
 
 ## Version history
@@ -132,14 +133,17 @@ class raw_env(ParallelEnv):
         self._offdiag = ~np.eye(c.num_uavs, dtype=bool)
         self._dist_scale = 1.0 / (math.sqrt(2.0) * c.side_length)
 
-        self.obs_dim = (
-            2 + (c.num_uavs - 1) + c.num_ues + c.num_uavs + int(c.obs_time) + 2 * c.num_ues * int(c.obs_ue_positions)
-        )
-        obs_space = spaces.Box(0.0, 1.0, (self.obs_dim,), np.float32)
+        base = 2 + (c.num_uavs - 1) + c.num_ues + c.num_uavs + int(c.obs_time) + 2 * c.num_ues * int(c.obs_ue_positions)
+        self.obs_dim = base + 2 * c.num_ues * int(c.obs_relative_ues)
+        low = np.zeros(self.obs_dim, np.float32)
+        low[base:] = -1.0  # relative UE positions
+        obs_space = spaces.Box(low, np.ones(self.obs_dim, np.float32), dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_spaces = dict.fromkeys(self.possible_agents, obs_space)
         self.action_spaces = dict.fromkeys(self.possible_agents, act_space)
-        self.state_space = spaces.Box(0.0, 1.0, (c.num_uavs * self.obs_dim,), np.float32)
+        self.state_space = spaces.Box(
+            np.tile(low, c.num_uavs), np.ones(c.num_uavs * self.obs_dim, np.float32), dtype=np.float32
+        )
 
         self._rng = np.random.default_rng()
         self._fixed_layout = np.random.default_rng(c.layout_seed).uniform(0.0, c.side_length, (c.num_ues, 2))
@@ -337,7 +341,11 @@ class raw_env(ParallelEnv):
             obs[:, k] = self.t / c.num_slots
             k += 1
         if c.obs_ue_positions:
-            obs[:, k:] = (self.ue_positions / c.side_length).reshape(-1)
+            obs[:, k : k + 2 * c.num_ues] = (self.ue_positions / c.side_length).reshape(-1)
+            k += 2 * c.num_ues
+        if c.obs_relative_ues:
+            relative = (self.ue_positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, N, 2)
+            obs[:, k:] = relative.reshape(m, -1)
         return obs
 
     def _check_actions(self, actions: dict[str, Any]) -> np.ndarray:

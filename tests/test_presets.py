@@ -1,0 +1,41 @@
+"""Presets: the paper's hyperparameters as its Section IV and Table III give them; scenario ids."""
+
+import gymnasium
+import pytest
+
+from sb3_mat import MAT
+from sb3_mat.envs import make_vec_env, scenario_config
+from sb3_mat.presets import PAPER_EPISODES, paper_kwargs, preset, total_timesteps
+
+
+def test_paper_preset_matches_the_paper():
+    kw = paper_kwargs()
+    assert kw["policy_kwargs"]["net_arch"] == [400, 300, 200, 200]
+    assert (kw["actor_learning_rate"], kw["learning_rate"]) == (3e-5, 1e-4)
+    assert (kw["gamma"], kw["batch_size"], kw["tau"], kw["buffer_size"]) == (0.95, 256, 0.01, 100_000)
+    assert kw["replay_buffer_kwargs"] == {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3}
+    assert (kw["noise_sigma"], kw["noise_decay"]) == (1.0, 0.9995)
+    assert PAPER_EPISODES == 3000
+    assert total_timesteps(3000, 3) == 3000 * 20 * 3
+
+
+def test_presets_build_models():
+    env = make_vec_env(1, num_uavs=2, num_ues=5)
+    for name in ("paper", "fast"):
+        kw = preset(name)
+        kw.pop("num_envs")
+        model = MAT("MlpPolicy", env, **kw)
+        assert model.policy.actor.mlp.weights[0].shape[0] == 2
+    with pytest.raises(ValueError, match="preset='huge'"):
+        preset("huge")
+
+
+def test_scenario_ids():
+    assert scenario_config("UavMec-M4-v0").num_uavs == 4
+    env = gymnasium.make("UavMec-M3-v0")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (3 * 57,)
+    _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    assert isinstance(reward, float) and not terminated and not truncated and "fairness_ue" in info
+    with pytest.raises(ValueError, match="env id 'UavMec-v9' is unknown"):
+        scenario_config("UavMec-v9")
