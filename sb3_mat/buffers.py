@@ -69,7 +69,11 @@ class MultiAgentReplayBuffer(ReplayBuffer):
             raise ValueError(f"reward_scale={reward_scale!r} is invalid: allowed a finite number > 0")
         if optimize_memory_usage:
             raise ValueError("optimize_memory_usage=True is not supported by MultiAgentReplayBuffer: allowed False")
-        if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
+        if (
+            not isinstance(observation_space, spaces.Box)
+            or len(observation_space.shape) != 1
+            or not isinstance(action_space, spaces.Box)
+        ):
             raise ValueError(f"observation_space={observation_space} is not supported: allowed a flat Box")
         if num_agents < 1 or n_envs % num_agents != 0:
             raise ValueError(

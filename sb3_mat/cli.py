@@ -73,7 +73,9 @@ def rollout(
     out.mkdir(parents=True, exist_ok=True)
     import matplotlib.pyplot as plt
 
-    plt.imsave(out / "rollout.png", env.render())
+    image = env.render()
+    assert image is not None
+    plt.imsave(out / "rollout.png", image)
     with open(out / "metrics.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import torch as th
-from stable_baselines3.common.callbacks import EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.registration import scenario_config
@@ -64,7 +64,7 @@ def train(
     write_yaml(run / env_id / "args.yml", {**(args or {}), "env": env_id, "algo": "mat", "seed": seed})
     save_env_config(run, env_id, config)
 
-    callbacks = []
+    callbacks: list[BaseCallback] = []
     if eval_every > 0:
         eval_env = make_vec_env(1, seed=seed + 10_000, config=config)
         callbacks.append(

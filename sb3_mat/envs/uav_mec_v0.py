@@ -84,7 +84,7 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium
 import numpy as np
@@ -106,7 +106,12 @@ class InfeasibleTaskError(RuntimeError):
 class raw_env(ParallelEnv):
     """The multi-UAV MEC environment (PettingZoo Parallel API). See the module docstring."""
 
-    metadata = {"name": "uav_mec_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True, "render_fps": 4}
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "uav_mec_v0",
+        "render_modes": ["human", "rgb_array"],
+        "is_parallelizable": True,
+        "render_fps": 4,
+    }
 
     def __init__(
         self, render_mode: str | None = None, config: MecConfig | None = None, backend: str = "numba", **fields: Any

@@ -49,7 +49,7 @@ class MecVecEnv(VecEnvWrapper):
         self.num_agents = num_agents
         self.num_copies = venv.num_envs // num_agents
         self.config = config
-        self._copies = [markov.par_env for markov in venv.venv.vec_envs]
+        self._copies = [markov.par_env for markov in venv.venv.vec_envs]  # type: ignore[attr-defined]
         super().__init__(venv)
         self.horizon = horizon
         self._truncated = horizon == "truncated"
@@ -66,7 +66,7 @@ class MecVecEnv(VecEnvWrapper):
     def reset(self) -> np.ndarray:
         if self._pending_seed is None and not self._seeded:
             self.seed(None)
-        concat = self.venv.venv  # SuperSuit's ConcatVecEnv under its SB3 wrapper
+        concat = self.venv.venv  # type: ignore[attr-defined]  # SuperSuit's ConcatVecEnv under its SB3 wrapper
         observations, infos = concat.reset(seed=self._pending_seed)
         self._seeded = self._seeded or self._pending_seed is not None
         self._pending_seed = None

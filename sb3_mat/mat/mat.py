@@ -73,12 +73,13 @@ class MAT(DDPG):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MATPolicy}
-    policy: MATPolicy
-    actor: MultiAgentActor
-    actor_target: MultiAgentActor
-    critic: MultiAgentCritic
-    critic_target: MultiAgentCritic
+    policy: MATPolicy  # type: ignore[assignment]
+    actor: MultiAgentActor  # type: ignore[assignment]
+    actor_target: MultiAgentActor  # type: ignore[assignment]
+    critic: MultiAgentCritic  # type: ignore[assignment]
+    critic_target: MultiAgentCritic  # type: ignore[assignment]
     replay_buffer: MultiAgentReplayBuffer
+    num_agents: int
 
     def __init__(
         self,
@@ -114,7 +115,7 @@ class MAT(DDPG):
         _init_setup_model: bool = True,
     ) -> None:
         super().__init__(
-            policy=policy,
+            policy=policy,  # type: ignore[arg-type]
             env=env,  # type: ignore[arg-type]
             learning_rate=learning_rate,
             buffer_size=buffer_size,
@@ -149,7 +150,7 @@ class MAT(DDPG):
             num_agents = getattr(self.env, "num_agents", None)
             if num_agents is None:
                 raise ValueError("num_agents is required: the env has no num_agents attribute (use sb3_mat.envs.make_vec_env)")
-        self.num_agents = num_agents
+        self.num_agents = num_agents  # type: ignore[assignment]  # None until load() restores it
         if _init_setup_model:
             self._setup_model()
 
@@ -176,12 +177,8 @@ class MAT(DDPG):
         self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
         if self.action_noise is None:
             # SB3 gives each of the n_envs sub-envs its own copy (VectorizedActionNoise).
-            self.action_noise = DecayingNormalNoise(
-                int(self.action_space.shape[0]),
-                self.noise_sigma,
-                self.noise_decay,
-                self.noise_decay_unit,  # type: ignore[index]
-            )
+            action_dim = int(np.prod(self.action_space.shape))  # type: ignore[arg-type]
+            self.action_noise = DecayingNormalNoise(action_dim, self.noise_sigma, self.noise_decay, self.noise_decay_unit)
         self._episode_energy = np.zeros(self.n_envs // m)
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._episode_metrics: deque[tuple[float, float, float]] = deque(maxlen=self.stats_window_size)

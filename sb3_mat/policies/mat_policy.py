@@ -100,6 +100,9 @@ class MultiAgentActor(nn.Module):
     :param shared: one network for all agents, with a one-hot agent id appended to its input.
     """
 
+    agent_ids: th.Tensor
+    optimizer: th.optim.Optimizer
+
     def __init__(
         self, num_agents: int, obs_dim: int, action_dim: int, net_arch: list[int], activation_fn: type[nn.Module], shared: bool
     ) -> None:
@@ -134,6 +137,9 @@ class MultiAgentCritic(nn.Module):
     :param shared: one network for all agents, with a one-hot agent id appended to its input.
     :param n_critics: critics per agent (2 for the TD3 variant).
     """
+
+    agent_ids: th.Tensor
+    optimizer: th.optim.Optimizer
 
     def __init__(
         self,
