@@ -63,7 +63,7 @@ def test_actor_step_moves_only_own_action(share_actor):
     model = uav_model(num_uavs=3, policy_kwargs={"net_arch": [16], "share_actor": share_actor})
     fill(model, 5)
     data = model.replay_buffer.sample(4)
-    joint = model._actor_joint_action(data).view(3, 4, 3, 2)
+    joint = model._actor_joint_action(data)[0].view(3, 4, 3, 2)
     batch_actions = data.actions.view(3, 4, 3, 2)
     obs = data.observations.view(3, 4, 3, -1)
     for m in range(3):
@@ -75,7 +75,7 @@ def test_actor_step_moves_only_own_action(share_actor):
     # The gradient of Q_m reaches the actor only through agent m's slot.
     for m in range(3):
         model.actor.zero_grad()
-        joint = model._actor_joint_action(data)
+        joint = model._actor_joint_action(data)[0]
         q = model.critic.q1_forward(data.observations, joint)[m].sum()
         slot_grad = th.autograd.grad(q, joint, retain_graph=True)[0].view(3, 4, 3, 2)
         assert slot_grad[[j for j in range(3) if j != m]].abs().sum() == 0
@@ -299,3 +299,14 @@ def test_bad_settings():
     with pytest.raises(ValueError, match="multiple of num_agents=3"):
         MAT("MlpPolicy", env, num_agents=3)
     assert issubclass(MAT("MlpPolicy", env, prioritized=False).replay_buffer.__class__, MultiAgentReplayBuffer)
+
+
+def test_action_reg_keeps_actor_out_of_tanh_tails():
+    def pre_squash_size(action_reg):
+        model = uav_model(num_uavs=2, action_reg=action_reg, prioritized=False, actor_learning_rate=1e-2)
+        fill(model, 10)
+        model.train(gradient_steps=40, batch_size=8)
+        data = model.replay_buffer.sample(32)
+        return model._actor_joint_action(data)[1].abs().mean().item()
+
+    assert pre_squash_size(10.0) < 0.5 * pre_squash_size(0.0)

@@ -62,6 +62,8 @@ class MAT(DDPG):
     :param policy_delay: critic updates per actor and target update (1: MADDPG).
     :param target_policy_noise: std of the noise on target actions (0: none, as MADDPG).
     :param target_noise_clip: its clip.
+    :param action_reg: weight of ``mean(u^2)`` added to the actor loss, ``u`` the actor's output before
+        tanh: it keeps the actor out of tanh's flat tails, where its gradient vanishes (0: off, as the paper).
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
@@ -105,6 +107,7 @@ class MAT(DDPG):
         policy_delay: int = 1,
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
+        action_reg: float = 0.0,
         num_agents: int | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -141,6 +144,7 @@ class MAT(DDPG):
         self.target_policy_noise = target_policy_noise
         self.target_noise_clip = target_noise_clip
         self.stats_window_size = stats_window_size
+        self.action_reg = action_reg
         self.actor_learning_rate = learning_rate if actor_learning_rate is None else actor_learning_rate
         self.noise_sigma = noise_sigma
         self.noise_decay = noise_decay
@@ -211,7 +215,10 @@ class MAT(DDPG):
             if self._n_updates % self.policy_delay == 0:
                 for p in critic_params:  # no critic weight gradients in the actor step
                     p.requires_grad_(False)
-                per_agent_actor = -self.critic.q1_forward(data.observations, self._actor_joint_action(data)).mean(dim=(1, 2))
+                joint, pre_squash = self._actor_joint_action(data)
+                per_agent_actor = -self.critic.q1_forward(data.observations, joint).mean(dim=(1, 2))
+                if self.action_reg > 0:
+                    per_agent_actor = per_agent_actor + self.action_reg * (pre_squash**2).mean(dim=(1, 2))
                 self.actor.optimizer.zero_grad()
                 per_agent_actor.sum().backward()
                 self.actor.optimizer.step()
@@ -251,17 +258,19 @@ class MAT(DDPG):
             next_q = th.stack(self.critic_target(data.next_observations, next_actions.reshape(m, b, -1)), dim=0)
             return data.rewards + (1 - data.dones) * self.gamma * next_q.min(dim=0).values
 
-    def _actor_joint_action(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
+    def _actor_joint_action(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
         """The joint action for agent m's actor step: ``pi_m(o_m)`` in agent m's slot, the batch's actions elsewhere.
 
-        Only agent m's own action depends on its actor, so Q_m's gradient reaches actor m alone. Shape (M, B, M * act).
+        Only agent m's own action depends on its actor, so Q_m's gradient reaches actor m alone. Returns the
+        joint actions (M, B, M * act) and the actor outputs before tanh (M, B, act).
         """
         m, b = self.num_agents, data.observations.shape[1]
         agents = th.arange(m, device=self.device)
         own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]  # (M, 1, M, 1): agent m's slot
         own_obs = data.observations.view(m, b, m, -1)[agents, :, agents]  # (M, B, obs): o_m from agent m's batch
-        joint = th.where(own, self.actor(own_obs)[:, :, None, :], data.actions.view(m, b, m, -1))
-        return joint.reshape(m, b, -1)
+        actions, pre_squash = self.actor.forward_pre_squash(own_obs)
+        joint = th.where(own, actions[:, :, None, :], data.actions.view(m, b, m, -1))
+        return joint.reshape(m, b, -1), pre_squash
 
     def _decaying_noises(self) -> list[DecayingNormalNoise]:
         noise = self.action_noise

@@ -88,6 +88,15 @@ class BatchedMLP(nn.Module):
                 x = self.activation(x)
         return th.tanh(x) if self.squash else x
 
+    def forward_pre_squash(self, x: th.Tensor, side: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
+        """``(output, output before tanh)``; the second is what a saturation penalty acts on."""
+        squash, self.squash = self.squash, False
+        try:
+            pre = self.forward(x, side)
+        finally:
+            self.squash = squash
+        return (th.tanh(pre) if squash else pre), pre
+
 
 class MultiAgentActor(nn.Module):
     """Decentralized actors ``pi_m(o_m)``, per-agent or shared.
@@ -119,11 +128,18 @@ class MultiAgentActor(nn.Module):
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
 
+    def _inputs(self, obs: th.Tensor) -> th.Tensor:
+        if self.shared:
+            return th.cat((obs, self.agent_ids[:, None, :].expand(-1, obs.shape[1], -1)), dim=-1)
+        return obs
+
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """Own observations (M, B, obs_dim), agent-major -> actions (M, B, action_dim) in [-1, 1]."""
-        if self.shared:
-            obs = th.cat((obs, self.agent_ids[:, None, :].expand(-1, obs.shape[1], -1)), dim=-1)
-        return self.mlp(obs)
+        return self.mlp(self._inputs(obs))
+
+    def forward_pre_squash(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Actions and their values before tanh, both (M, B, action_dim)."""
+        return self.mlp.forward_pre_squash(self._inputs(obs))
 
 
 class MultiAgentCritic(nn.Module):
