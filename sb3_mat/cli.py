@@ -166,7 +166,9 @@ def evaluate(
     typer.echo(f"wrote {out / ('results_' + env + '.json')} and figures in {out}")
 
 
-def _report(folder: Path, out: Path, seeds: int, episodes: int, seed: int, uav_counts: list[int], command: str) -> None:
+def _report(
+    folder: Path, out: Path, seeds: int, episodes: int, seed: int, uav_counts: list[int], command: str, load_best: bool = False
+) -> None:
     from sb3_mat.envs.registration import env_id
     from sb3_mat.experiments import evaluate_folder, write_report
     from sb3_mat.zoo import ALGO, get_latest_run_id
@@ -178,7 +180,7 @@ def _report(folder: Path, out: Path, seeds: int, episodes: int, seed: int, uav_c
         if latest == 0:
             raise CliError(f"no run of mat on {name} under {folder / ALGO}: train one with 'sb3-mat train --num-uavs {m}'")
         exp_ids = list(range(max(1, latest - seeds + 1), latest + 1))
-        summary = evaluate_folder(folder, name, out, episodes, seed, exp_ids)
+        summary = evaluate_folder(folder, name, out, episodes, seed, exp_ids, load_best=load_best)
         typer.echo(f"\n{name} ({len(exp_ids)} training seeds, {episodes} episodes each)\n{summary['table']}")
         summaries.append(summary)
     path = write_report(summaries, out, command)
@@ -228,9 +230,11 @@ def run(
     out: Annotated[Path, typer.Option(help="folder for the report and figures")] = Path("results"),
     seeds: Annotated[int, typer.Option(help="training seeds per scenario to evaluate (the latest runs)")] = 3,
     episodes: Annotated[int, typer.Option(help="evaluation episodes per policy")] = 20,
+    load_best: Annotated[bool, typer.Option(help="evaluate best_model.zip instead of the final models")] = False,
 ) -> None:
     """The main job: evaluate the shipped checkpoints against RANDOM, CIRCLE and GREEDY; write figures and a report."""
-    _report(folder, out, seeds, episodes, 0, [3, 4], f"sb3-mat run --folder {folder} --out {out}")
+    command = f"sb3-mat run --folder {folder} --out {out}" + (" --load-best" if load_best else "")
+    _report(folder, out, seeds, episodes, 0, [3, 4], command, load_best=load_best)
 
 
 def main() -> None:

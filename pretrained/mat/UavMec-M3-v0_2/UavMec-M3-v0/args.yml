@@ -1,0 +1,16 @@
+- - algo
+  - mat
+- - env
+  - UavMec-M3-v0
+- - episodes
+  - 3000
+- - eval_episodes
+  - 5
+- - eval_every
+  - 25
+- - folder
+  - pretrained
+- - preset
+  - fast
+- - seed
+  - 1
