@@ -80,7 +80,6 @@ def evaluate_folder(
     folder: Path, env_name: str, out: Path, episodes: int, seed: int, exp_ids: list[int], load_best: bool = False
 ) -> dict[str, Any]:
     """Evaluate runs ``exp_ids`` (0: the latest) of ``env_name`` against the baselines; write JSON, figures, a table."""
-    out.mkdir(parents=True, exist_ok=True)
     config = None
     models: dict[str, MAT] = {}
     runs = []
@@ -95,6 +94,7 @@ def evaluate_folder(
         runs.append(run)
     assert config is not None
     results = evaluate_policies(models, config, episodes, seed)
+    out.mkdir(parents=True, exist_ok=True)  # only once there is something to write
     mat_results = [r for r in results if r.name.startswith("MAT")]
     shown = ([pooled(mat_results, "MAT")] if len(mat_results) > 1 else mat_results) + [
         r for r in results if not r.name.startswith("MAT")
