@@ -185,6 +185,13 @@ class MecConfig:
             raise ValueError(f"unknown MecConfig field(s) {unknown}: allowed fields are {sorted(known)}")
         return cls(**kwargs)
 
+    @classmethod
+    def resolve(cls, config: MecConfig | None = None, **fields: Any) -> MecConfig:
+        """``config`` with ``fields`` applied, or a new config from ``fields`` when ``config`` is None."""
+        if config is None:
+            return cls.from_kwargs(**fields)
+        return config.replace(**fields) if fields else config
+
     def replace(self, **changes: Any) -> MecConfig:
         """A copy with ``changes`` applied (validated like a new config)."""
         return MecConfig.from_kwargs(**{**self.to_dict(), **changes})

@@ -116,10 +116,7 @@ class raw_env(ParallelEnv):
     def __init__(
         self, render_mode: str | None = None, config: MecConfig | None = None, backend: str = "numba", **fields: Any
     ) -> None:
-        if config is None:
-            config = MecConfig.from_kwargs(**fields)
-        elif fields:
-            config = config.replace(**fields)
+        config = MecConfig.resolve(config, **fields)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is invalid: allowed None or one of {self.metadata['render_modes']}")
         if backend not in BACKENDS:

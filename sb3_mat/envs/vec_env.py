@@ -101,10 +101,6 @@ class MecVecEnv(VecEnvWrapper):
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]
 
-    def joint(self, flat: np.ndarray) -> np.ndarray:
-        """Regroup a per-sub-env array (num_envs * M, ...) into (num_envs, M, ...)."""
-        return flat.reshape(self.num_copies, self.num_agents, *flat.shape[1:])
-
 
 def make_vec_env(
     num_envs: int = 1,
@@ -125,10 +121,7 @@ def make_vec_env(
     :param monitor_file: where ``VecMonitor`` writes its CSV, or ``None``.
     :param config: the scenario; or give its fields as keywords.
     """
-    if config is None:
-        config = MecConfig.from_kwargs(**fields)
-    elif fields:
-        config = config.replace(**fields)
+    config = MecConfig.resolve(config, **fields)
     return vec_env_from_parallel(
         uav_mec_v0.parallel_env(config=config), num_envs, seed=seed, horizon=horizon, monitor_file=monitor_file, config=config
     )
