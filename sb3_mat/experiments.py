@@ -16,7 +16,7 @@ from sb3_mat.envs.registration import env_id
 from sb3_mat.evaluation import EpisodeMetrics, run_episodes
 from sb3_mat.mat import MAT
 from sb3_mat.reporting import plot_metrics, plot_training_curves, plot_trajectories, summary_table
-from sb3_mat.zoo import ALGO, get_model_path, load_env_config, read_yaml
+from sb3_mat.zoo import ALGO, get_model_path, load_env_config, read_yaml, run_env_name
 
 BASELINE_NAMES = ("GREEDY", "CIRCLE", "RANDOM")
 
@@ -71,7 +71,7 @@ def monitor_returns(run: Path) -> np.ndarray:
         next(f)  # the JSON header line
         rows = list(csv.DictReader(f))
     returns = np.array([float(r["r"]) for r in rows])
-    m = load_env_config(run, run.name.rsplit("_", 1)[0]).num_uavs
+    m = load_env_config(run, run_env_name(run)).num_uavs
     usable = len(returns) // m * m
     return returns[:usable].reshape(-1, m).mean(axis=1)
 

@@ -243,16 +243,7 @@ class raw_env(ParallelEnv):
     def _step_fused(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """The same slot through :func:`sb3_mat.envs.fast_slot.fused_slot`."""
         c = self.config
-        agents = self.agents
-        try:
-            a = np.array([actions[agent] for agent in agents])
-            ok = len(actions) == len(agents) and a.shape == (len(agents), 2)
-            if a.dtype != np.float32 and a.dtype != np.float64:  # the kernel is compiled for these two
-                a = a.astype(np.float64)
-        except (KeyError, ValueError, TypeError):
-            ok = False
-        if not ok:
-            self._diagnose_actions(actions)
+        a = self._stack_actions(actions)  # the kernel checks finiteness and clips
         draws = self._task_draws()
         m, n = c.num_uavs, c.num_ues
         state = self._state.copy()
@@ -350,13 +341,23 @@ class raw_env(ParallelEnv):
             obs[:, k:] = relative.reshape(m, -1)
         return obs
 
-    def _check_actions(self, actions: dict[str, Any]) -> np.ndarray:
+    def _stack_actions(self, actions: dict[str, Any]) -> np.ndarray:
+        """The live agents' actions as one float32/float64 array (M, 2); a clear error for anything else."""
+        agents = self.agents
         try:
-            a = np.array([actions[agent] for agent in self.agents], dtype=np.float64)
-            ok = len(actions) == len(self.agents) and a.shape == (len(self.agents), 2) and np.isfinite(a).all()
+            a = np.array([actions[agent] for agent in agents])
+            ok = len(actions) == len(agents) and a.shape == (len(agents), 2)
+            if a.dtype != np.float32 and a.dtype != np.float64:  # the fused kernel is compiled for these two
+                a = a.astype(np.float64)
         except (KeyError, ValueError, TypeError):
             ok = False
         if not ok:
+            self._diagnose_actions(actions)
+        return a
+
+    def _check_actions(self, actions: dict[str, Any]) -> np.ndarray:
+        a = self._stack_actions(actions).astype(np.float64)
+        if not np.isfinite(a).all():
             self._diagnose_actions(actions)
         return np.clip(a, -1.0, 1.0)
 
