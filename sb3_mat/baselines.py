@@ -1,4 +1,4 @@
-"""Non-learned baselines: the paper's RANDOM and CIRCLE, and a GREEDY planner.
+"""Non-learned baselines: the paper's RANDOM and CIRCLE, a GREEDY planner and a ROLLOUT planner on top of it.
 
 Each has an SB3-like ``predict(observation, state=None, episode_start=None, deterministic=True)``
 that takes the VecEnv's per-agent observations (K * M rows, row i = agent i % M of copy i // M)
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 
 
@@ -167,6 +168,7 @@ class GreedyPlanner(_Baseline):
         self.ue_positions = np.asarray(ue_positions, dtype=np.float64)
         self.fairness = fairness
         self.lookahead = lookahead
+        self.margin = 0.0  # candidates keep this far inside the area
         radii = config.max_flight * np.arange(1, rings + 1) / rings
         angles = 2 * np.pi * np.arange(directions) / directions
         ring = radii[:, None, None] * np.stack((np.cos(angles), np.sin(angles)), axis=-1)[None]
@@ -175,51 +177,231 @@ class GreedyPlanner(_Baseline):
     def candidates(self, position: np.ndarray, taken: list[np.ndarray]) -> np.ndarray:
         """Reachable candidate points (C', 2) of a UAV at ``position``, given the points already chosen."""
         cand = position + self.offsets
-        side = self.config.side_length
-        ok = ((cand >= 0) & (cand <= side)).all(axis=1)
+        low, high = self.margin, self.config.side_length - self.margin
+        ok = ((cand >= low) & (cand <= high)).all(axis=1)
         for point in taken:
-            ok &= np.hypot(*(cand - point).T) >= self.config.min_separation
+            ok &= ((cand - point) ** 2).sum(axis=1) >= self.config.min_separation**2
         return cand[ok] if ok.any() else position[None]
 
     def plan(self, positions: np.ndarray, served: np.ndarray) -> np.ndarray:
         """Next points (M, 2) for one copy, from its UAV positions (M, 2) and S_n (N,)."""
+        return self.plan_batch(positions[None], served[None])[0][0]
+
+    def plan_batch(
+        self,
+        positions: np.ndarray,
+        served: np.ndarray,
+        first: int = 0,
+        taken: np.ndarray | None = None,
+        covered: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One slot of GREEDY for B independent copies at once.
+
+        :param positions: the UAV positions (B, M, 2) before the slot.
+        :param served: S_n (B, N).
+        :param first: the UAVs before ``first`` have already chosen their points this slot (``taken``).
+        :param taken: the points (B, first, 2) chosen so far this slot.
+        :param covered: the UEs (B, N) they cover.
+        :return: the next points (B, M, 2) and the UEs covered (B, N).
+        """
         c = self.config
-        weights = (1.0 + served) ** -self.fairness
-        covered = np.zeros(c.num_ues, dtype=bool)
-        taken: list[np.ndarray] = []
-        for m in range(c.num_uavs):
-            cand = self.candidates(positions[m], taken)
-            dist = np.hypot(
-                self.ue_positions[None, :, 0] - cand[:, None, 0], self.ue_positions[None, :, 1] - cand[:, None, 1]
-            )  # (C', N)
-            in_range = dist <= c.coverage_radius
-            score = (in_range & ~covered) @ weights
-            score = score + self.lookahead * ((dist <= c.coverage_radius + c.max_flight) & ~covered) @ weights
-            best = int(np.argmax(score))
-            taken.append(cand[best])
-            covered |= in_range[best]
-        return np.array(taken)
+        b = positions.shape[0]
+        weights = (1.0 + served) ** -self.fairness  # (B, N)
+        points = positions.copy()
+        if first > 0:
+            assert taken is not None and covered is not None
+            points[:, :first] = taken
+        covered = np.zeros((b, c.num_ues), dtype=bool) if covered is None else covered.copy()
+        rows = np.arange(b)
+        reach2 = (c.coverage_radius + c.max_flight) ** 2
+        for m in range(first, c.num_uavs):
+            cand = positions[:, m, None, :] + self.offsets[None]  # (B, C, 2)
+            ok = ((cand >= self.margin) & (cand <= c.side_length - self.margin)).all(axis=-1)
+            for j in range(m):  # at least R^u from the points already chosen
+                ok &= ((cand - points[:, j, None, :]) ** 2).sum(axis=-1) >= c.min_separation**2
+            ok[:, 0] |= ~ok.any(axis=1)  # nowhere to go: hover
+            delta = self.ue_positions[None, None, :, :] - cand[:, :, None, :]
+            dist2 = (delta * delta).sum(axis=-1)  # (B, C, N)
+            open_weights = np.where(covered, 0.0, weights)[:, None, :]
+            in_range = dist2 <= c.coverage_radius**2
+            score = (in_range * open_weights).sum(axis=-1) + self.lookahead * ((dist2 <= reach2) * open_weights).sum(axis=-1)
+            best = np.where(ok, score, -np.inf).argmax(axis=1)
+            points[:, m] = cand[rows, best]
+            covered |= in_range[rows, best]
+        return points, covered
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = self._split(observation)
         pos = self.positions(obs)
-        served = self.served(obs)
-        targets = np.stack([self.plan(pos[k], served[k]) for k in range(obs.shape[0])])
+        targets, _ = self.plan_batch(pos, self.served(obs))
         return self.to_actions(pos, targets), self._slots(obs.shape[0], state, episode_start) + 1
 
 
-BASELINES = {"RANDOM": RandomPolicy, "CIRCLE": CirclePolicy, "GREEDY": GreedyPlanner}
+class RolloutPlanner(GreedyPlanner):
+    """ROLLOUT: multiagent rollout (Bertsekas, 2020) with GREEDY as its base policy; centralized, open loop.
+
+    It plans the whole episode once, from the UAVs' starts over the known UE layout. Slot by slot, and
+    within a slot UAV by UAV, each candidate point of the UAV (GREEDY's candidate set) is scored by
+    completing the episode with GREEDY from there (the later UAVs of this slot, then every later slot)
+    and evaluating the objective on the completed episode; the UAV takes the best and the next one is
+    planned. Since GREEDY's own choice is always a candidate, the plan scores at least as well as GREEDY
+    (the rollout's cost improvement property).
+
+    The objective is the paper's reward (eq. 26) on the episode's outcome, with the UE fairness weighted:
+    ``(f^e_T)^fairness_weight f^u_T / E``, ``E`` the UEs' expected energy over all ``T`` slots (each task
+    at its mean size and cycles; coverage and the offloading decision exactly as in the env). With
+    ``fairness_weight`` 1 it is the reward's own balance; 2 (the default) prefers fairness and beats
+    GREEDY on f^e and on energy (README, "Baselines").
+
+    ``predict`` flies each UAV toward its planned point of the slot (at most d^max), so a UAV knocked
+    off the plan heads back to it. Planning takes about a minute for the paper scenario (M = 4).
+
+    :param ue_positions: the UE positions (N, 2).
+    :param fairness_weight: the exponent of f^e_T in the objective.
+    :param fairness: GREEDY's weight exponent in the base policy.
+    :param lookahead: GREEDY's next-slot weight in the base policy.
+    :param rings: candidate distances.
+    :param directions: candidate headings per ring.
+    :param margin: the planned points keep this far (m) inside the area, so that an imitator's small
+        errors do not fly it out (and into the penalty).
+    """
+
+    name = "ROLLOUT"
+
+    def __init__(
+        self,
+        config: MecConfig,
+        ue_positions: np.ndarray,
+        fairness_weight: float = 2.0,
+        fairness: float = 2.0,
+        lookahead: float = 0.05,
+        rings: int = 4,
+        directions: int = 24,
+        margin: float = 2.0,
+        seed: int | None = None,
+    ) -> None:
+        super().__init__(config, ue_positions, fairness, lookahead, rings, directions, seed)
+        if not (np.isfinite(margin) and 0 <= 2 * margin < config.side_length):
+            raise ValueError(f"margin={margin!r} is invalid: allowed a number in [0, side_length / 2)")
+        if not (np.isfinite(fairness_weight) and fairness_weight >= 0):
+            raise ValueError(f"fairness_weight={fairness_weight!r} is invalid: allowed a finite number >= 0")
+        self.fairness_weight = fairness_weight
+        self.margin = margin
+        c = config
+        rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)
+        mean_bits = 1000.0 * np.mean(c.task_kbits)
+        mean_cycles = mean_bits * np.mean(c.cycles_per_bit)
+        _, local_energy = sm.local_execution(np.array(mean_cycles), c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
+        self._local_energy = float(local_energy)
+        self._offload_energy = lambda dist2: (
+            c.tx_power * mean_bits / (c.bandwidth * np.log2(1.0 + rho * c.tx_power / (c.altitude**2 + dist2)))
+        )
+        self._waypoints: np.ndarray | None = None
+
+    def slot_outcome(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For UAV points (B, M, 2): the UEs served (B, N), the load counts (B, M) and the expected energy (B,).
+
+        Each UE takes its option of least expected energy (eq. 31): the nearest UAV in range, else local.
+        """
+        c = self.config
+        delta = self.ue_positions[None, None, :, :] - points[:, :, None, :]
+        dist2 = np.where((delta * delta).sum(axis=-1) <= c.coverage_radius**2, (delta * delta).sum(axis=-1), np.inf)
+        nearest = dist2.argmin(axis=1)  # (B, N)
+        best2 = np.take_along_axis(dist2, nearest[:, None, :], axis=1)[:, 0]
+        served = np.isfinite(best2)
+        offload = self._offload_energy(np.where(served, best2, 0.0))
+        energy = np.where(served & (offload < self._local_energy), offload, self._local_energy).sum(axis=-1)
+        load = np.stack([(served & (nearest == m)).sum(axis=-1) for m in range(c.num_uavs)], axis=-1)
+        return served, load, energy
+
+    def objective(self, served: np.ndarray, load: np.ndarray, energy: np.ndarray) -> np.ndarray:
+        """``(f^e)^w f^u / E`` from S_n (B, N), C_m (B, M) and the energy so far (B,)."""
+        f_e = _jain(served) ** self.fairness_weight
+        return f_e * _jain(load) / energy
+
+    def _complete(self, positions, served, load, energy, slot, first, taken, covered) -> np.ndarray:
+        """The objective (B,) after finishing slot ``slot`` from UAV ``first`` on, then every later slot, with GREEDY."""
+        for t in range(slot, self.config.num_slots):
+            if t == slot:
+                points, _ = self.plan_batch(positions, served, first, taken, covered)
+            else:
+                points, _ = self.plan_batch(positions, served)
+            now, count, spent = self.slot_outcome(points)
+            positions, served, load, energy = points, served + now, load + count, energy + spent
+        return self.objective(served, load, energy)
+
+    def waypoints(self) -> np.ndarray:
+        """The planned positions (T + 1, M, 2), the starts first (planned once per scenario and setting, then cached)."""
+        if self._waypoints is None:
+            key = (
+                self.config, self.ue_positions.tobytes(), self.fairness_weight, self.fairness,
+                self.lookahead, self.offsets.tobytes(), self.margin,
+            )  # fmt: skip
+            if key not in _PLANS:
+                _PLANS[key] = self._plan_episode()
+            self._waypoints = _PLANS[key]
+        return self._waypoints
+
+    def _plan_episode(self) -> np.ndarray:
+        c = self.config
+        positions = c.start_positions[None].copy()
+        served, load, energy = np.zeros((1, c.num_ues)), np.zeros((1, c.num_uavs)), np.zeros(1)
+        path = [positions[0]]
+        for t in range(c.num_slots):
+            points = positions.copy()
+            for m in range(c.num_uavs):
+                cand = self.candidates(positions[0, m], list(points[0, :m]))
+                b = len(cand)
+                taken = np.repeat(points[:, :m], b, axis=0)
+                trial = np.repeat(points, b, axis=0)
+                trial[:, m] = cand
+                covered, _, _ = self.slot_outcome(trial[:, : m + 1])
+                value = self._complete(
+                    np.repeat(positions, b, axis=0),
+                    np.repeat(served, b, axis=0),
+                    np.repeat(load, b, axis=0),
+                    np.repeat(energy, b, axis=0),
+                    t,
+                    m + 1,
+                    np.concatenate((taken, cand[:, None]), axis=1),
+                    covered,
+                )
+                points[0, m] = cand[int(np.argmax(value))]
+            now, count, spent = self.slot_outcome(points)
+            positions, served, load, energy = points, served + now, load + count, energy + spent
+            path.append(positions[0])
+        return np.array(path)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = self._split(observation)
+        slots = self._slots(obs.shape[0], state, episode_start) + 1  # the slot being flown, 1..T
+        targets = self.waypoints()[np.minimum(slots, self.config.num_slots)]
+        return self.to_actions(self.positions(obs), targets), slots
+
+
+_PLANS: dict[tuple, np.ndarray] = {}  # ROLLOUT's plans, deterministic in their key: planned once per process
+
+
+def _jain(x: np.ndarray) -> np.ndarray:
+    """Jain's index over the last axis, 0 where all entries are 0."""
+    total, square = x.sum(axis=-1), (x * x).sum(axis=-1)
+    return np.where(square > 0, total * total / (x.shape[-1] * np.maximum(square, 1e-300)), 0.0)
+
+
+BASELINES = {"RANDOM": RandomPolicy, "CIRCLE": CirclePolicy, "GREEDY": GreedyPlanner, "ROLLOUT": RolloutPlanner}
 
 
 def make_baseline(name: str, config: MecConfig, ue_positions: np.ndarray, seed: int | None = None) -> _Baseline:
-    """A baseline by name (``RANDOM``, ``CIRCLE``, ``GREEDY``) for a scenario and its UE layout."""
+    """A baseline by name (``RANDOM``, ``CIRCLE``, ``GREEDY``, ``ROLLOUT``) for a scenario and its UE layout."""
     if name == "RANDOM":
         return RandomPolicy(config, seed=seed)
     if name == "CIRCLE":
         return CirclePolicy(config, ue_positions, seed=seed)
     if name == "GREEDY":
         return GreedyPlanner(config, ue_positions, seed=seed)
+    if name == "ROLLOUT":
+        return RolloutPlanner(config, ue_positions, seed=seed)
     raise ValueError(f"baseline {name!r} is unknown: allowed one of {sorted(BASELINES)}")
 
 
-__all__ = ["BASELINES", "CirclePolicy", "GreedyPlanner", "RandomPolicy", "make_baseline"]
+__all__ = ["BASELINES", "CirclePolicy", "GreedyPlanner", "RandomPolicy", "RolloutPlanner", "make_baseline"]

@@ -103,7 +103,7 @@ def train(
     env: Annotated[str | None, typer.Option(help="scenario id instead of --num-uavs, e.g. UavMec-M4-v0")] = None,
     episodes: Annotated[int, typer.Option(help="training episodes over all env copies (the paper: 3000)")] = 3000,
     seed: Annotated[int, typer.Option(help="seed of the model, the noise and the envs")] = 0,
-    preset: Annotated[str, typer.Option(help="hyperparameters: 'fast' (default) or 'paper'")] = "fast",
+    preset: Annotated[str, typer.Option(help="hyperparameters: 'demo' (default), 'fast' or 'paper'")] = "demo",
     folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder; the run goes to <folder>/mat/<env>_<N>")] = Path(
         "logs"
     ),
@@ -155,7 +155,7 @@ def evaluate(
     seed: Annotated[int, typer.Option(help="the first episode's seed")] = 0,
     out: Annotated[Path, typer.Option(help="folder for the results JSON and the figures")] = Path("results/evaluate"),
 ) -> None:
-    """Evaluate MAT checkpoints against RANDOM, CIRCLE and GREEDY on the same layout."""
+    """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout."""
     from sb3_mat.experiments import evaluate_folder
 
     if algo != "mat":
@@ -192,7 +192,7 @@ def _report(
 def reproduce(
     seeds: Annotated[int, typer.Option(help="training seeds per scenario")] = 3,
     episodes: Annotated[int, typer.Option(help="training episodes (the paper: 3000)")] = 3000,
-    preset: Annotated[str, typer.Option(help="'fast' (default) or 'paper'")] = "fast",
+    preset: Annotated[str, typer.Option(help="'demo' (default), 'fast' or 'paper'")] = "demo",
     num_uavs: Annotated[list[int] | None, typer.Option(help="scenarios (default: 3 and 4)")] = None,
     folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder")] = Path("logs"),
     out: Annotated[Path, typer.Option(help="folder for the report and figures")] = Path("results/reproduce"),
@@ -232,7 +232,7 @@ def run(
     episodes: Annotated[int, typer.Option(help="evaluation episodes per policy")] = 20,
     load_best: Annotated[bool, typer.Option(help="evaluate best_model.zip instead of the final models")] = False,
 ) -> None:
-    """The main job: evaluate the shipped checkpoints against RANDOM, CIRCLE and GREEDY; write figures and a report."""
+    """The main job: evaluate the shipped checkpoints against the baselines; write figures and a report."""
     command = f"sb3-mat run --folder {folder} --out {out}" + (" --load-best" if load_best else "")
     _report(folder, out, seeds, episodes, 0, [3, 4], command, load_best=load_best)
 

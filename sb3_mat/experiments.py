@@ -15,10 +15,10 @@ from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import env_id
 from sb3_mat.evaluation import EpisodeMetrics, run_episodes
 from sb3_mat.mat import MAT
-from sb3_mat.reporting import plot_metrics, plot_training_curves, plot_trajectories, summary_table
+from sb3_mat.reporting import paper_level_line, plot_metrics, plot_training_curves, plot_trajectories, summary_table
 from sb3_mat.zoo import ALGO, get_model_path, load_env_config, read_yaml, run_env_name
 
-BASELINE_NAMES = ("GREEDY", "CIRCLE", "RANDOM")
+BASELINE_NAMES = ("ROLLOUT", "GREEDY", "CIRCLE", "RANDOM")
 
 
 class CheckpointMismatch(ValueError):
@@ -140,17 +140,20 @@ def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Pa
         mat_rows = [r for r in s["results"] if r["policy"] == "MAT"] or [
             r for r in s["results"] if r["policy"].startswith("MAT")
         ]
-        greedy = next((r for r in s["results"] if r["policy"] == "GREEDY"), None)
         lines += [f"## {env_name}", "", s["table"], ""]
-        if mat_rows and greedy:
-            mat = mat_rows[0]
-            verdict = "beats" if mat["fairness_ue"] > greedy["fairness_ue"] else "does not beat"
-            lines.append(
-                f"MAT {verdict} GREEDY on f^e at t=T ({mat['fairness_ue']:.3f} against {greedy['fairness_ue']:.3f}); "
-                f"its energy is {mat['energy_ratio_to_random']:.3f} of RANDOM's "
-                f"(GREEDY: {greedy['energy_ratio_to_random']:.3f})."
-            )
-            lines.append("")
+        for planner in ("GREEDY", "ROLLOUT"):
+            other = next((r for r in s["results"] if r["policy"] == planner), None)
+            if mat_rows and other:
+                mat = mat_rows[0]
+                verdict = "beats" if mat["fairness_ue"] > other["fairness_ue"] else "does not beat"
+                lines.append(
+                    f"MAT {verdict} {planner} on f^e at t=T ({mat['fairness_ue']:.3f} against {other['fairness_ue']:.3f}); "
+                    f"its energy is {mat['energy_ratio_to_random']:.3f} of RANDOM's "
+                    f"({planner}: {other['energy_ratio_to_random']:.3f})."
+                )
+                lines.append("")
+        if mat_rows:
+            lines += [paper_level_line(mat_rows[0], s["config"]["num_uavs"]), ""]
         lines += [
             f"![training](training_{env_name}.png)",
             "",

@@ -1,7 +1,8 @@
 """Hyperparameter presets of MAT and the registered scenarios.
 
-``paper`` is the paper's Section IV / Table III exactly; ``fast`` is this project's default for
-training on a CPU (see the README for how it was chosen and what each change measured).
+``paper`` is the paper's Section IV / Table III exactly; ``fast`` is this project's RL-only setting for
+training on a CPU; ``demo``, the default, is ``fast`` learning from the ROLLOUT planner's demonstrations
+first (see the README for how each was chosen and what each change measured).
 """
 
 from __future__ import annotations
@@ -56,12 +57,41 @@ FAST: dict[str, Any] = {
     "policy_kwargs": {"net_arch": [256, 256]},
 }
 
-PRESETS: dict[str, dict[str, Any]] = {"paper": PAPER, "fast": FAST}
-DEFAULT_PRESET = "fast"
+# ``fast`` plus learning from demonstrations of the ROLLOUT planner (not in the paper; DDPGfD, Nair et al.
+# 2018; DART, Laskey et al. 2017; DAgger, Ross et al. 2011): the planner's episodes, clean and with
+# N(0, noise) on the flown actions, fill the replay and a demonstration set; the actors are pretrained by
+# behaviour cloning (the critics by TD on the replay), then ``dagger_rounds`` times the model flies with
+# the planner labelling the states it visits and pretraining goes on; the RL phase keeps a
+# behaviour-cloning term (``demo_coef``) in the actor loss and explores with a constant sigma.
+DEMO: dict[str, Any] = {
+    **copy.deepcopy(FAST),
+    "actor_learning_rate": 1e-4,
+    "demo_coef": 5.0,
+    "noise_sigma": 0.1,
+    "noise_decay": 1.0,
+    "target_policy_noise": 0.2,
+    "target_noise_clip": 0.5,
+    "demonstrations": {
+        "planner": "ROLLOUT",
+        "clean_episodes": 5,
+        "noisy_episodes": 15,
+        "noise": 0.05,
+        "pretrain_steps": 3000,
+        "pretrain_learning_rate": 1e-3,
+        "dagger_rounds": 5,
+        "dagger_episodes": 10,
+        "dagger_steps": 1500,
+    },
+}
+DEMO_EPISODES = 1000  # RL episodes after the demonstrations (280 episodes over the 4 copies)
+
+PRESETS: dict[str, dict[str, Any]] = {"paper": PAPER, "fast": FAST, "demo": DEMO}
+DEFAULT_PRESET = "demo"
 
 
 def preset(name: str) -> dict[str, Any]:
-    """A deep copy of preset ``name``: ``num_envs`` for :func:`~sb3_mat.envs.make_vec_env`, the rest for ``MAT``."""
+    """A deep copy of preset ``name``: ``num_envs`` for :func:`~sb3_mat.envs.make_vec_env`, ``demonstrations`` (if
+    any) for :func:`~sb3_mat.training.learn_from_demonstrations`, the rest for ``MAT``."""
     if name not in PRESETS:
         raise ValueError(f"preset={name!r} is unknown: allowed one of {sorted(PRESETS)}")
     return copy.deepcopy(PRESETS[name])
@@ -79,4 +109,15 @@ def total_timesteps(episodes: int, num_uavs: int, num_slots: int = 20) -> int:
     return episodes * num_slots * num_uavs
 
 
-__all__ = ["DEFAULT_PRESET", "FAST", "PAPER", "PAPER_EPISODES", "PRESETS", "paper_kwargs", "preset", "total_timesteps"]
+__all__ = [
+    "DEFAULT_PRESET",
+    "DEMO",
+    "DEMO_EPISODES",
+    "FAST",
+    "PAPER",
+    "PAPER_EPISODES",
+    "PRESETS",
+    "paper_kwargs",
+    "preset",
+    "total_timesteps",
+]

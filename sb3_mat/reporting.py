@@ -24,7 +24,34 @@ PAPER_RESULTS: dict[int, dict[str, dict[str, str]]] = {
         "RANDOM": {"fairness_ue": "~0.50", "fairness_load": "~0.80", "energy_ratio": "1"},
     },
 }
-COLORS = {"MAT": "tab:red", "GREEDY": "tab:green", "CIRCLE": "tab:blue", "RANDOM": "tab:gray"}
+COLORS = {"MAT": "tab:red", "ROLLOUT": "tab:purple", "GREEDY": "tab:green", "CIRCLE": "tab:blue", "RANDOM": "tab:gray"}
+
+
+# The issue's bar for "at least the paper": f^e at T per M, f^u at T, and energy relative to RANDOM.
+PAPER_LEVEL: dict[int, dict[str, float]] = {
+    3: {"fairness_ue": 0.85, "fairness_load": 0.98, "energy_ratio": 0.70},
+    4: {"fairness_ue": 0.90, "fairness_load": 0.98, "energy_ratio": 0.70},
+}
+
+
+def paper_level_line(row: dict[str, Any], num_uavs: int) -> str:
+    """Figure by figure, whether a result row reaches the paper's level (``PAPER_LEVEL``)."""
+    bar = PAPER_LEVEL.get(num_uavs)
+    if bar is None:
+        return f"The paper reports no results for M = {num_uavs}."
+    checks = [
+        ("f^e", row["fairness_ue"], ">=", bar["fairness_ue"], row["fairness_ue"] >= bar["fairness_ue"]),
+        ("f^u", row["fairness_load"], ">=", bar["fairness_load"], row["fairness_load"] >= bar["fairness_load"]),
+        (
+            "energy / RANDOM",
+            row["energy_ratio_to_random"],
+            "<=",
+            bar["energy_ratio"],
+            row["energy_ratio_to_random"] <= bar["energy_ratio"],
+        ),
+    ]
+    parts = [f"{name} {value:.3f} {op} {target:.2f}: {'yes' if ok else 'no'}" for name, value, op, target, ok in checks]
+    return f"{row['policy']} at the paper's level? " + "; ".join(parts) + "."
 
 
 def _figure(*args: Any, **kwargs: Any) -> Any:
@@ -130,4 +157,12 @@ def summary_table(results: list[EpisodeMetrics], num_uavs: int) -> tuple[list[di
     return rows, "\n".join(lines)
 
 
-__all__ = ["PAPER_RESULTS", "plot_metrics", "plot_training_curves", "plot_trajectories", "summary_table"]
+__all__ = [
+    "PAPER_LEVEL",
+    "PAPER_RESULTS",
+    "paper_level_line",
+    "plot_metrics",
+    "plot_training_curves",
+    "plot_trajectories",
+    "summary_table",
+]

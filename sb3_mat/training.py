@@ -6,19 +6,62 @@ import contextlib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
+from sb3_mat.baselines import make_baseline
 from sb3_mat.envs import make_vec_env
+from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import scenario_config
+from sb3_mat.experiments import layout_of
 from sb3_mat.mat import MAT
-from sb3_mat.presets import preset, total_timesteps
+from sb3_mat.presets import DEFAULT_PRESET, preset, total_timesteps
 from sb3_mat.zoo import new_run_folder, save_env_config, write_yaml
+
+DEMONSTRATION_KEYS = (
+    "planner", "clean_episodes", "noisy_episodes", "noise", "pretrain_steps",
+    "pretrain_learning_rate", "dagger_rounds", "dagger_episodes", "dagger_steps",
+)  # fmt: skip
+
+
+def learn_from_demonstrations(
+    model: MAT, config: MecConfig, spec: dict[str, Any], seed: int = 0, progress_bar: bool = False
+) -> dict[str, Any]:
+    """Fill ``model`` with a planner's demonstrations and pretrain it (the ``demonstrations`` of a preset).
+
+    ``spec`` holds ``planner`` (a baseline name of :mod:`sb3_mat.baselines`), ``clean_episodes`` and
+    ``noisy_episodes`` (per env copy, flown by the planner without and with ``noise``), ``pretrain_steps``
+    (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
+    episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
+    ``dagger_steps`` more pretraining updates. Returns the
+    demonstration losses (the mean of the last 100 updates after each stage) and the episodes flown.
+    """
+    unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS))
+    missing = sorted(set(DEMONSTRATION_KEYS) - set(spec))
+    if unknown or missing:
+        raise ValueError(
+            f"demonstrations {spec} is invalid: unknown keys {unknown}, missing keys {missing}; allowed {DEMONSTRATION_KEYS}"
+        )
+    planner = make_baseline(spec["planner"], config, layout_of(config), seed=seed)
+    copies = model.n_envs // model.num_agents
+    rate = spec["pretrain_learning_rate"]
+    losses: dict[str, float] = {}
+    model.add_demonstrations(planner, spec["clean_episodes"], noise=0.0, seed=seed + 1000)
+    model.add_demonstrations(planner, spec["noisy_episodes"], noise=spec["noise"], seed=seed + 1001)
+    losses["pretrain"] = float(np.mean(model.pretrain(spec["pretrain_steps"], rate, progress_bar=progress_bar)[-100:]))
+    for r in range(spec["dagger_rounds"]):
+        model.add_demonstrations(planner, spec["dagger_episodes"], noise=spec["noise"], seed=seed + 1002 + r, executor=model)
+        losses[f"dagger_{r + 1}"] = float(
+            np.mean(model.pretrain(spec["dagger_steps"], rate, progress_bar=progress_bar)[-100:])
+        )
+    episodes = copies * (spec["clean_episodes"] + spec["noisy_episodes"] + spec["dagger_rounds"] * spec["dagger_episodes"])
+    return {"demo_losses": losses, "demonstration_episodes": episodes}
 
 
 def train(
     env_id: str = "UavMec-M3-v0",
-    preset_name: str = "fast",
+    preset_name: str = DEFAULT_PRESET,
     episodes: int = 3000,
     seed: int = 0,
     folder: str | Path = "logs",
@@ -33,7 +76,7 @@ def train(
     """Train MAT and write the run folder; returns it.
 
     :param env_id: the scenario (``UavMec-M<M>-v0``).
-    :param preset_name: ``"paper"`` or ``"fast"`` (:mod:`sb3_mat.presets`).
+    :param preset_name: ``"demo"``, ``"fast"`` or ``"paper"`` (:mod:`sb3_mat.presets`).
     :param episodes: training episodes over all env copies (the paper: 3000).
     :param seed: seed of the model, the noise and the envs.
     :param folder: the logs folder; the run goes to ``<folder>/mat/<env_id>_<N>``, N new.
@@ -51,6 +94,7 @@ def train(
     hyperparams = preset(preset_name)
     hyperparams.update(overrides or {})
     num_envs = int(hyperparams.pop("num_envs"))
+    demonstrations = hyperparams.pop("demonstrations", None)
     if threads is not None:
         th.set_num_threads(threads)
 
@@ -58,9 +102,10 @@ def train(
     env = make_vec_env(num_envs, seed=seed, monitor_file=str(run / "0"), config=config)
     model = MAT("MlpPolicy", env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyperparams)
     n_timesteps = total_timesteps(episodes, config.num_uavs, config.num_slots)
-    write_yaml(
-        run / env_id / "config.yml", {**hyperparams, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
-    )
+    recorded = {**hyperparams, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
+    if demonstrations is not None:
+        recorded["demonstrations"] = demonstrations
+    write_yaml(run / env_id / "config.yml", recorded)
     write_yaml(run / env_id / "args.yml", {**(args or {}), "env": env_id, "algo": "mat", "seed": seed})
     save_env_config(run, env_id, config)
 
@@ -78,10 +123,13 @@ def train(
                 verbose=verbose,
             )
         )
+    if demonstrations is not None:
+        outcome = learn_from_demonstrations(model, config, demonstrations, seed=seed, progress_bar=progress_bar)
+        write_yaml(run / env_id / "demonstrations.yml", outcome)
     with contextlib.suppress(KeyboardInterrupt):  # as rl-zoo3: an interrupted run keeps what it learnt
         model.learn(n_timesteps, callback=callbacks, progress_bar=progress_bar, tb_log_name="MAT")
     model.save(run / f"{env_id}.zip")
     return run
 
 
-__all__ = ["train"]
+__all__ = ["learn_from_demonstrations", "train"]

@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
-# Trains the shipped checkpoints in pretrained/ (rl-zoo3 layout): MAT with the default preset on the
-# paper scenario, M = 3 and M = 4, seeds 0, 1, 2, at the paper's budget of 3000 episodes.
-# Two runs at a time, one torch thread each (a 2-core machine). TensorBoard logs are not shipped.
+# Trains the shipped checkpoints in pretrained/ (rl-zoo3 layout): MAT with the default `demo` preset
+# on the paper scenario, M = 3 and M = 4, seeds 0, 1, 2: 280 episodes of ROLLOUT demonstrations and
+# DAgger (over the 4 env copies), then 1000 RL episodes. Two runs at a time, one torch thread each
+# (a 2-core machine). Then the final models are re-saved without optimizer states and the
+# best_model.zip files and TensorBoard logs are left out, to keep the repository small.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
-EPISODES=${EPISODES:-3000}
+EPISODES=${EPISODES:-1000}
 for seed in 0 1 2; do
   for m in 3 4; do
     "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$EPISODES" --seed "$seed" --folder pretrained \
-      --eval-every 25 --eval-episodes 5 --threads 1 --no-progress &
+      --eval-every 25 --eval-episodes 2 --threads 1 --no-progress &
   done
   wait
 done
 rm -rf pretrained/mat/*/tb
+"$BIN/python" scripts/slim_checkpoints.py pretrained/mat --drop-best

@@ -2,6 +2,7 @@
 
 import json
 import shutil
+import zipfile
 
 import numpy as np
 import pytest
@@ -32,6 +33,8 @@ def trained(tmp_path_factory):
                 "--no-progress",
                 "--threads",
                 "1",
+                "--preset",
+                "fast",
             ],
         )
         assert result.exit_code == 0, result.output
@@ -70,7 +73,7 @@ def test_evaluate_writes_json_and_figures(trained, tmp_path):
     assert result.exit_code == 0, result.output
     data = json.loads((tmp_path / "results_UavMec-M2-v0.json").read_text())
     names = [row["policy"] for row in data["results"]]
-    assert names == ["MAT (UavMec-M2-v0_2)", "GREEDY", "CIRCLE", "RANDOM"]
+    assert names == ["MAT (UavMec-M2-v0_2)", "ROLLOUT", "GREEDY", "CIRCLE", "RANDOM"]
     assert all(0 <= row["fairness_ue"] <= 1 for row in data["results"])
     for figure in ("metrics", "trajectories", "training"):
         png = tmp_path / f"{figure}_UavMec-M2-v0.png"
@@ -154,3 +157,25 @@ def test_rollout(tmp_path):
     assert result.exit_code == 0, result.output
     assert (tmp_path / "rollout.png").stat().st_size > 10_000
     assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 21
+
+
+def test_slim_checkpoints_script(trained, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    folder = tmp_path / "mat"
+    shutil.copytree(trained / "mat" / "UavMec-M2-v0_1", folder / "UavMec-M2-v0_1")
+    model = folder / "UavMec-M2-v0_1" / "UavMec-M2-v0.zip"
+    script = Path(__file__).resolve().parents[1] / "scripts" / "slim_checkpoints.py"
+    done = subprocess.run([sys.executable, str(script), str(folder), "--drop-best"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    with zipfile.ZipFile(model) as archive:
+        assert "policy.pth" in archive.namelist() and "actor.optimizer.pth" not in archive.namelist()
+    assert not (folder / "UavMec-M2-v0_1" / "best_model.zip").exists()
+    result = runner.invoke(
+        app, ["evaluate", "--folder", str(tmp_path), "--env", "UavMec-M2-v0", "--episodes", "1", "--out", str(tmp_path / "r")]
+    )
+    assert result.exit_code == 0, result.output
+    missing = subprocess.run([sys.executable, str(script), str(tmp_path / "nowhere")], capture_output=True, text=True)
+    assert missing.returncode == 2 and "no run folders" in missing.stderr

@@ -5,7 +5,7 @@ import pytest
 
 from sb3_mat import MAT
 from sb3_mat.envs import make_vec_env, scenario_config
-from sb3_mat.presets import PAPER_EPISODES, paper_kwargs, preset, total_timesteps
+from sb3_mat.presets import DEFAULT_PRESET, PAPER_EPISODES, paper_kwargs, preset, total_timesteps
 
 
 def test_paper_preset_matches_the_paper():
@@ -21,13 +21,25 @@ def test_paper_preset_matches_the_paper():
 
 def test_presets_build_models():
     env = make_vec_env(1, num_uavs=2, num_ues=5)
-    for name in ("paper", "fast"):
+    for name in ("paper", "fast", "demo"):
         kw = preset(name)
         kw.pop("num_envs")
+        kw.pop("demonstrations", None)
         model = MAT("MlpPolicy", env, **kw)
         assert model.policy.actor.mlp.weights[0].shape[0] == 2
     with pytest.raises(ValueError, match="preset='huge'"):
         preset("huge")
+
+
+def test_demo_preset_is_fast_with_demonstrations():
+    fast, demo = preset("fast"), preset("demo")
+    assert DEFAULT_PRESET == "demo"
+    assert demo["demonstrations"]["planner"] == "ROLLOUT" and demo["demo_coef"] > 0
+    assert demo["policy_kwargs"] == fast["policy_kwargs"] and demo["num_envs"] == fast["num_envs"]
+    # 4 copies x (5 clean + 15 noisy + 5 DAgger rounds x 10) = 280 demonstration episodes
+    spec = demo["demonstrations"]
+    episodes = spec["clean_episodes"] + spec["noisy_episodes"] + spec["dagger_rounds"] * spec["dagger_episodes"]
+    assert demo["num_envs"] * episodes == 280
 
 
 def test_scenario_ids():
