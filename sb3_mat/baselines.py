@@ -288,15 +288,18 @@ class RolloutPlanner(GreedyPlanner):
         self.fairness_weight = fairness_weight
         self.margin = margin
         c = config
-        rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)
-        mean_bits = 1000.0 * np.mean(c.task_kbits)
-        mean_cycles = mean_bits * np.mean(c.cycles_per_bit)
+        self._rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)
+        self._mean_bits = 1000.0 * float(np.mean(c.task_kbits))  # E[D_n]
+        mean_cycles = self._mean_bits * float(np.mean(c.cycles_per_bit))  # E[F_n] = E[D_n] E[F_n / D_n]
         _, local_energy = sm.local_execution(np.array(mean_cycles), c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
         self._local_energy = float(local_energy)
-        self._offload_energy = lambda dist2: (
-            c.tx_power * mean_bits / (c.bandwidth * np.log2(1.0 + rho * c.tx_power / (c.altitude**2 + dist2)))
-        )
         self._waypoints: np.ndarray | None = None
+
+    def _offload_energy(self, dist2: np.ndarray) -> np.ndarray:
+        """``E^Tr = P E[D] / r`` of a mean task offloaded over horizontal squared distances ``dist2``."""
+        c = self.config
+        rate = sm.uplink_rate(np.sqrt(dist2), c.bandwidth, c.tx_power, self._rho, c.altitude)
+        return c.tx_power * self._mean_bits / rate
 
     def slot_outcome(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For UAV points (B, M, 2): the UEs served (B, N), the load counts (B, M) and the expected energy (B,).
