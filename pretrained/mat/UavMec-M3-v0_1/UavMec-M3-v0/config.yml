@@ -1,9 +1,21 @@
 - - actor_learning_rate
-  - 0.001
+  - 0.0001
 - - batch_size
   - 256
 - - buffer_size
   - 100000
+- - demo_coef
+  - 5.0
+- - demonstrations
+  - clean_episodes: 5
+    dagger_episodes: 10
+    dagger_rounds: 5
+    dagger_steps: 1500
+    noise: 0.05
+    noisy_episodes: 15
+    planner: ROLLOUT
+    pretrain_learning_rate: 0.001
+    pretrain_steps: 3000
 - - gamma
   - 0.95
 - - gradient_steps
@@ -13,13 +25,13 @@
 - - learning_starts
   - 2000
 - - n_timesteps
-  - 180000
+  - 60000
 - - noise_decay
-  - 0.999
+  - 1.0
 - - noise_decay_unit
   - step
 - - noise_sigma
-  - 0.5
+  - 0.1
 - - num_envs
   - 4
 - - policy_kwargs
@@ -29,7 +41,7 @@
     - 256
     num_agents: 3
 - - preset
-  - fast
+  - demo
 - - prioritized
   - true
 - - replay_buffer_kwargs
@@ -38,6 +50,10 @@
     epsilon: 0.001
     num_agents: 3
     reward_scale: 0.01
+- - target_noise_clip
+  - 0.5
+- - target_policy_noise
+  - 0.2
 - - tau
   - 0.01
 - - train_freq

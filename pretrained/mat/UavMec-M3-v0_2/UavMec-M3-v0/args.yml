@@ -3,14 +3,14 @@
 - - env
   - UavMec-M3-v0
 - - episodes
-  - 3000
+  - 1000
 - - eval_episodes
-  - 5
+  - 2
 - - eval_every
   - 25
 - - folder
   - pretrained
 - - preset
-  - fast
+  - demo
 - - seed
   - 1
