@@ -34,8 +34,8 @@ def learn_from_demonstrations(
     ``noisy_episodes`` (per env copy, flown by the planner without and with ``noise``), ``pretrain_steps``
     (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
     episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
-    ``dagger_steps`` more pretraining updates. Returns the
-    demonstration losses (the mean of the last 100 updates after each stage) and the episodes flown.
+    ``dagger_steps`` more pretraining updates. Returns the demonstration losses (the mean of the last
+    100 updates after each stage) and the episodes flown.
     """
     unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS))
     missing = sorted(set(DEMONSTRATION_KEYS) - set(spec))
