@@ -146,6 +146,7 @@ class GreedyPlanner(_Baseline):
     :param lookahead: the weight of the next-slot term (small: it only breaks ties).
     :param rings: candidate distances (d^max / rings, ..., d^max).
     :param directions: candidate headings per ring.
+    :param margin: candidate points keep this far (m) inside the area.
     """
 
     name = "GREEDY"
@@ -159,28 +160,37 @@ class GreedyPlanner(_Baseline):
         rings: int = 4,
         directions: int = 24,
         seed: int | None = None,
+        margin: float = 0.0,
     ) -> None:
         super().__init__(config, seed)
         if not (np.isfinite(fairness) and fairness >= 0):
             raise ValueError(f"fairness={fairness!r} is invalid: allowed a finite number >= 0")
+        if not (np.isfinite(margin) and 0 <= 2 * margin < config.side_length):
+            raise ValueError(f"margin={margin!r} is invalid: allowed a number in [0, side_length / 2)")
         if rings < 1 or directions < 1:
             raise ValueError(f"rings={rings}, directions={directions} are invalid: allowed integers >= 1")
         self.ue_positions = np.asarray(ue_positions, dtype=np.float64)
         self.fairness = fairness
         self.lookahead = lookahead
-        self.margin = 0.0  # candidates keep this far inside the area
+        self.margin = margin
         radii = config.max_flight * np.arange(1, rings + 1) / rings
         angles = 2 * np.pi * np.arange(directions) / directions
         ring = radii[:, None, None] * np.stack((np.cos(angles), np.sin(angles)), axis=-1)[None]
         self.offsets = np.concatenate((np.zeros((1, 2)), ring.reshape(-1, 2)))  # (C, 2), hover first
 
+    def allowed(self, cand: np.ndarray, chosen: np.ndarray) -> np.ndarray:
+        """Which candidate points (..., C, 2) lie inside the area (less ``margin``) and at least R^u from
+        every point already chosen this slot (..., J, 2): a mask (..., C)."""
+        c = self.config
+        ok = ((cand >= self.margin) & (cand <= c.side_length - self.margin)).all(axis=-1)
+        for j in range(chosen.shape[-2]):
+            ok &= ((cand - chosen[..., j, None, :]) ** 2).sum(axis=-1) >= c.min_separation**2
+        return np.asarray(ok)
+
     def candidates(self, position: np.ndarray, taken: list[np.ndarray]) -> np.ndarray:
         """Reachable candidate points (C', 2) of a UAV at ``position``, given the points already chosen."""
         cand = position + self.offsets
-        low, high = self.margin, self.config.side_length - self.margin
-        ok = ((cand >= low) & (cand <= high)).all(axis=1)
-        for point in taken:
-            ok &= ((cand - point) ** 2).sum(axis=1) >= self.config.min_separation**2
+        ok = self.allowed(cand, np.array(taken).reshape(-1, 2))
         return cand[ok] if ok.any() else position[None]
 
     def plan(self, positions: np.ndarray, served: np.ndarray) -> np.ndarray:
@@ -216,9 +226,7 @@ class GreedyPlanner(_Baseline):
         reach2 = (c.coverage_radius + c.max_flight) ** 2
         for m in range(first, c.num_uavs):
             cand = positions[:, m, None, :] + self.offsets[None]  # (B, C, 2)
-            ok = ((cand >= self.margin) & (cand <= c.side_length - self.margin)).all(axis=-1)
-            for j in range(m):  # at least R^u from the points already chosen
-                ok &= ((cand - points[:, j, None, :]) ** 2).sum(axis=-1) >= c.min_separation**2
+            ok = self.allowed(cand, points[:, :m])
             ok[:, 0] |= ~ok.any(axis=1)  # nowhere to go: hover
             delta = self.ue_positions[None, None, :, :] - cand[:, :, None, :]
             dist2 = (delta * delta).sum(axis=-1)  # (B, C, N)
@@ -280,13 +288,10 @@ class RolloutPlanner(GreedyPlanner):
         margin: float = 2.0,
         seed: int | None = None,
     ) -> None:
-        super().__init__(config, ue_positions, fairness, lookahead, rings, directions, seed)
-        if not (np.isfinite(margin) and 0 <= 2 * margin < config.side_length):
-            raise ValueError(f"margin={margin!r} is invalid: allowed a number in [0, side_length / 2)")
+        super().__init__(config, ue_positions, fairness, lookahead, rings, directions, seed, margin)
         if not (np.isfinite(fairness_weight) and fairness_weight >= 0):
             raise ValueError(f"fairness_weight={fairness_weight!r} is invalid: allowed a finite number >= 0")
         self.fairness_weight = fairness_weight
-        self.margin = margin
         c = config
         self._rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)
         self._mean_bits = 1000.0 * float(np.mean(c.task_kbits))  # E[D_n]
@@ -308,7 +313,8 @@ class RolloutPlanner(GreedyPlanner):
         """
         c = self.config
         delta = self.ue_positions[None, None, :, :] - points[:, :, None, :]
-        dist2 = np.where((delta * delta).sum(axis=-1) <= c.coverage_radius**2, (delta * delta).sum(axis=-1), np.inf)
+        dist2 = (delta * delta).sum(axis=-1)  # (B, M, N)
+        dist2 = np.where(dist2 <= c.coverage_radius**2, dist2, np.inf)
         nearest = dist2.argmin(axis=1)  # (B, N)
         best2 = np.take_along_axis(dist2, nearest[:, None, :], axis=1)[:, 0]
         served = np.isfinite(best2)
@@ -319,8 +325,7 @@ class RolloutPlanner(GreedyPlanner):
 
     def objective(self, served: np.ndarray, load: np.ndarray, energy: np.ndarray) -> np.ndarray:
         """``(f^e)^w f^u / E`` from S_n (B, N), C_m (B, M) and the energy so far (B,)."""
-        f_e = _jain(served) ** self.fairness_weight
-        return f_e * _jain(load) / energy
+        return sm.jain_index(served) ** self.fairness_weight * sm.jain_index(load) / energy
 
     def _complete(self, positions, served, load, energy, slot, first, taken, covered) -> np.ndarray:
         """The objective (B,) after finishing slot ``slot`` from UAV ``first`` on, then every later slot, with GREEDY."""
@@ -383,12 +388,6 @@ class RolloutPlanner(GreedyPlanner):
 
 
 _PLANS: dict[tuple, np.ndarray] = {}  # ROLLOUT's plans, deterministic in their key: planned once per process
-
-
-def _jain(x: np.ndarray) -> np.ndarray:
-    """Jain's index over the last axis, 0 where all entries are 0."""
-    total, square = x.sum(axis=-1), (x * x).sum(axis=-1)
-    return np.where(square > 0, total * total / (x.shape[-1] * np.maximum(square, 1e-300)), 0.0)
 
 
 BASELINES = {"RANDOM": RandomPolicy, "CIRCLE": CirclePolicy, "GREEDY": GreedyPlanner, "ROLLOUT": RolloutPlanner}

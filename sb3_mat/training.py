@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,12 @@ DEMONSTRATION_KEYS = (
 
 
 def learn_from_demonstrations(
-    model: MAT, config: MecConfig, spec: dict[str, Any], seed: int = 0, progress_bar: bool = False
+    model: MAT,
+    config: MecConfig,
+    spec: dict[str, Any],
+    seed: int = 0,
+    progress_bar: bool = False,
+    callback: Callable[[str, MAT], None] | None = None,
 ) -> dict[str, Any]:
     """Fill ``model`` with a planner's demonstrations and pretrain it (the ``demonstrations`` of a preset).
 
@@ -35,7 +41,8 @@ def learn_from_demonstrations(
     (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
     episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
     ``dagger_steps`` more pretraining updates. Returns the demonstration losses (the mean of the last
-    100 updates after each stage) and the episodes flown.
+    100 updates after each stage) and the episodes flown. ``callback(stage, model)``, if given, runs
+    after each stage (``"pretrain"``, ``"dagger_1"``, ...).
     """
     unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS))
     missing = sorted(set(DEMONSTRATION_KEYS) - set(spec))
@@ -50,11 +57,14 @@ def learn_from_demonstrations(
     model.add_demonstrations(planner, spec["clean_episodes"], noise=0.0, seed=seed + 1000)
     model.add_demonstrations(planner, spec["noisy_episodes"], noise=spec["noise"], seed=seed + 1001)
     losses["pretrain"] = float(np.mean(model.pretrain(spec["pretrain_steps"], rate, progress_bar=progress_bar)[-100:]))
+    if callback is not None:
+        callback("pretrain", model)
     for r in range(spec["dagger_rounds"]):
         model.add_demonstrations(planner, spec["dagger_episodes"], noise=spec["noise"], seed=seed + 1002 + r, executor=model)
-        losses[f"dagger_{r + 1}"] = float(
-            np.mean(model.pretrain(spec["dagger_steps"], rate, progress_bar=progress_bar)[-100:])
-        )
+        dagger = model.pretrain(spec["dagger_steps"], rate, progress_bar=progress_bar)
+        losses[f"dagger_{r + 1}"] = float(np.mean(dagger[-100:]))
+        if callback is not None:
+            callback(f"dagger_{r + 1}", model)
     episodes = copies * (spec["clean_episodes"] + spec["noisy_episodes"] + spec["dagger_rounds"] * spec["dagger_episodes"])
     return {"demo_losses": losses, "demonstration_episodes": episodes}
 

@@ -2,10 +2,11 @@
 
     python scripts/dagger_rounds.py --num-uavs 3 --rounds 10
 
-Builds MAT with the ``demo`` preset, clones ROLLOUT's clean and noisy demonstrations as the preset
-does, then runs ``--rounds`` DAgger rounds (the model flies with N(0, noise), ROLLOUT labels, 1500
-cloning updates), printing f^e, f^u, the UE energy and the penalties of the deterministic policy
-(2 seeded episodes) after cloning and after every round. One torch thread.
+Builds MAT with the ``demo`` preset and runs its demonstration recipe
+(:func:`sb3_mat.training.learn_from_demonstrations`) with ``--rounds`` DAgger rounds (the model
+flies with N(0, noise), ROLLOUT labels, 1500 cloning updates), printing f^e, f^u, the UE energy and
+the penalties of the deterministic policy (2 seeded episodes) after cloning and after every round.
+One torch thread.
 """
 
 from __future__ import annotations
@@ -15,11 +16,10 @@ import argparse
 import torch as th
 
 from sb3_mat import MAT
-from sb3_mat.baselines import make_baseline
 from sb3_mat.envs import MecConfig, make_vec_env
 from sb3_mat.evaluation import run_episodes
-from sb3_mat.experiments import layout_of
 from sb3_mat.presets import preset
+from sb3_mat.training import learn_from_demonstrations
 
 
 def main() -> None:
@@ -35,10 +35,8 @@ def main() -> None:
     hyperparams = preset("demo")
     copies, spec = hyperparams.pop("num_envs"), hyperparams.pop("demonstrations")
     model = MAT("MlpPolicy", make_vec_env(copies, seed=args.seed, config=config), seed=args.seed, **hyperparams)
-    planner = make_baseline(spec["planner"], config, layout_of(config), seed=args.seed)
-    rate = spec["pretrain_learning_rate"]
 
-    def report(stage: str) -> None:
+    def report(stage: str, model: MAT) -> None:
         r = run_episodes(model, config, 2, seed=0, name="MAT")
         print(
             f"{stage:>10}: f^e {r.fairness_ue[:, -1].mean():.3f}  f^u {r.fairness_load[:, -1].mean():.3f}  "
@@ -46,15 +44,7 @@ def main() -> None:
             flush=True,
         )
 
-    model.add_demonstrations(planner, spec["clean_episodes"], noise=0.0, seed=args.seed + 1000)
-    model.add_demonstrations(planner, spec["noisy_episodes"], noise=spec["noise"], seed=args.seed + 1001)
-    model.pretrain(spec["pretrain_steps"], rate)
-    report("cloning")
-    for r in range(args.rounds):
-        seed = args.seed + 1002 + r
-        model.add_demonstrations(planner, spec["dagger_episodes"], noise=spec["noise"], seed=seed, executor=model)
-        model.pretrain(spec["dagger_steps"], rate)
-        report(f"DAgger {r + 1}")
+    learn_from_demonstrations(model, config, {**spec, "dagger_rounds": args.rounds}, seed=args.seed, callback=report)
 
 
 if __name__ == "__main__":

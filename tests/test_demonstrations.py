@@ -53,8 +53,7 @@ def test_rollout_flies_its_plan_and_scores_at_least_greedy(small):
         served += planner.slot_outcome(points[None])[0][0]
     assert flown.fairness_ue[0, -1] == pytest.approx(served.sum() ** 2 / (config.num_ues * (served**2).sum()))
     # Rollout's cost improvement: GREEDY (same candidates, same margin) is its base policy.
-    greedy = GreedyPlanner(config, ue, rings=2, directions=12)
-    greedy.margin = planner.margin
+    greedy = GreedyPlanner(config, ue, rings=2, directions=12, margin=planner.margin)
     greedy_path = run_episodes(greedy, config, episodes=1, seed=0, name="GREEDY").trajectory[0]
     assert plan_value(planner, planner.waypoints()) >= plan_value(planner, greedy_path) - 1e-9
 
@@ -178,7 +177,9 @@ def test_learn_from_demonstrations_runs_its_stages():
         "planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.05,
         "pretrain_steps": 20, "pretrain_learning_rate": 1e-3, "dagger_rounds": 2, "dagger_episodes": 1, "dagger_steps": 10,
     }  # fmt: skip
-    outcome = learn_from_demonstrations(model, config, spec, seed=0)
+    stages = []
+    outcome = learn_from_demonstrations(model, config, spec, seed=0, callback=lambda stage, m: stages.append(stage))
+    assert stages == ["pretrain", "dagger_1", "dagger_2"]
     assert outcome["demonstration_episodes"] == 2 * 4
     assert sorted(outcome["demo_losses"]) == ["dagger_1", "dagger_2", "pretrain"]
     assert model.demo_observations.shape[1] == 2 * 4 * SMALL["num_slots"]

@@ -109,6 +109,12 @@ def test_jain_index(x, expected):
     assert sm.jain_index(x) == pytest.approx(expected)
 
 
+def test_jain_index_over_a_batch():
+    # rows: all zero (0), equal (1), one of five (1/5); the last axis is the one indexed
+    batch = np.array([[[0.0] * 5, [3.0] * 5, [0, 0, 1.0, 0, 0]]])
+    np.testing.assert_allclose(sm.jain_index(batch), [[0.0, 1.0, 0.2]])
+
+
 def test_ue_load():
     z = np.array([0, 1, 1, 2, 0])
     assert sm.ue_load(z, 3).tolist() == [2 / 5, 1 / 5, 0.0]

@@ -9,6 +9,8 @@ times in s, powers in W, energies in J.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 LOCAL = 0  # z_n = 0: the UE executes its task itself; z_n = m + 1: offloaded to uav_m
@@ -132,13 +134,19 @@ def ue_load(z: np.ndarray, num_uavs: int) -> np.ndarray:
     return counts[1:] / z.shape[0]
 
 
-def jain_index(x: np.ndarray) -> float:
-    """Jain's fairness ``(sum x)^2 / (len(x) sum x^2)``, and 0 while all ``x`` are 0."""
-    square_sum = float(np.dot(x, x))
-    if square_sum == 0.0:
-        return 0.0
-    total = float(x.sum())
-    return total * total / (x.shape[0] * square_sum)
+def jain_index(x: np.ndarray) -> Any:
+    """Jain's fairness ``(sum x)^2 / (len(x) sum x^2)`` over the last axis, and 0 while all ``x`` are 0.
+
+    A float for a vector; an array of the leading shape for a batch (ROLLOUT scores many at once).
+    """
+    if x.ndim == 1:
+        square_sum = float(np.dot(x, x))
+        if square_sum == 0.0:
+            return 0.0
+        total = float(x.sum())
+        return total * total / (x.shape[0] * square_sum)
+    totals, squares = x.sum(axis=-1), (x * x).sum(axis=-1)
+    return np.where(squares > 0, totals * totals / (x.shape[-1] * np.where(squares > 0, squares, 1.0)), 0.0)
 
 
 def reward(fairness_load: float, fairness_ue: float, energy: np.ndarray, penalties: np.ndarray) -> np.ndarray:

@@ -70,10 +70,9 @@ class MAT(DDPG):
         the actor loss; when positive, the Q term is divided by its mean ``|Q|`` (as TD3+BC, Fujimoto and Gu
         2021) so that the weight is scale-free (0: off, as the paper).
     :param demo_batch_size: demonstration samples per agent per update (None: ``batch_size``).
-    :param demo_loss: ``"polar"``: squared distance between the moves that the actor's and the
-        demonstrator's actions mean in uav_mec_v0's encoding (heading ``pi (a_0 + 1)``, distance
-        ``(a_1 + 1) / 2`` of d^max), so that the headings -1 and +1, both east, are the same move;
-        ``"action"``: squared distance between the actions.
+    :param demo_loss: ``"polar"``: :func:`polar_move_error`, the error in uav_mec_v0's encoding (heading
+        ``pi (a_0 + 1)`` compared wrapped, so that -1 and +1, both east, agree; weighted by the target
+        distance ``(a_1 + 1) / 2``); ``"action"``: squared distance between the actions.
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
