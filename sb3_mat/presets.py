@@ -61,10 +61,13 @@ FAST: dict[str, Any] = {
 # 2018; DART, Laskey et al. 2017; DAgger, Ross et al. 2011): the planner's episodes, clean and with
 # N(0, noise) on the flown actions, fill the replay and a demonstration set; the actors are pretrained by
 # behaviour cloning (the critics by TD on the replay), then ``dagger_rounds`` times the model flies with
-# the planner labelling the states it visits and pretraining goes on; the RL phase keeps a
-# behaviour-cloning term (``demo_coef``) in the actor loss and explores with a constant sigma.
+# the planner labelling the states it visits and pretraining goes on, and the stage whose deterministic
+# policy scores the highest validation return is kept; the RL phase starts learning at once (the replay
+# is full of demonstrations), keeps a behaviour-cloning term (``demo_coef``) in the actor loss and
+# explores with a constant sigma.
 DEMO: dict[str, Any] = {
     **copy.deepcopy(FAST),
+    "learning_starts": 0,
     "actor_learning_rate": 1e-4,
     "demo_coef": 5.0,
     "noise_sigma": 0.1,
@@ -78,12 +81,13 @@ DEMO: dict[str, Any] = {
         "noise": 0.05,
         "pretrain_steps": 3000,
         "pretrain_learning_rate": 1e-3,
-        "dagger_rounds": 5,
+        "dagger_rounds": 15,
         "dagger_episodes": 10,
         "dagger_steps": 1500,
+        "select_episodes": 2,
     },
 }
-DEMO_EPISODES = 1000  # RL episodes after the demonstrations (280 episodes over the 4 copies)
+DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
 PRESETS: dict[str, dict[str, Any]] = {"paper": PAPER, "fast": FAST, "demo": DEMO}
 DEFAULT_PRESET = "demo"

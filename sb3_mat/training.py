@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import copy
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from sb3_mat.baselines import make_baseline
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import scenario_config
+from sb3_mat.evaluation import run_episodes
 from sb3_mat.experiments import layout_of
 from sb3_mat.mat import MAT
 from sb3_mat.presets import DEFAULT_PRESET, preset, total_timesteps
@@ -22,8 +24,17 @@ from sb3_mat.zoo import new_run_folder, save_env_config, write_yaml
 
 DEMONSTRATION_KEYS = (
     "planner", "clean_episodes", "noisy_episodes", "noise", "pretrain_steps",
-    "pretrain_learning_rate", "dagger_rounds", "dagger_episodes", "dagger_steps",
+    "pretrain_learning_rate", "dagger_rounds", "dagger_episodes", "dagger_steps", "select_episodes",
 )  # fmt: skip
+VALIDATION_SEED_OFFSET = 10_000  # reset seeds of the validation episodes: seed + this
+
+
+class EvalFromStartCallback(EvalCallback):
+    """SB3's EvalCallback that also evaluates before the first step, so that ``best_model`` can be the
+    model that :func:`learn_from_demonstrations` handed to the RL phase."""
+
+    def _on_training_start(self) -> None:
+        self._on_step()  # n_calls is 0: EvalCallback's "every eval_freq calls" test passes
 
 
 def learn_from_demonstrations(
@@ -40,9 +51,13 @@ def learn_from_demonstrations(
     ``noisy_episodes`` (per env copy, flown by the planner without and with ``noise``), ``pretrain_steps``
     (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
     episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
-    ``dagger_steps`` more pretraining updates. Returns the demonstration losses (the mean of the last
-    100 updates after each stage) and the episodes flown. ``callback(stage, model)``, if given, runs
-    after each stage (``"pretrain"``, ``"dagger_1"``, ...).
+    ``dagger_steps`` more pretraining updates. With ``select_episodes`` > 0, the deterministic policy
+    flies that many validation episodes (reset seeds from ``seed + 10_000``, as the evaluations of :func:`train`) after each stage and the
+    stage with the highest mean return is kept at the end, as EvalCallback keeps ``best_model``
+    (cloning does not improve monotonically; 0: keep the last stage). Returns the demonstration losses
+    (the mean of the last 100 updates after each stage), the validation returns and f^e at T, the
+    stage kept, and the episodes flown. ``callback(stage, model)``, if given, runs after each stage
+    (``"pretrain"``, ``"dagger_1"``, ...).
     """
     unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS))
     missing = sorted(set(DEMONSTRATION_KEYS) - set(spec))
@@ -50,23 +65,40 @@ def learn_from_demonstrations(
         raise ValueError(
             f"demonstrations {spec} is invalid: unknown keys {unknown}, missing keys {missing}; allowed {DEMONSTRATION_KEYS}"
         )
+    select = spec["select_episodes"]
+    if isinstance(select, bool) or not isinstance(select, int) or select < 0:
+        raise ValueError(f"demonstrations select_episodes={select!r} is invalid: allowed an integer >= 0")
     planner = make_baseline(spec["planner"], config, layout_of(config), seed=seed)
     copies = model.n_envs // model.num_agents
     rate = spec["pretrain_learning_rate"]
     losses: dict[str, float] = {}
+    validation: dict[str, dict[str, float]] = {}
+    best: tuple[float, str, dict[str, Any]] | None = None
+
+    def end_of(stage: str, updates: list[float]) -> None:
+        nonlocal best
+        losses[stage] = float(np.mean(updates[-100:]))
+        if select > 0:
+            metrics = run_episodes(model, config, select, seed=seed + VALIDATION_SEED_OFFSET, name="MAT")
+            score = float(metrics.reward.sum(axis=1).mean())
+            validation[stage] = {"return": score, "fairness_ue": float(metrics.fairness_ue[:, -1].mean())}
+            if best is None or score > best[0]:
+                best = (score, stage, copy.deepcopy(model.policy.state_dict()))
+        if callback is not None:
+            callback(stage, model)
+
     model.add_demonstrations(planner, spec["clean_episodes"], noise=0.0, seed=seed + 1000)
     model.add_demonstrations(planner, spec["noisy_episodes"], noise=spec["noise"], seed=seed + 1001)
-    losses["pretrain"] = float(np.mean(model.pretrain(spec["pretrain_steps"], rate, progress_bar=progress_bar)[-100:]))
-    if callback is not None:
-        callback("pretrain", model)
+    end_of("pretrain", model.pretrain(spec["pretrain_steps"], rate, progress_bar=progress_bar))
     for r in range(spec["dagger_rounds"]):
         model.add_demonstrations(planner, spec["dagger_episodes"], noise=spec["noise"], seed=seed + 1002 + r, executor=model)
-        dagger = model.pretrain(spec["dagger_steps"], rate, progress_bar=progress_bar)
-        losses[f"dagger_{r + 1}"] = float(np.mean(dagger[-100:]))
-        if callback is not None:
-            callback(f"dagger_{r + 1}", model)
+        end_of(f"dagger_{r + 1}", model.pretrain(spec["dagger_steps"], rate, progress_bar=progress_bar))
+    kept = list(losses)[-1]
+    if best is not None:
+        _, kept, state = best
+        model.policy.load_state_dict(state)
     episodes = copies * (spec["clean_episodes"] + spec["noisy_episodes"] + spec["dagger_rounds"] * spec["dagger_episodes"])
-    return {"demo_losses": losses, "demonstration_episodes": episodes}
+    return {"demo_losses": losses, "validation": validation, "kept": kept, "demonstration_episodes": episodes}
 
 
 def train(
@@ -121,9 +153,9 @@ def train(
 
     callbacks: list[BaseCallback] = []
     if eval_every > 0:
-        eval_env = make_vec_env(1, seed=seed + 10_000, config=config)
+        eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=config)
         callbacks.append(
-            EvalCallback(
+            EvalFromStartCallback(
                 eval_env,
                 n_eval_episodes=eval_episodes * config.num_uavs,  # SB3 counts the episodes of each sub-env (agent)
                 eval_freq=eval_every * config.num_slots,  # in VecEnv steps
@@ -142,4 +174,4 @@ def train(
     return run
 
 
-__all__ = ["learn_from_demonstrations", "train"]
+__all__ = ["EvalFromStartCallback", "learn_from_demonstrations", "train"]

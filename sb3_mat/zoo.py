@@ -64,9 +64,9 @@ def get_model_path(folder: str | Path, env_name: str, exp_id: int = 0, load_best
 
 
 def write_yaml(path: Path, data: dict[str, Any]) -> None:
-    """rl-zoo3 writes its yml files as sorted lists of (key, value) pairs."""
+    """rl-zoo3 writes its yml files as sorted lists of (key, value) pairs (nested mappings keep their order)."""
     with open(path, "w") as f:
-        yaml.dump([[key, _plain(data[key])] for key in sorted(data)], f)
+        yaml.dump([[key, _plain(data[key])] for key in sorted(data)], f, sort_keys=False)
 
 
 def read_yaml(path: Path) -> dict[str, Any]:

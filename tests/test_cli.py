@@ -51,7 +51,8 @@ def test_train_writes_zoo_layout(trained):
     assert read_yaml(run / "UavMec-M2-v0" / "args.yml")["env"] == "UavMec-M2-v0"
     assert read_yaml(run / "UavMec-M2-v0" / "env_config.yml")["num_uavs"] == 2
     evaluations = np.load(run / "evaluations.npz")
-    assert evaluations["results"].shape[0] >= 2
+    # 24 episodes = 6 per env copy = 120 VecEnv steps of 8 sub-envs; every 2 episodes (40 steps) and at the start
+    np.testing.assert_array_equal(evaluations["timesteps"], [0, 320, 640, 960])
 
 
 def test_evaluate_writes_json_and_figures(trained, tmp_path):

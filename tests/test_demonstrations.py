@@ -174,17 +174,39 @@ def test_learn_from_demonstrations_runs_its_stages():
     model = small_model()
     config = MecConfig(**SMALL)
     spec = {
-        "planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.05,
-        "pretrain_steps": 20, "pretrain_learning_rate": 1e-3, "dagger_rounds": 2, "dagger_episodes": 1, "dagger_steps": 10,
+        "planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.05, "pretrain_steps": 20,
+        "pretrain_learning_rate": 1e-3, "dagger_rounds": 2, "dagger_episodes": 1, "dagger_steps": 10, "select_episodes": 0,
     }  # fmt: skip
     stages = []
     outcome = learn_from_demonstrations(model, config, spec, seed=0, callback=lambda stage, m: stages.append(stage))
     assert stages == ["pretrain", "dagger_1", "dagger_2"]
     assert outcome["demonstration_episodes"] == 2 * 4
     assert sorted(outcome["demo_losses"]) == ["dagger_1", "dagger_2", "pretrain"]
+    assert outcome["kept"] == "dagger_2" and outcome["validation"] == {}  # no selection: the last stage
     assert model.demo_observations.shape[1] == 2 * 4 * SMALL["num_slots"]
     with pytest.raises(ValueError, match="missing keys"):
         learn_from_demonstrations(model, config, {"planner": "GREEDY"})
+    with pytest.raises(ValueError, match="select_episodes=-1 is invalid"):
+        learn_from_demonstrations(model, config, {**spec, "select_episodes": -1})
+
+
+def test_learn_from_demonstrations_keeps_the_best_validated_stage():
+    model = small_model()
+    config = MecConfig(**SMALL)
+    spec = {
+        "planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.3, "pretrain_steps": 5,
+        "pretrain_learning_rate": 5e-2, "dagger_rounds": 3, "dagger_episodes": 1, "dagger_steps": 10, "select_episodes": 2,
+    }  # fmt: skip
+    returns = {}
+
+    def validate(stage, m):  # what the stage scored, measured independently of the function's bookkeeping
+        returns[stage] = run_episodes(m, config, 2, seed=10_000).reward.sum(axis=1).mean()
+
+    outcome = learn_from_demonstrations(model, config, spec, seed=0, callback=validate)
+    assert {k: v["return"] for k, v in outcome["validation"].items()} == pytest.approx(returns)
+    best = max(returns, key=returns.get)
+    assert outcome["kept"] == best and best != "dagger_3"  # an earlier stage: its weights were restored
+    assert run_episodes(model, config, 2, seed=10_000).reward.sum(axis=1).mean() == pytest.approx(returns[best])
 
 
 def test_paper_level_line():

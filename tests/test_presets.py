@@ -36,10 +36,11 @@ def test_demo_preset_is_fast_with_demonstrations():
     assert DEFAULT_PRESET == "demo"
     assert demo["demonstrations"]["planner"] == "ROLLOUT" and demo["demo_coef"] > 0
     assert demo["policy_kwargs"] == fast["policy_kwargs"] and demo["num_envs"] == fast["num_envs"]
-    # 4 copies x (5 clean + 15 noisy + 5 DAgger rounds x 10) = 280 demonstration episodes
+    # 4 copies x (5 clean + 15 noisy + 15 DAgger rounds x 10) = 680 demonstration episodes
     spec = demo["demonstrations"]
     episodes = spec["clean_episodes"] + spec["noisy_episodes"] + spec["dagger_rounds"] * spec["dagger_episodes"]
-    assert demo["num_envs"] * episodes == 280
+    assert demo["num_envs"] * episodes == 680
+    assert demo["learning_starts"] == 0 and spec["select_episodes"] > 0  # RL from the kept stage at once
 
 
 def test_scenario_ids():
