@@ -76,6 +76,12 @@ def monitor_returns(run: Path) -> np.ndarray:
     return returns[:usable].reshape(-1, m).mean(axis=1)
 
 
+def demonstration_episodes(run: Path) -> int | None:
+    """Episodes (over all env copies) a run spent learning from demonstrations, from its ``demonstrations.yml``."""
+    path = run / run_env_name(run) / "demonstrations.yml"
+    return int(read_yaml(path)["demonstration_episodes"]) if path.is_file() else None
+
+
 def evaluate_folder(
     folder: Path, env_name: str, out: Path, episodes: int, seed: int, exp_ids: list[int], load_best: bool = False
 ) -> dict[str, Any]:
@@ -105,7 +111,9 @@ def evaluate_folder(
     plot_metrics(shown, out / f"metrics_{tag}.png", f"{tag}: mean and 95% interval over {shown[0].energy.shape[0]} episodes")
     plot_trajectories(shown, config, out / f"trajectories_{tag}.png", f"{tag}: trajectories and times served (first episode)")
     curves = {"MAT": [monitor_returns(run) for run in runs]}
-    plot_training_curves(curves, out / f"training_{tag}.png", f"{tag}: training curve")
+    starts = {demonstration_episodes(run) for run in runs}
+    rl_start = starts.pop() if len(starts) == 1 else None  # one line only where all runs agree
+    plot_training_curves(curves, out / f"training_{tag}.png", f"{tag}: training curve", rl_start=rl_start)
     summary = {
         "env": env_name,
         "algo": ALGO,

@@ -98,8 +98,14 @@ def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Pa
     fig.savefig(path)
 
 
-def plot_training_curves(curves: dict[str, list[np.ndarray]], path: Path, title: str, window: int = 50) -> None:
-    """Episode return (per agent) versus training episode, one line per seed, smoothed (Figs 4-5)."""
+def plot_training_curves(
+    curves: dict[str, list[np.ndarray]], path: Path, title: str, window: int = 50, rl_start: int | None = None
+) -> None:
+    """Episode return (per agent) versus training episode, one line per seed, smoothed (Figs 4-5).
+
+    ``rl_start``, if given, is the episode where RL took over from learning from demonstrations
+    (the episodes before it were flown by the planner or, in DAgger rounds, by the model): a dashed line.
+    """
     fig = _figure(figsize=(6.5, 4), dpi=110)
     ax = fig.subplots()
     for label, runs in curves.items():
@@ -109,6 +115,8 @@ def plot_training_curves(curves: dict[str, list[np.ndarray]], path: Path, title:
             k = min(window, len(returns))
             smooth = np.convolve(returns, np.ones(k) / k, mode="valid")
             ax.plot(np.arange(k, len(returns) + 1), smooth, lw=1.2, label=f"{label} seed {i}")
+    if rl_start is not None:
+        ax.axvline(rl_start, color="0.4", ls="--", lw=1, label="demonstrations end, RL starts")
     ax.set_xlabel("training episode")
     ax.set_ylabel(f"episode return per agent (mean of {window})")
     ax.grid(alpha=0.3)

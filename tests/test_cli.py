@@ -180,3 +180,17 @@ def test_slim_checkpoints_script(trained, tmp_path):
     assert result.exit_code == 0, result.output
     missing = subprocess.run([sys.executable, str(script), str(tmp_path / "nowhere")], capture_output=True, text=True)
     assert missing.returncode == 2 and "no run folders" in missing.stderr
+
+
+def test_demonstration_episodes_marks_where_rl_starts(trained, tmp_path):
+    from sb3_mat.experiments import demonstration_episodes
+    from sb3_mat.reporting import plot_training_curves
+    from sb3_mat.zoo import write_yaml
+
+    assert demonstration_episodes(trained / "mat" / "UavMec-M2-v0_1") is None  # the fast preset has none
+    run = tmp_path / "mat" / "UavMec-M3-v0_1"
+    (run / "UavMec-M3-v0").mkdir(parents=True)
+    write_yaml(run / "UavMec-M3-v0" / "demonstrations.yml", {"demonstration_episodes": 680, "kept": "dagger_13"})
+    assert demonstration_episodes(run) == 680
+    plot_training_curves({"MAT": [np.linspace(0, 1, 900)]}, tmp_path / "curve.png", "t", rl_start=680)
+    assert (tmp_path / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
