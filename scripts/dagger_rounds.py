@@ -1,12 +1,12 @@
 """How MAT's imitation of ROLLOUT moves with the DAgger rounds (no RL phase).
 
-    python scripts/dagger_rounds.py --num-uavs 3 --rounds 10
+    python scripts/dagger_rounds.py --num-uavs 3 --rounds 15
 
 Builds MAT with the ``demo`` preset and runs its demonstration recipe
 (:func:`sb3_mat.training.learn_from_demonstrations`) with ``--rounds`` DAgger rounds (the model
 flies with N(0, noise), ROLLOUT labels, 1500 cloning updates), printing f^e, f^u, the UE energy and
-the penalties of the deterministic policy (2 seeded episodes) after cloning and after every round.
-One torch thread.
+the penalties of the deterministic policy (2 seeded episodes) after cloning and after every round,
+then the stage the recipe keeps (the best validation return). One torch thread.
 """
 
 from __future__ import annotations
@@ -25,7 +25,8 @@ from sb3_mat.training import learn_from_demonstrations
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--num-uavs", type=int, default=3, choices=range(1, 17), metavar="M", help="M (1..16)")
-    parser.add_argument("--rounds", type=int, default=10, help="DAgger rounds (>= 0)")
+    rounds = preset("demo")["demonstrations"]["dagger_rounds"]
+    parser.add_argument("--rounds", type=int, default=rounds, help=f"DAgger rounds (>= 0; default the preset's {rounds})")
     parser.add_argument("--seed", type=int, default=0, help="seed of the model, the envs and the noise")
     args = parser.parse_args()
     if args.rounds < 0:
@@ -44,7 +45,8 @@ def main() -> None:
             flush=True,
         )
 
-    learn_from_demonstrations(model, config, {**spec, "dagger_rounds": args.rounds}, seed=args.seed, callback=report)
+    outcome = learn_from_demonstrations(model, config, {**spec, "dagger_rounds": args.rounds}, seed=args.seed, callback=report)
+    print(f"kept: {outcome['kept']} (validation return {outcome['validation'][outcome['kept']]['return']:.0f})")
 
 
 if __name__ == "__main__":

@@ -194,3 +194,13 @@ def test_demonstration_episodes_marks_where_rl_starts(trained, tmp_path):
     assert demonstration_episodes(run) == 680
     plot_training_curves({"MAT": [np.linspace(0, 1, 900)]}, tmp_path / "curve.png", "t", rl_start=680)
     assert (tmp_path / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_dagger_rounds_script_rejects_negative_rounds():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "dagger_rounds.py"
+    done = subprocess.run([sys.executable, str(script), "--rounds", "-1"], capture_output=True, text=True)
+    assert done.returncode == 2 and "--rounds -1 is invalid: allowed an integer >= 0" in done.stderr
