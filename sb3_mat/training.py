@@ -52,9 +52,10 @@ def learn_from_demonstrations(
     (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
     episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
     ``dagger_steps`` more pretraining updates. With ``select_episodes`` > 0, the deterministic policy
-    flies that many validation episodes (reset seeds from ``seed + 10_000``, as the evaluations of :func:`train`) after each stage and the
-    stage with the highest mean return is kept at the end, as EvalCallback keeps ``best_model``
-    (cloning does not improve monotonically; 0: keep the last stage). Returns the demonstration losses
+    flies that many validation episodes after each stage (reset seeds from ``seed + 10_000``, as the
+    evaluations of :func:`train`) and the stage with the highest mean return is kept at the end, as
+    EvalCallback keeps ``best_model`` (cloning does not improve monotonically; 0: keep the last
+    stage). Returns the demonstration losses
     (the mean of the last 100 updates after each stage), the validation returns and f^e at T, the
     stage kept, and the episodes flown. ``callback(stage, model)``, if given, runs after each stage
     (``"pretrain"``, ``"dagger_1"``, ...).
