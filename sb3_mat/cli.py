@@ -201,6 +201,7 @@ def reproduce(
         bool, typer.Option("--train/--no-train", help="train first, or report the latest runs in --folder")
     ] = True,
     threads: Annotated[int | None, typer.Option(help="torch threads")] = None,
+    load_best: Annotated[bool, typer.Option(help="report best_model.zip instead of the final models")] = False,
 ) -> None:
     """The paper for M=3 and M=4: train over seeds, evaluate against the baselines, write figures and a report."""
     from sb3_mat.presets import PRESETS
@@ -218,7 +219,8 @@ def reproduce(
                 )
                 typer.echo(f"wrote {run}")
     command = f"sb3-mat reproduce --seeds {seeds} --episodes {episodes} --preset {preset} --folder {folder} --out {out}"
-    _report(folder, out, seeds, eval_episodes, 0, counts, command)
+    command += " --load-best" if load_best else ""
+    _report(folder, out, seeds, eval_episodes, 0, counts, command, load_best=load_best)
 
 
 @app.command()

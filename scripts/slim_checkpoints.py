@@ -1,11 +1,12 @@
-"""Make trained runs small enough to ship: re-save each final model without its optimizer states.
+"""Make trained runs small enough to ship: re-save each model without its optimizer states.
 
     python scripts/slim_checkpoints.py pretrained/mat
 
-Each ``<run>/<env>.zip`` is loaded and saved again with ``MAT.save(..., optimizers=False)`` (it then
-loads and predicts exactly as before; training it further starts with fresh Adam states), and the
-run's ``best_model.zip`` is removed with ``--drop-best``. The slim model goes to a temporary file
-first and replaces the original only once it has loaded back with identical predictions.
+Each run's final ``<env>.zip`` and its ``best_model.zip`` are loaded and saved again with
+``MAT.save(..., optimizers=False)`` (they then load and predict exactly as before; training further
+starts with fresh Adam states); ``--drop-best`` removes ``best_model.zip`` instead. A slim model goes
+to a temporary file first and replaces the original only once it has loaded back with identical
+predictions.
 """
 
 from __future__ import annotations
@@ -24,20 +25,23 @@ def slim(run: Path, drop_best: bool) -> None:
     env_name = run_env_name(run)
     config = load_env_config(run, env_name)
     env = make_vec_env(1, seed=0, config=config)
-    path = run / f"{env_name}.zip"
-    model = MAT.load(path, env=env, device="cpu")
-    tmp = run / f"{env_name}.slim.zip"
-    model.save(tmp, optimizers=False)
-    obs = env.reset()
-    same = np.array_equal(MAT.load(tmp, env=env, device="cpu").predict(obs)[0], model.predict(obs)[0])
-    if not same:
-        tmp.unlink()
-        raise SystemExit(f"{path}: the slim model does not predict as the original; left it as it was")
-    before = path.stat().st_size
-    tmp.replace(path)
-    if drop_best and (run / "best_model.zip").is_file():
-        (run / "best_model.zip").unlink()
-    print(f"{path}: {before / 1e6:.1f} MB -> {path.stat().st_size / 1e6:.1f} MB")
+    best = run / "best_model.zip"
+    if drop_best and best.is_file():
+        best.unlink()
+    for path in (run / f"{env_name}.zip", best):
+        if not path.is_file():
+            continue
+        model = MAT.load(path, env=env, device="cpu")
+        tmp = path.with_suffix(".slim.zip")
+        model.save(tmp, optimizers=False)
+        obs = env.reset()
+        same = np.array_equal(MAT.load(tmp, env=env, device="cpu").predict(obs)[0], model.predict(obs)[0])
+        if not same:
+            tmp.unlink()
+            raise SystemExit(f"{path}: the slim model does not predict as the original; left it as it was")
+        before = path.stat().st_size
+        tmp.replace(path)
+        print(f"{path}: {before / 1e6:.1f} MB -> {path.stat().st_size / 1e6:.1f} MB")
 
 
 def main() -> None:

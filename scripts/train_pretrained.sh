@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Trains the shipped checkpoints in pretrained/ (rl-zoo3 layout): MAT with the default `demo` preset
-# on the paper scenario, M = 3 and M = 4, seeds 0, 1, 2: 280 episodes of ROLLOUT demonstrations and
+# on the paper scenario, M = 3 and M = 4, seeds 0, 1, 2: 680 episodes of ROLLOUT demonstrations and
 # DAgger (over the 4 env copies), then 1000 RL episodes. Two runs at a time, one torch thread each
-# (a 2-core machine). Then the final models are re-saved without optimizer states and the
-# best_model.zip files and TensorBoard logs are left out, to keep the repository small.
+# (a 2-core machine). Then the final and best models are re-saved without optimizer states and the
+# TensorBoard logs are left out, to keep the repository small.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
@@ -16,4 +16,4 @@ for seed in 0 1 2; do
   wait
 done
 rm -rf pretrained/mat/*/tb
-"$BIN/python" scripts/slim_checkpoints.py pretrained/mat --drop-best
+"$BIN/python" scripts/slim_checkpoints.py pretrained/mat

@@ -166,18 +166,25 @@ def test_slim_checkpoints_script(trained, tmp_path):
     from pathlib import Path
 
     folder = tmp_path / "mat"
-    shutil.copytree(trained / "mat" / "UavMec-M2-v0_1", folder / "UavMec-M2-v0_1")
-    model = folder / "UavMec-M2-v0_1" / "UavMec-M2-v0.zip"
+    for run in ("UavMec-M2-v0_1", "UavMec-M2-v0_2"):
+        shutil.copytree(trained / "mat" / run, folder / run)
     script = Path(__file__).resolve().parents[1] / "scripts" / "slim_checkpoints.py"
+    done = subprocess.run([sys.executable, str(script), str(folder)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    for run in ("UavMec-M2-v0_1", "UavMec-M2-v0_2"):
+        for model in (folder / run / "UavMec-M2-v0.zip", folder / run / "best_model.zip"):
+            with zipfile.ZipFile(model) as archive:
+                assert "policy.pth" in archive.namelist() and "actor.optimizer.pth" not in archive.namelist()
+    assert not list(folder.glob("*/*.slim.zip"))
+    for load_best in ([], ["--load-best"]):
+        result = runner.invoke(
+            app,
+            ["evaluate", "--folder", str(tmp_path), "--env", "UavMec-M2-v0", "--episodes", "1", "--out", str(tmp_path / "r"), *load_best],
+        )
+        assert result.exit_code == 0, result.output
     done = subprocess.run([sys.executable, str(script), str(folder), "--drop-best"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    with zipfile.ZipFile(model) as archive:
-        assert "policy.pth" in archive.namelist() and "actor.optimizer.pth" not in archive.namelist()
-    assert not (folder / "UavMec-M2-v0_1" / "best_model.zip").exists()
-    result = runner.invoke(
-        app, ["evaluate", "--folder", str(tmp_path), "--env", "UavMec-M2-v0", "--episodes", "1", "--out", str(tmp_path / "r")]
-    )
-    assert result.exit_code == 0, result.output
+    assert not list(folder.glob("*/best_model.zip")) and len(list(folder.glob("*/UavMec-M2-v0.zip"))) == 2
     missing = subprocess.run([sys.executable, str(script), str(tmp_path / "nowhere")], capture_output=True, text=True)
     assert missing.returncode == 2 and "no run folders" in missing.stderr
 
