@@ -176,11 +176,10 @@ def test_slim_checkpoints_script(trained, tmp_path):
             with zipfile.ZipFile(model) as archive:
                 assert "policy.pth" in archive.namelist() and "actor.optimizer.pth" not in archive.namelist()
     assert not list(folder.glob("*/*.slim.zip"))
+    out = str(tmp_path / "r")
+    evaluate = ["evaluate", "--folder", str(tmp_path), "--env", "UavMec-M2-v0", "--episodes", "1", "--out", out]
     for load_best in ([], ["--load-best"]):
-        result = runner.invoke(
-            app,
-            ["evaluate", "--folder", str(tmp_path), "--env", "UavMec-M2-v0", "--episodes", "1", "--out", str(tmp_path / "r"), *load_best],
-        )
+        result = runner.invoke(app, [*evaluate, *load_best])
         assert result.exit_code == 0, result.output
     done = subprocess.run([sys.executable, str(script), str(folder), "--drop-best"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
