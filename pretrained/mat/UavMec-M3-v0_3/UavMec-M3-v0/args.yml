@@ -9,7 +9,7 @@
 - - eval_every
   - 25
 - - folder
-  - pretrained
+  - /tmp/runs
 - - preset
   - demo
 - - seed

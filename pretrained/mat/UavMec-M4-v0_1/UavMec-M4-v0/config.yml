@@ -9,13 +9,14 @@
 - - demonstrations
   - clean_episodes: 5
     dagger_episodes: 10
-    dagger_rounds: 5
+    dagger_rounds: 15
     dagger_steps: 1500
     noise: 0.05
     noisy_episodes: 15
     planner: ROLLOUT
     pretrain_learning_rate: 0.001
     pretrain_steps: 3000
+    select_episodes: 2
 - - gamma
   - 0.95
 - - gradient_steps
@@ -23,7 +24,7 @@
 - - learning_rate
   - 0.001
 - - learning_starts
-  - 2000
+  - 0
 - - n_timesteps
   - 80000
 - - noise_decay

@@ -7,15 +7,16 @@
 - - demo_coef
   - 5.0
 - - demonstrations
-  - clean_episodes: 5
-    dagger_episodes: 10
-    dagger_rounds: 5
-    dagger_steps: 1500
-    noise: 0.05
+  - planner: ROLLOUT
+    clean_episodes: 5
     noisy_episodes: 15
-    planner: ROLLOUT
-    pretrain_learning_rate: 0.001
+    noise: 0.05
     pretrain_steps: 3000
+    pretrain_learning_rate: 0.001
+    dagger_rounds: 15
+    dagger_episodes: 10
+    dagger_steps: 1500
+    select_episodes: 2
 - - gamma
   - 0.95
 - - gradient_steps
@@ -23,7 +24,7 @@
 - - learning_rate
   - 0.001
 - - learning_starts
-  - 2000
+  - 0
 - - n_timesteps
   - 80000
 - - noise_decay
@@ -35,10 +36,10 @@
 - - num_envs
   - 4
 - - policy_kwargs
-  - n_critics: 1
-    net_arch:
+  - net_arch:
     - 256
     - 256
+    n_critics: 1
     num_agents: 4
 - - preset
   - demo
@@ -48,8 +49,8 @@
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    num_agents: 4
     reward_scale: 0.01
+    num_agents: 4
 - - target_noise_clip
   - 0.5
 - - target_policy_noise
