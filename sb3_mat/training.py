@@ -55,10 +55,9 @@ def learn_from_demonstrations(
     flies that many validation episodes after each stage (reset seeds from ``seed + 10_000``, as the
     evaluations of :func:`train`) and the stage with the highest mean return is kept at the end, as
     EvalCallback keeps ``best_model`` (cloning does not improve monotonically; 0: keep the last
-    stage). Returns the demonstration losses
-    (the mean of the last 100 updates after each stage), the validation returns and f^e at T, the
-    stage kept, and the episodes flown. ``callback(stage, model)``, if given, runs after each stage
-    (``"pretrain"``, ``"dagger_1"``, ...).
+    stage). Returns the demonstration losses (the mean of the last 100 updates after each stage), the
+    validation returns and f^e at T, the stage kept, and the episodes flown. ``callback(stage, model)``,
+    if given, runs after each stage (``"pretrain"``, ``"dagger_1"``, ...).
     """
     unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS))
     missing = sorted(set(DEMONSTRATION_KEYS) - set(spec))
