@@ -170,13 +170,19 @@ def test_save_without_optimizers_is_smaller_and_predicts_the_same(tmp_path):
     assert (tmp_path / "again.zip").stat().st_size > (tmp_path / "slim.zip").stat().st_size
 
 
-def test_learn_from_demonstrations_runs_its_stages():
-    model = small_model()
-    config = MecConfig(**SMALL)
+def tiny_recipe(**changes):
+    """A ``demonstrations`` spec of a few updates, GREEDY demonstrating."""
     spec = {
         "planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.05, "pretrain_steps": 20,
         "pretrain_learning_rate": 1e-3, "dagger_rounds": 2, "dagger_episodes": 1, "dagger_steps": 10, "select_episodes": 0,
     }  # fmt: skip
+    return {**spec, **changes}
+
+
+def test_learn_from_demonstrations_runs_its_stages():
+    model = small_model()
+    config = MecConfig(**SMALL)
+    spec = tiny_recipe()
     stages = []
     outcome = learn_from_demonstrations(model, config, spec, seed=0, callback=lambda stage, m: stages.append(stage))
     assert stages == ["pretrain", "dagger_1", "dagger_2"]
@@ -193,10 +199,7 @@ def test_learn_from_demonstrations_runs_its_stages():
 def test_learn_from_demonstrations_keeps_the_best_validated_stage():
     model = small_model()
     config = MecConfig(**SMALL)
-    spec = {
-        "planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.3, "pretrain_steps": 5,
-        "pretrain_learning_rate": 5e-2, "dagger_rounds": 3, "dagger_episodes": 1, "dagger_steps": 10, "select_episodes": 2,
-    }  # fmt: skip
+    spec = tiny_recipe(noise=0.3, pretrain_steps=5, pretrain_learning_rate=5e-2, dagger_rounds=3, select_episodes=2)
     returns = {}
 
     def validate(stage, m):  # what the stage scored, measured independently of the function's bookkeeping
