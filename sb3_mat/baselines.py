@@ -327,15 +327,17 @@ class RolloutPlanner(GreedyPlanner):
         """``(f^e)^w f^u / E`` from S_n (B, N), C_m (B, M) and the energy so far (B,)."""
         return sm.jain_index(served) ** self.fairness_weight * sm.jain_index(load) / energy
 
+    def _advance(self, points, served, load, energy) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The state (positions, S_n, C_m, energy so far) after the UAVs fly to ``points`` (B, M, 2)."""
+        now, count, spent = self.slot_outcome(points)
+        return points, served + now, load + count, energy + spent
+
     def _complete(self, positions, served, load, energy, slot, first, taken, covered) -> np.ndarray:
         """The objective (B,) after finishing slot ``slot`` from UAV ``first`` on, then every later slot, with GREEDY."""
-        for t in range(slot, self.config.num_slots):
-            if t == slot:
-                points, _ = self.plan_batch(positions, served, first, taken, covered)
-            else:
-                points, _ = self.plan_batch(positions, served)
-            now, count, spent = self.slot_outcome(points)
-            positions, served, load, energy = points, served + now, load + count, energy + spent
+        for _ in range(slot, self.config.num_slots):
+            points, _ = self.plan_batch(positions, served, first, taken, covered)
+            first, taken, covered = 0, None, None  # later slots start afresh
+            positions, served, load, energy = self._advance(points, served, load, energy)
         return self.objective(served, load, energy)
 
     def waypoints(self) -> np.ndarray:
@@ -352,32 +354,20 @@ class RolloutPlanner(GreedyPlanner):
 
     def _plan_episode(self) -> np.ndarray:
         c = self.config
-        positions = c.start_positions[None].copy()
-        served, load, energy = np.zeros((1, c.num_ues)), np.zeros((1, c.num_uavs)), np.zeros(1)
-        path = [positions[0]]
+        state = (c.start_positions[None].copy(), np.zeros((1, c.num_ues)), np.zeros((1, c.num_uavs)), np.zeros(1))
+        path = [state[0][0]]
         for t in range(c.num_slots):
-            points = positions.copy()
+            points = state[0].copy()
             for m in range(c.num_uavs):
-                cand = self.candidates(positions[0, m], list(points[0, :m]))
-                b = len(cand)
-                taken = np.repeat(points[:, :m], b, axis=0)
-                trial = np.repeat(points, b, axis=0)
+                cand = self.candidates(state[0][0, m], list(points[0, :m]))
+                trial = np.repeat(points[:, : m + 1], len(cand), axis=0)  # the points chosen so far, then each candidate
                 trial[:, m] = cand
-                covered, _, _ = self.slot_outcome(trial[:, : m + 1])
-                value = self._complete(
-                    np.repeat(positions, b, axis=0),
-                    np.repeat(served, b, axis=0),
-                    np.repeat(load, b, axis=0),
-                    np.repeat(energy, b, axis=0),
-                    t,
-                    m + 1,
-                    np.concatenate((taken, cand[:, None]), axis=1),
-                    covered,
-                )
+                covered, _, _ = self.slot_outcome(trial)
+                positions, served, load, energy = (np.repeat(x, len(cand), axis=0) for x in state)
+                value = self._complete(positions, served, load, energy, t, m + 1, trial, covered)
                 points[0, m] = cand[int(np.argmax(value))]
-            now, count, spent = self.slot_outcome(points)
-            positions, served, load, energy = points, served + now, load + count, energy + spent
-            path.append(positions[0])
+            state = self._advance(points, *state[1:])
+            path.append(state[0][0])
         return np.array(path)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):

@@ -507,7 +507,7 @@ class MAT(DDPG):
         return [*super()._excluded_save_params(), "_episode_energy", "_episode_metrics", "demo_observations", "demo_actions"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        if not getattr(self, "save_optimizers", True):
+        if not self.save_optimizers:
             return ["policy"], []
         return ["policy", "actor.optimizer", "critic.optimizer"], []
 
