@@ -9,7 +9,10 @@ Positions and served counts are read back from the observations (MODEL.md's layo
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from scipy import special
 
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
@@ -272,6 +275,11 @@ class RolloutPlanner(GreedyPlanner):
     :param directions: candidate headings per ring.
     :param margin: the planned points keep this far (m) inside the area, so that an imitator's small
         errors do not fly it out (and into the penalty).
+    :param position_noise: plan for UAVs that miss their points by ``N(0, position_noise^2)`` (m) on
+        each axis, as an imitator does: a UE at horizontal distance ``d`` from a point counts as served
+        with probability ``Phi((R^max - d) / position_noise)`` in the objective (S_n, C_m and the energy
+        become expectations), so the plan keeps UEs off the edge of coverage. 0 (the default): exact
+        coverage.
     """
 
     name = "ROLLOUT"
@@ -286,12 +294,16 @@ class RolloutPlanner(GreedyPlanner):
         rings: int = 4,
         directions: int = 24,
         margin: float = 2.0,
+        position_noise: float = 0.0,
         seed: int | None = None,
     ) -> None:
         super().__init__(config, ue_positions, fairness, lookahead, rings, directions, seed, margin)
         if not (np.isfinite(fairness_weight) and fairness_weight >= 0):
             raise ValueError(f"fairness_weight={fairness_weight!r} is invalid: allowed a finite number >= 0")
+        if not (np.isfinite(position_noise) and position_noise >= 0):
+            raise ValueError(f"position_noise={position_noise!r} is invalid: allowed a finite number >= 0 (m)")
         self.fairness_weight = fairness_weight
+        self.position_noise = float(position_noise)
         c = config
         self._rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)
         self._mean_bits = 1000.0 * float(np.mean(c.task_kbits))  # E[D_n]
@@ -310,10 +322,13 @@ class RolloutPlanner(GreedyPlanner):
         """For UAV points (B, M, 2): the UEs served (B, N), the load counts (B, M) and the expected energy (B,).
 
         Each UE takes its option of least expected energy (eq. 31): the nearest UAV in range, else local.
+        With ``position_noise`` the served UEs are probabilities (B, N) and the rest expectations.
         """
         c = self.config
         delta = self.ue_positions[None, None, :, :] - points[:, :, None, :]
         dist2 = (delta * delta).sum(axis=-1)  # (B, M, N)
+        if self.position_noise > 0:
+            return self._noisy_outcome(dist2)
         dist2 = np.where(dist2 <= c.coverage_radius**2, dist2, np.inf)
         nearest = dist2.argmin(axis=1)  # (B, N)
         best2 = np.take_along_axis(dist2, nearest[:, None, :], axis=1)[:, 0]
@@ -321,6 +336,18 @@ class RolloutPlanner(GreedyPlanner):
         offload = self._offload_energy(np.where(served, best2, 0.0))
         energy = np.where(served & (offload < self._local_energy), offload, self._local_energy).sum(axis=-1)
         load = np.stack([(served & (nearest == m)).sum(axis=-1) for m in range(c.num_uavs)], axis=-1)
+        return served, load, energy
+
+    def _noisy_outcome(self, dist2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`slot_outcome` in expectation over the UAVs' position errors (``position_noise``)."""
+        c = self.config
+        dist = np.sqrt(dist2)
+        in_range = special.ndtr((c.coverage_radius - dist) / self.position_noise)  # P(served by m), (B, M, N)
+        served = 1.0 - np.prod(1.0 - in_range, axis=1)  # P(served by any)
+        nearest = dist2.argmin(axis=1)  # offloads to the nearest, in range
+        offload = self._offload_energy(np.take_along_axis(dist2, nearest[:, None, :], axis=1)[:, 0])
+        energy = (served * np.minimum(offload, self._local_energy) + (1.0 - served) * self._local_energy).sum(axis=-1)
+        load = np.stack([(served * (nearest == m)).sum(axis=-1) for m in range(c.num_uavs)], axis=-1)
         return served, load, energy
 
     def objective(self, served: np.ndarray, load: np.ndarray, energy: np.ndarray) -> np.ndarray:
@@ -345,7 +372,7 @@ class RolloutPlanner(GreedyPlanner):
         if self._waypoints is None:
             key = (
                 self.config, self.ue_positions.tobytes(), self.fairness_weight, self.fairness,
-                self.lookahead, self.offsets.tobytes(), self.margin,
+                self.lookahead, self.offsets.tobytes(), self.margin, self.position_noise,
             )  # fmt: skip
             if key not in _PLANS:
                 _PLANS[key] = self._plan_episode()
@@ -362,7 +389,8 @@ class RolloutPlanner(GreedyPlanner):
                 cand = self.candidates(state[0][0, m], list(points[0, :m]))
                 trial = np.repeat(points[:, : m + 1], len(cand), axis=0)  # the points chosen so far, then each candidate
                 trial[:, m] = cand
-                covered, _, _ = self.slot_outcome(trial)
+                served_now, _, _ = self.slot_outcome(trial)
+                covered = served_now > 0.5  # what GREEDY, finishing the slot, counts as covered
                 positions, served, load, energy = (np.repeat(x, len(cand), axis=0) for x in state)
                 value = self._complete(positions, served, load, energy, t, m + 1, trial, covered)
                 points[0, m] = cand[int(np.argmax(value))]
@@ -383,16 +411,17 @@ _PLANS: dict[tuple, np.ndarray] = {}  # ROLLOUT's plans, deterministic in their 
 BASELINES = {"RANDOM": RandomPolicy, "CIRCLE": CirclePolicy, "GREEDY": GreedyPlanner, "ROLLOUT": RolloutPlanner}
 
 
-def make_baseline(name: str, config: MecConfig, ue_positions: np.ndarray, seed: int | None = None) -> _Baseline:
-    """A baseline by name (``RANDOM``, ``CIRCLE``, ``GREEDY``, ``ROLLOUT``) for a scenario and its UE layout."""
+def make_baseline(name: str, config: MecConfig, ue_positions: np.ndarray, seed: int | None = None, **kwargs: Any) -> _Baseline:
+    """A baseline by name (``RANDOM``, ``CIRCLE``, ``GREEDY``, ``ROLLOUT``) for a scenario and its UE layout;
+    ``kwargs`` go to its constructor (e.g. ROLLOUT's ``position_noise``)."""
     if name == "RANDOM":
-        return RandomPolicy(config, seed=seed)
+        return RandomPolicy(config, seed=seed, **kwargs)
     if name == "CIRCLE":
-        return CirclePolicy(config, ue_positions, seed=seed)
+        return CirclePolicy(config, ue_positions, seed=seed, **kwargs)
     if name == "GREEDY":
-        return GreedyPlanner(config, ue_positions, seed=seed)
+        return GreedyPlanner(config, ue_positions, seed=seed, **kwargs)
     if name == "ROLLOUT":
-        return RolloutPlanner(config, ue_positions, seed=seed)
+        return RolloutPlanner(config, ue_positions, seed=seed, **kwargs)
     raise ValueError(f"baseline {name!r} is unknown: allowed one of {sorted(BASELINES)}")
 
 

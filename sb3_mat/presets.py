@@ -2,7 +2,7 @@
 
 ``paper`` is the paper's Section IV / Table III exactly; ``fast`` is this project's RL-only setting for
 training on a CPU; ``demo``, the default, is ``fast`` learning from the ROLLOUT planner's demonstrations
-first (see the README for how each was chosen and what each change measured).
+first; ``robust`` is ``demo`` with ROLLOUT planning for its imitator's position errors (see the README for how each was chosen and what each change measured).
 """
 
 from __future__ import annotations
@@ -87,9 +87,14 @@ DEMO: dict[str, Any] = {
         "select_episodes": 2,
     },
 }
+# ``demo`` with a teacher planned for an imitator's position errors: ROLLOUT counts a UE as served with
+# the probability that a UAV missing its point by N(0, 1.5^2) m per axis still covers it (README,
+# "Training"), so its plan keeps UEs off the edge of coverage, where the imitator's 1-3 m errors lose them.
+ROBUST: dict[str, Any] = copy.deepcopy(DEMO)
+ROBUST["demonstrations"]["planner_kwargs"] = {"position_noise": 1.5}
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
-PRESETS: dict[str, dict[str, Any]] = {"paper": PAPER, "fast": FAST, "demo": DEMO}
+PRESETS: dict[str, dict[str, Any]] = {"paper": PAPER, "fast": FAST, "demo": DEMO, "robust": ROBUST}
 DEFAULT_PRESET = "demo"
 
 
@@ -121,6 +126,7 @@ __all__ = [
     "PAPER",
     "PAPER_EPISODES",
     "PRESETS",
+    "ROBUST",
     "paper_kwargs",
     "preset",
     "total_timesteps",

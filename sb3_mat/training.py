@@ -26,6 +26,7 @@ DEMONSTRATION_KEYS = (
     "planner", "clean_episodes", "noisy_episodes", "noise", "pretrain_steps",
     "pretrain_learning_rate", "dagger_rounds", "dagger_episodes", "dagger_steps", "select_episodes",
 )  # fmt: skip
+OPTIONAL_DEMONSTRATION_KEYS = ("planner_kwargs",)  # keyword arguments of the planner (default none)
 VALIDATION_SEED_OFFSET = 10_000  # reset seeds of the validation episodes: seed + this
 
 
@@ -47,7 +48,8 @@ def learn_from_demonstrations(
 ) -> dict[str, Any]:
     """Fill ``model`` with a planner's demonstrations and pretrain it (the ``demonstrations`` of a preset).
 
-    ``spec`` holds ``planner`` (a baseline name of :mod:`sb3_mat.baselines`), ``clean_episodes`` and
+    ``spec`` holds ``planner`` (a baseline name of :mod:`sb3_mat.baselines`; optional ``planner_kwargs``
+    for its constructor), ``clean_episodes`` and
     ``noisy_episodes`` (per env copy, flown by the planner without and with ``noise``), ``pretrain_steps``
     (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
     episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
@@ -59,16 +61,26 @@ def learn_from_demonstrations(
     validation returns and f^e at T, the stage kept, and the episodes flown. ``callback(stage, model)``,
     if given, runs after each stage (``"pretrain"``, ``"dagger_1"``, ...).
     """
-    unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS))
+    unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS) - set(OPTIONAL_DEMONSTRATION_KEYS))
     missing = sorted(set(DEMONSTRATION_KEYS) - set(spec))
     if unknown or missing:
         raise ValueError(
-            f"demonstrations {spec} is invalid: unknown keys {unknown}, missing keys {missing}; allowed {DEMONSTRATION_KEYS}"
+            f"demonstrations {spec} is invalid: unknown keys {unknown}, missing keys {missing}; "
+            f"allowed {DEMONSTRATION_KEYS} and optionally {OPTIONAL_DEMONSTRATION_KEYS}"
         )
     select = spec["select_episodes"]
     if isinstance(select, bool) or not isinstance(select, int) or select < 0:
         raise ValueError(f"demonstrations select_episodes={select!r} is invalid: allowed an integer >= 0")
-    planner = make_baseline(spec["planner"], config, layout_of(config), seed=seed)
+    planner_kwargs = spec.get("planner_kwargs") or {}
+    if not isinstance(planner_kwargs, dict):
+        raise ValueError(
+            f"demonstrations planner_kwargs={planner_kwargs!r} is invalid: allowed a mapping of keyword arguments"
+        )
+    try:
+        planner = make_baseline(spec["planner"], config, layout_of(config), seed=seed, **planner_kwargs)
+    except TypeError as error:  # an argument the planner does not take
+        name = spec["planner"]
+        raise ValueError(f"demonstrations planner_kwargs={planner_kwargs!r} is invalid for {name}: {error}") from None
     copies = model.n_envs // model.num_agents
     rate = spec["pretrain_learning_rate"]
     losses: dict[str, float] = {}
@@ -118,7 +130,7 @@ def train(
     """Train MAT and write the run folder; returns it.
 
     :param env_id: the scenario (``UavMec-M<M>-v0``).
-    :param preset_name: ``"demo"``, ``"fast"`` or ``"paper"`` (:mod:`sb3_mat.presets`).
+    :param preset_name: ``"demo"``, ``"robust"``, ``"fast"`` or ``"paper"`` (:mod:`sb3_mat.presets`).
     :param episodes: training episodes over all env copies (the paper: 3000).
     :param seed: seed of the model, the noise and the envs.
     :param folder: the logs folder; the run goes to ``<folder>/mat/<env_id>_<N>``, N new.

@@ -71,8 +71,43 @@ def test_rollout_slot_model_by_hand():
     assert 0.1 * 12e3 / rate == pytest.approx(8.781e-6, rel=1e-3)
 
 
+def test_rollout_noisy_slot_model_by_hand():
+    # Position errors of std 2 m: UAV 0 sits 18 m from UE 0 (1 sigma inside R^max = 20 m), UAV 1 exactly
+    # 20 m from UE 1 and 22 m from UE 0; UE 2 is 50 m from both (never served).
+    config = MecConfig(num_uavs=2, num_ues=3, num_slots=1, uav_starts=((10.0, 50.0), (50.0, 50.0)))
+    ues = np.array([[28.0, 50.0], [70.0, 50.0], [10.0, 0.0]])
+    planner = RolloutPlanner(config, ues, position_noise=2.0)
+    served, load, energy = planner.slot_outcome(np.array([[[10.0, 50.0], [50.0, 50.0]]]))
+    phi = {1.0: 0.8413447460685429, 0.0: 0.5, -1.0: 0.15865525393145707}  # standard normal CDF
+    p0 = 1 - (1 - phi[1.0]) * (1 - phi[-1.0])  # UE 0: either UAV may cover it
+    np.testing.assert_allclose(served[0], [p0, phi[0.0], 0.0], atol=1e-12)
+    # UE 0 offloads to its nearest UAV (0), UE 1 to UAV 1: the loads are the probabilities.
+    np.testing.assert_allclose(load[0], [p0, phi[0.0]], atol=1e-12)
+    rho = 1.42e-4 * 2.2846 / 1e-12
+    offload = [0.1 * 12e3 / (1e7 * np.log2(1 + rho * 0.1 / (2500 + d**2))) for d in (18.0, 20.0)]
+    local = 2.28e-3
+    expected = sum(p * e + (1 - p) * local for p, e in zip((p0, phi[0.0]), offload, strict=True)) + local
+    assert energy[0] == pytest.approx(expected, rel=1e-9)
+    # Almost no noise is the exact model.
+    exact = RolloutPlanner(config, ues).slot_outcome(np.array([[[10.0, 50.0], [50.0, 50.0]]]))
+    sharp = RolloutPlanner(config, ues, position_noise=1e-6).slot_outcome(np.array([[[10.0, 50.0], [50.0, 51.0]]]))
+    assert exact[0].tolist() == [[True, True, False]] and sharp[0].tolist() == [[1.0, 0.0, 0.0]]
+
+
+def test_rollout_with_position_noise_scores_at_least_greedy(small):
+    config, ue, _ = small
+    planner = RolloutPlanner(config, ue, rings=2, directions=12, position_noise=1.5)
+    greedy = GreedyPlanner(config, ue, rings=2, directions=12, margin=planner.margin)
+    greedy_path = run_episodes(greedy, config, episodes=1, seed=0, name="GREEDY").trajectory[0]
+    assert plan_value(planner, planner.waypoints()) >= plan_value(planner, greedy_path) - 1e-9
+    exact = RolloutPlanner(config, ue, rings=2, directions=12)
+    assert not np.array_equal(planner.waypoints(), exact.waypoints())  # a different plan, not the cached one
+
+
 def test_rollout_rejects_bad_settings():
     config = MecConfig(**SMALL)
+    with pytest.raises(ValueError, match=r"position_noise=-1 is invalid: allowed a finite number >= 0 \(m\)"):
+        RolloutPlanner(config, layout(config), position_noise=-1)
     with pytest.raises(ValueError, match="fairness_weight=-1"):
         RolloutPlanner(config, layout(config), fairness_weight=-1)
     with pytest.raises(ValueError, match="margin=60"):
@@ -194,6 +229,25 @@ def test_learn_from_demonstrations_runs_its_stages():
         learn_from_demonstrations(model, config, {"planner": "GREEDY"})
     with pytest.raises(ValueError, match="select_episodes=-1 is invalid"):
         learn_from_demonstrations(model, config, {**spec, "select_episodes": -1})
+    with pytest.raises(ValueError, match=r"planner_kwargs=\{'position_noise': 1.5\} is invalid for GREEDY"):
+        learn_from_demonstrations(model, config, {**spec, "planner_kwargs": {"position_noise": 1.5}})
+    with pytest.raises(ValueError, match=r"planner_kwargs=1\.5 is invalid: allowed a mapping"):
+        learn_from_demonstrations(model, config, {**spec, "planner_kwargs": 1.5})
+
+
+def test_learn_from_demonstrations_passes_planner_kwargs():
+    model = small_model()
+    config = MecConfig(**SMALL)
+    spec = tiny_recipe(planner="ROLLOUT", planner_kwargs={"position_noise": 1.5, "rings": 1, "directions": 8}, dagger_rounds=0)
+    learn_from_demonstrations(model, config, spec, seed=0)
+    # The clean episodes' labels are the actions of that planner (its cached plan), not of the default one.
+    planner = RolloutPlanner(config, layout(config), position_noise=1.5, rings=1, directions=8)
+    first = model.demo_observations[:, 0].numpy()  # the agents' first observations in env copy 0
+    start = np.ones(SMALL["num_uavs"], dtype=bool)
+    actions, _ = planner.predict(first, episode_start=start)
+    np.testing.assert_allclose(model.demo_actions[:, 0].numpy(), actions, atol=1e-6)
+    default, _ = RolloutPlanner(config, layout(config)).predict(first, episode_start=start)
+    assert np.abs(default - actions).max() > 0.01  # the default planner would have labelled them otherwise
 
 
 def test_learn_from_demonstrations_keeps_the_best_validated_stage():
@@ -220,3 +274,53 @@ def test_paper_level_line():
         "MAT at the paper's level? f^e 0.860 >= 0.85: yes; f^u 0.990 >= 0.98: yes; energy / RANDOM 0.740 <= 0.70: no."
     )
     assert "f^e 0.860 >= 0.90: no" in paper_level_line(row, 4)
+
+
+def clone_heading(periodic, start, target, steps=400):
+    """Fit one actor's bias to ``target`` from an output of ``start`` by the polar cloning loss; the
+    heading reached."""
+    from sb3_mat.policies.mat_policy import MultiAgentActor
+
+    actor = MultiAgentActor(1, 1, 2, [], th.nn.ReLU, False, (0,) if periodic else ())
+    with th.no_grad():
+        actor.mlp.weights[0].zero_()
+        actor.mlp.biases[0][...] = th.tensor([start if periodic else np.arctanh(start), 0.0])
+    optimizer = th.optim.Adam(actor.parameters(), lr=0.01)
+    obs, goal = th.zeros(1, 1, 1), th.tensor([[[target, 1.0]]])
+    for _ in range(steps):
+        optimizer.zero_grad()
+        polar_move_error(actor(obs), goal).sum().backward()
+        optimizer.step()
+    return float(actor(obs)[0, 0, 0].detach())
+
+
+def test_periodic_heading_turns_past_the_seam():
+    # From heading 0.95 (0.05 half-turns short of the seam at +-1, both east) to -0.83:
+    # the shorter way is up through +1 (0.22 half-turns), the other way down through 0 (1.78).
+    # tanh cannot pass +1, so cloning stalls at the seam, 0.17 half-turns (31 degrees) off;
+    # the wrapped output passes it and reaches the target.
+    stuck = clone_heading(periodic=False, start=0.95, target=-0.83)
+    assert stuck > 0.99  # pressed against the seam
+    turned = clone_heading(periodic=True, start=0.95, target=-0.83)
+    assert abs(turned - -0.83) < 0.01
+    assert abs(clone_heading(periodic=True, start=0.5, target=0.2) - 0.2) < 0.01  # away from the seam as before
+
+
+def test_periodic_actions_wrap_and_round_trip(tmp_path):
+    env = make_vec_env(1, **SMALL)
+    model = MAT("MlpPolicy", env, seed=0, policy_kwargs={**TINY, "periodic_actions": [0]})
+    actor = model.actor
+    with th.no_grad():
+        actor.mlp.weights[-1].zero_()
+        actor.mlp.biases[-1][...] = th.tensor([1.17, 0.5])  # heading 1.17 half-turns = -0.83; distance tanh(0.5)
+    out = actor(th.zeros(2, 3, actor.mlp.in_dim))
+    np.testing.assert_allclose(out[..., 0].detach().numpy(), -0.83, atol=1e-6)
+    np.testing.assert_allclose(out[..., 1].detach().numpy(), np.tanh(0.5), atol=1e-6)
+    obs = env.reset()
+    expected, _ = model.predict(obs, deterministic=True)
+    model.save(tmp_path / "model")
+    loaded = MAT.load(tmp_path / "model", env=env)
+    assert loaded.policy.periodic_actions == [0]
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], expected)
+    with pytest.raises(ValueError, match=r"periodic_actions=\[2\] is invalid: allowed indices of the action in 0..1"):
+        MAT("MlpPolicy", env, policy_kwargs={**TINY, "periodic_actions": [2]})

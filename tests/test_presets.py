@@ -21,7 +21,7 @@ def test_paper_preset_matches_the_paper():
 
 def test_presets_build_models():
     env = make_vec_env(1, num_uavs=2, num_ues=5)
-    for name in ("paper", "fast", "demo"):
+    for name in ("paper", "fast", "demo", "robust"):
         kw = preset(name)
         kw.pop("num_envs")
         kw.pop("demonstrations", None)
@@ -41,6 +41,12 @@ def test_demo_preset_is_fast_with_demonstrations():
     episodes = spec["clean_episodes"] + spec["noisy_episodes"] + spec["dagger_rounds"] * spec["dagger_episodes"]
     assert demo["num_envs"] * episodes == 680
     assert demo["learning_starts"] == 0 and spec["select_episodes"] > 0  # RL from the kept stage at once
+
+
+def test_robust_preset_is_demo_with_a_noise_aware_teacher():
+    demo, robust = preset("demo"), preset("robust")
+    spec = robust["demonstrations"].pop("planner_kwargs")
+    assert spec == {"position_noise": 1.5} and robust == demo
 
 
 def test_scenario_ids():

@@ -107,26 +107,42 @@ class MultiAgentActor(nn.Module):
     :param net_arch: hidden widths.
     :param activation_fn: hidden activation.
     :param shared: one network for all agents, with a one-hot agent id appended to its input.
+    :param periodic: the action components that are periodic over [-1, 1] (a heading ``pi (a + 1)``, whose
+        -1 and +1 are the same): they are the network's output wrapped into [-1, 1) instead of
+        squashed by tanh, so the output can turn past the seam at +-1 (through tanh it cannot, and an
+        imitation loss on the wrapped heading error stalls there with the heading up to 30 degrees off).
     """
 
     agent_ids: th.Tensor
+    periodic_mask: th.Tensor
     optimizer: th.optim.Optimizer
 
     def __init__(
-        self, num_agents: int, obs_dim: int, action_dim: int, net_arch: list[int], activation_fn: type[nn.Module], shared: bool
+        self,
+        num_agents: int,
+        obs_dim: int,
+        action_dim: int,
+        net_arch: list[int],
+        activation_fn: type[nn.Module],
+        shared: bool,
+        periodic: tuple[int, ...] = (),
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
         self.shared = shared
+        self.periodic = tuple(periodic)
         self.mlp = BatchedMLP(
             1 if shared else num_agents,
             obs_dim + (num_agents if shared else 0),
             net_arch,
             action_dim,
             activation_fn,
-            squash=True,
+            squash=not self.periodic,
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
+        mask = th.zeros(action_dim, dtype=th.bool)
+        mask[list(self.periodic)] = True
+        self.register_buffer("periodic_mask", mask, persistent=False)
 
     def _inputs(self, obs: th.Tensor) -> th.Tensor:
         if self.shared:
@@ -135,11 +151,16 @@ class MultiAgentActor(nn.Module):
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """Own observations (M, B, obs_dim), agent-major -> actions (M, B, action_dim) in [-1, 1]."""
-        return self.mlp(self._inputs(obs))
+        return self.forward_pre_squash(obs)[0]
 
     def forward_pre_squash(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Actions and their values before tanh, both (M, B, action_dim)."""
-        return self.mlp.forward_pre_squash(self._inputs(obs))
+        """Actions and their values before tanh, both (M, B, action_dim); the periodic components' values
+        are 0 in the second (they saturate nowhere)."""
+        if not self.periodic:
+            return self.mlp.forward_pre_squash(self._inputs(obs))
+        out = self.mlp(self._inputs(obs))
+        wrapped = th.remainder(out + 1.0, 2.0) - 1.0
+        return th.where(self.periodic_mask, wrapped, th.tanh(out)), out.masked_fill(self.periodic_mask, 0.0)
 
 
 class MultiAgentCritic(nn.Module):
@@ -207,6 +228,9 @@ class MATPolicy(BasePolicy):
     :param share_actor: one parameter-shared actor for all agents.
     :param share_critic: one parameter-shared critic for all agents.
     :param n_critics: critics per agent (1: MADDPG, 2: MATD3).
+    :param periodic_actions: indices of the action components that are periodic over [-1, 1] (in
+        uav_mec_v0, 0: the heading); the actors wrap them instead of squashing them with tanh. None: all
+        squashed (the paper).
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -227,6 +251,7 @@ class MATPolicy(BasePolicy):
         share_actor: bool = False,
         share_critic: bool = False,
         n_critics: int = 1,
+        periodic_actions: list[int] | None = None,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -246,6 +271,12 @@ class MATPolicy(BasePolicy):
             raise ValueError(f"num_agents={num_agents!r} is invalid: allowed an integer >= 1")
         if n_critics < 1:
             raise ValueError(f"n_critics={n_critics!r} is invalid: allowed an integer >= 1")
+        action_dim = int(action_space.shape[0])
+        periodic = sorted(set(periodic_actions or []))
+        if any(isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < action_dim for i in periodic):
+            raise ValueError(
+                f"periodic_actions={periodic_actions!r} is invalid: allowed indices of the action in 0..{action_dim - 1}"
+            )
         if net_arch is None:
             net_arch = DEFAULT_NET_ARCH
         if isinstance(net_arch, dict):
@@ -254,13 +285,14 @@ class MATPolicy(BasePolicy):
             actor_arch = critic_arch = list(net_arch)
         self.num_agents = num_agents
         self.obs_dim = int(observation_space.shape[0])
-        self.action_dim = int(action_space.shape[0])
+        self.action_dim = action_dim
         self.net_arch = net_arch
         self.activation_fn = activation_fn
         self.share_actor = share_actor
         self.share_critic = share_critic
         self.n_critics = n_critics
-        self._actor_args = (num_agents, self.obs_dim, self.action_dim, actor_arch, activation_fn, share_actor)
+        self.periodic_actions = periodic
+        self._actor_args = (num_agents, self.obs_dim, self.action_dim, actor_arch, activation_fn, share_actor, tuple(periodic))
         self._critic_args = (
             num_agents,
             num_agents * self.obs_dim,
@@ -293,6 +325,7 @@ class MATPolicy(BasePolicy):
             share_actor=self.share_actor,
             share_critic=self.share_critic,
             n_critics=self.n_critics,
+            periodic_actions=self.periodic_actions,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
