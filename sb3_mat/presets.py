@@ -2,7 +2,8 @@
 
 ``paper`` is the paper's Section IV / Table III exactly; ``fast`` is this project's RL-only setting for
 training on a CPU; ``demo``, the default, is ``fast`` learning from the ROLLOUT planner's demonstrations
-first; ``robust`` is ``demo`` with ROLLOUT planning for its imitator's position errors (see the README for how each was chosen and what each change measured).
+first; ``robust`` is ``demo`` with ROLLOUT planning for its imitator's position errors (see the README
+for how each was chosen and what each change measured).
 """
 
 from __future__ import annotations
