@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
-# Trains the shipped checkpoints in pretrained/ (rl-zoo3 layout): MAT with the default `demo` preset
-# on the paper scenario, M = 3 and M = 4, seeds 0, 1, 2: 680 episodes of ROLLOUT demonstrations and
-# DAgger (over the 4 env copies), then 1000 RL episodes. Two runs at a time, one torch thread each
-# (a 2-core machine). Then the final and best models are re-saved without optimizer states and the
-# TensorBoard logs are left out, to keep the repository small.
+# Trains the shipped checkpoints in pretrained/ (rl-zoo3 layout): MAT on the paper scenario, M = 3 with
+# the default `demo` preset and M = 4 with `robust` (demo with a teacher planned for position errors),
+# seeds 0, 1, 2: 680 episodes of ROLLOUT demonstrations and DAgger (over the 4 env copies), then 1000
+# RL episodes. Two runs at a time, one torch thread each (a 2-core machine). Then the final and best
+# models are re-saved without optimizer states and the TensorBoard logs are left out, to keep the
+# repository small.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
 EPISODES=${EPISODES:-1000}
+declare -A PRESET=([3]=demo [4]=robust)
 for seed in 0 1 2; do
   for m in 3 4; do
-    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$EPISODES" --seed "$seed" --folder pretrained \
-      --eval-every 25 --eval-episodes 2 --threads 1 --no-progress &
+    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$EPISODES" --seed "$seed" --preset "${PRESET[$m]}" \
+      --folder pretrained --eval-every 25 --eval-episodes 2 --threads 1 --no-progress &
   done
   wait
 done

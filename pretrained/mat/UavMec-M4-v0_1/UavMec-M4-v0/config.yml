@@ -7,16 +7,18 @@
 - - demo_coef
   - 5.0
 - - demonstrations
-  - clean_episodes: 5
-    dagger_episodes: 10
-    dagger_rounds: 15
-    dagger_steps: 1500
-    noise: 0.05
+  - planner: ROLLOUT
+    clean_episodes: 5
     noisy_episodes: 15
-    planner: ROLLOUT
-    pretrain_learning_rate: 0.001
+    noise: 0.05
     pretrain_steps: 3000
+    pretrain_learning_rate: 0.001
+    dagger_rounds: 15
+    dagger_episodes: 10
+    dagger_steps: 1500
     select_episodes: 2
+    planner_kwargs:
+      position_noise: 1.5
 - - gamma
   - 0.95
 - - gradient_steps
@@ -36,21 +38,21 @@
 - - num_envs
   - 4
 - - policy_kwargs
-  - n_critics: 1
-    net_arch:
+  - net_arch:
     - 256
     - 256
+    n_critics: 1
     num_agents: 4
 - - preset
-  - demo
+  - robust
 - - prioritized
   - true
 - - replay_buffer_kwargs
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    num_agents: 4
     reward_scale: 0.01
+    num_agents: 4
 - - target_noise_clip
   - 0.5
 - - target_policy_noise

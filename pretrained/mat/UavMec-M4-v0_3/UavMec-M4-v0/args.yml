@@ -9,8 +9,8 @@
 - - eval_every
   - 25
 - - folder
-  - /tmp/runs
+  - /tmp/runs_robust
 - - preset
-  - demo
+  - robust
 - - seed
   - 2

@@ -17,6 +17,8 @@
     dagger_episodes: 10
     dagger_steps: 1500
     select_episodes: 2
+    planner_kwargs:
+      position_noise: 1.5
 - - gamma
   - 0.95
 - - gradient_steps
@@ -42,7 +44,7 @@
     n_critics: 1
     num_agents: 4
 - - preset
-  - demo
+  - robust
 - - prioritized
   - true
 - - replay_buffer_kwargs
