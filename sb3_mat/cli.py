@@ -103,7 +103,7 @@ def train(
     env: Annotated[str | None, typer.Option(help="scenario id instead of --num-uavs, e.g. UavMec-M4-v0")] = None,
     episodes: Annotated[int, typer.Option(help="training episodes over all env copies (the paper: 3000)")] = 3000,
     seed: Annotated[int, typer.Option(help="seed of the model, the noise and the envs")] = 0,
-    preset: Annotated[str, typer.Option(help="hyperparameters: 'demo' (default), 'robust', 'fast' or 'paper'")] = "demo",
+    preset: Annotated[str, typer.Option(help="hyperparameters: 'robust' (default), 'demo', 'fast' or 'paper'")] = "robust",
     folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder; the run goes to <folder>/mat/<env>_<N>")] = Path(
         "logs"
     ),
@@ -192,7 +192,7 @@ def _report(
 def reproduce(
     seeds: Annotated[int, typer.Option(help="training seeds per scenario")] = 3,
     episodes: Annotated[int, typer.Option(help="training episodes (the paper: 3000)")] = 3000,
-    preset: Annotated[str, typer.Option(help="'demo' (default), 'robust', 'fast' or 'paper'")] = "demo",
+    preset: Annotated[str, typer.Option(help="'robust' (default), 'demo', 'fast' or 'paper'")] = "robust",
     num_uavs: Annotated[list[int] | None, typer.Option(help="scenarios (default: 3 and 4)")] = None,
     folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder")] = Path("logs"),
     out: Annotated[Path, typer.Option(help="folder for the report and figures")] = Path("results/reproduce"),

@@ -1,8 +1,8 @@
 """Hyperparameter presets of MAT and the registered scenarios.
 
 ``paper`` is the paper's Section IV / Table III exactly; ``fast`` is this project's RL-only setting for
-training on a CPU; ``demo``, the default, is ``fast`` learning from the ROLLOUT planner's demonstrations
-first; ``robust`` is ``demo`` with ROLLOUT planning for its imitator's position errors (see the README
+training on a CPU; ``demo`` is ``fast`` learning from the ROLLOUT planner's demonstrations first;
+``robust``, the default, is ``demo`` with ROLLOUT planning for its imitator's position errors (see the README
 for how each was chosen and what each change measured).
 """
 
@@ -35,7 +35,7 @@ PAPER: dict[str, Any] = {
     "policy_kwargs": {"net_arch": [400, 300, 200, 200]},
 }
 
-# This project's default: 4 env copies (the paper's 3000 episodes are 15,000 VecEnv steps and as
+# The RL-only setting: 4 env copies (the paper's 3000 episodes are 15,000 VecEnv steps and as
 # many updates), [256, 256] networks, the usual DDPG learning rates, rewards scaled into O(1) in the
 # replay, and less exploration noise (sigma 0.5, x 0.999 per step). It is what measured best among
 # the variants tried (README, "Training"), not a tuned optimum.
@@ -96,7 +96,7 @@ ROBUST["demonstrations"]["planner_kwargs"] = {"position_noise": 1.5}
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
 PRESETS: dict[str, dict[str, Any]] = {"paper": PAPER, "fast": FAST, "demo": DEMO, "robust": ROBUST}
-DEFAULT_PRESET = "demo"
+DEFAULT_PRESET = "robust"
 
 
 def preset(name: str) -> dict[str, Any]:

@@ -33,7 +33,6 @@ def test_presets_build_models():
 
 def test_demo_preset_is_fast_with_demonstrations():
     fast, demo = preset("fast"), preset("demo")
-    assert DEFAULT_PRESET == "demo"
     assert demo["demonstrations"]["planner"] == "ROLLOUT" and demo["demo_coef"] > 0
     assert demo["policy_kwargs"] == fast["policy_kwargs"] and demo["num_envs"] == fast["num_envs"]
     # 4 copies x (5 clean + 15 noisy + 15 DAgger rounds x 10) = 680 demonstration episodes
@@ -47,6 +46,7 @@ def test_robust_preset_is_demo_with_a_noise_aware_teacher():
     demo, robust = preset("demo"), preset("robust")
     spec = robust["demonstrations"].pop("planner_kwargs")
     assert spec == {"position_noise": 1.5} and robust == demo
+    assert DEFAULT_PRESET == "robust"
 
 
 def test_scenario_ids():
