@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Trains the shipped checkpoints in pretrained/ (rl-zoo3 layout): MAT on the paper scenario, M = 3 with
-# the `demo` preset and M = 4 with `robust` (the default) (demo with a teacher planned for position errors),
+# the `demo` preset and M = 4 with the default `robust` (demo with a teacher planned for position errors),
 # seeds 0, 1, 2: 680 episodes of ROLLOUT demonstrations and DAgger (over the 4 env copies), then 1000
 # RL episodes. Two runs at a time, one torch thread each (a 2-core machine). Then the final and best
 # models are re-saved without optimizer states and the TensorBoard logs are left out, to keep the
