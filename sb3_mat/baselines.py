@@ -413,16 +413,13 @@ BASELINES = {"RANDOM": RandomPolicy, "CIRCLE": CirclePolicy, "GREEDY": GreedyPla
 
 def make_baseline(name: str, config: MecConfig, ue_positions: np.ndarray, seed: int | None = None, **kwargs: Any) -> _Baseline:
     """A baseline by name (``RANDOM``, ``CIRCLE``, ``GREEDY``, ``ROLLOUT``) for a scenario and its UE layout;
-    ``kwargs`` go to its constructor (e.g. ROLLOUT's ``position_noise``)."""
-    if name == "RANDOM":
+    ``kwargs`` go to its constructor (e.g. ROLLOUT's ``position_noise``). RANDOM takes no layout."""
+    if name not in BASELINES:
+        raise ValueError(f"baseline {name!r} is unknown: allowed one of {sorted(BASELINES)}")
+    cls = BASELINES[name]
+    if cls is RandomPolicy:
         return RandomPolicy(config, seed=seed, **kwargs)
-    if name == "CIRCLE":
-        return CirclePolicy(config, ue_positions, seed=seed, **kwargs)
-    if name == "GREEDY":
-        return GreedyPlanner(config, ue_positions, seed=seed, **kwargs)
-    if name == "ROLLOUT":
-        return RolloutPlanner(config, ue_positions, seed=seed, **kwargs)
-    raise ValueError(f"baseline {name!r} is unknown: allowed one of {sorted(BASELINES)}")
+    return cls(config, ue_positions, seed=seed, **kwargs)
 
 
 __all__ = ["BASELINES", "CirclePolicy", "GreedyPlanner", "RandomPolicy", "RolloutPlanner", "make_baseline"]

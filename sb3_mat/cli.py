@@ -11,6 +11,10 @@ from typing import Annotated, Any, TypeVar
 import numpy as np
 import typer
 
+from sb3_mat.presets import DEFAULT_PRESET, PRESETS
+
+PRESET_HELP = f"hyperparameters: one of {sorted(PRESETS)} (default {DEFAULT_PRESET!r})"
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="MAT for multi-UAV mobile edge computing.")
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -103,7 +107,7 @@ def train(
     env: Annotated[str | None, typer.Option(help="scenario id instead of --num-uavs, e.g. UavMec-M4-v0")] = None,
     episodes: Annotated[int, typer.Option(help="training episodes over all env copies (the paper: 3000)")] = 3000,
     seed: Annotated[int, typer.Option(help="seed of the model, the noise and the envs")] = 0,
-    preset: Annotated[str, typer.Option(help="hyperparameters: 'robust' (default), 'demo', 'fast' or 'paper'")] = "robust",
+    preset: Annotated[str, typer.Option(help=PRESET_HELP)] = DEFAULT_PRESET,
     folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder; the run goes to <folder>/mat/<env>_<N>")] = Path(
         "logs"
     ),
@@ -114,7 +118,6 @@ def train(
     verbose: Annotated[int, typer.Option(help="SB3 verbosity: 0, 1 or 2")] = 0,
 ) -> None:
     """Train MAT with a preset and write the run in rl-zoo3's layout."""
-    from sb3_mat.presets import PRESETS
     from sb3_mat.training import train as train_run
 
     if preset not in PRESETS:
@@ -192,7 +195,7 @@ def _report(
 def reproduce(
     seeds: Annotated[int, typer.Option(help="training seeds per scenario")] = 3,
     episodes: Annotated[int, typer.Option(help="training episodes (the paper: 3000)")] = 3000,
-    preset: Annotated[str, typer.Option(help="'robust' (default), 'demo', 'fast' or 'paper'")] = "robust",
+    preset: Annotated[str, typer.Option(help=PRESET_HELP)] = DEFAULT_PRESET,
     num_uavs: Annotated[list[int] | None, typer.Option(help="scenarios (default: 3 and 4)")] = None,
     folder: Annotated[Path, typer.Option("--folder", "-f", help="logs folder")] = Path("logs"),
     out: Annotated[Path, typer.Option(help="folder for the report and figures")] = Path("results/reproduce"),
@@ -204,7 +207,6 @@ def reproduce(
     load_best: Annotated[bool, typer.Option(help="report best_model.zip instead of the final models")] = False,
 ) -> None:
     """The paper for M=3 and M=4: train over seeds, evaluate against the baselines, write figures and a report."""
-    from sb3_mat.presets import PRESETS
     from sb3_mat.training import train as train_run
 
     if preset not in PRESETS:
