@@ -258,17 +258,19 @@ class RolloutPlanner(GreedyPlanner):
     planned. Since GREEDY's own choice is always a candidate, the plan scores at least as well as GREEDY
     (the rollout's cost improvement property).
 
-    The objective is the paper's reward (eq. 26) on the episode's outcome, with the UE fairness weighted:
-    ``(f^e_T)^fairness_weight f^u_T / E``, ``E`` the UEs' expected energy over all ``T`` slots (each task
-    at its mean size and cycles; coverage and the offloading decision exactly as in the env). With
-    ``fairness_weight`` 1 it is the reward's own balance; 2 (the default) prefers fairness and beats
-    GREEDY on f^e and on energy (README, "Baselines").
+    The objective is the paper's reward (eq. 26) on the episode's outcome, with its terms weighted:
+    ``(f^e_T)^fairness_weight f^u_T / E^energy_weight``, ``E`` the UEs' expected energy over all ``T``
+    slots (each task at its mean size and cycles; coverage and the offloading decision exactly as in the
+    env). With both weights 1 it is the reward's own balance; ``fairness_weight`` 2 (the default) prefers
+    fairness and beats GREEDY on f^e; a larger ``energy_weight`` trades f^e for UE energy (README,
+    "The baselines").
 
     ``predict`` flies each UAV toward its planned point of the slot (at most d^max), so a UAV knocked
     off the plan heads back to it. Planning takes about a minute for the paper scenario (M = 4).
 
     :param ue_positions: the UE positions (N, 2).
     :param fairness_weight: the exponent of f^e_T in the objective.
+    :param energy_weight: the exponent of the energy in the objective.
     :param fairness: GREEDY's weight exponent in the base policy.
     :param lookahead: GREEDY's next-slot weight in the base policy.
     :param rings: candidate distances.
@@ -294,15 +296,18 @@ class RolloutPlanner(GreedyPlanner):
         rings: int = 4,
         directions: int = 24,
         margin: float = 2.0,
+        energy_weight: float = 1.0,
         position_noise: float = 0.0,
         seed: int | None = None,
     ) -> None:
         super().__init__(config, ue_positions, fairness, lookahead, rings, directions, seed, margin)
-        if not (np.isfinite(fairness_weight) and fairness_weight >= 0):
-            raise ValueError(f"fairness_weight={fairness_weight!r} is invalid: allowed a finite number >= 0")
+        for field, value in (("fairness_weight", fairness_weight), ("energy_weight", energy_weight)):
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"{field}={value!r} is invalid: allowed a finite number >= 0")
         if not (np.isfinite(position_noise) and position_noise >= 0):
             raise ValueError(f"position_noise={position_noise!r} is invalid: allowed a finite number >= 0 (m)")
         self.fairness_weight = fairness_weight
+        self.energy_weight = energy_weight
         self.position_noise = float(position_noise)
         c = config
         self._rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)
@@ -351,8 +356,8 @@ class RolloutPlanner(GreedyPlanner):
         return served, load, energy
 
     def objective(self, served: np.ndarray, load: np.ndarray, energy: np.ndarray) -> np.ndarray:
-        """``(f^e)^w f^u / E`` from S_n (B, N), C_m (B, M) and the energy so far (B,)."""
-        return sm.jain_index(served) ** self.fairness_weight * sm.jain_index(load) / energy
+        """``(f^e)^w f^u / E^k`` from S_n (B, N), C_m (B, M) and the energy so far (B,)."""
+        return sm.jain_index(served) ** self.fairness_weight * sm.jain_index(load) / energy**self.energy_weight
 
     def _advance(self, points, served, load, energy) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The state (positions, S_n, C_m, energy so far) after the UAVs fly to ``points`` (B, M, 2)."""
@@ -371,7 +376,7 @@ class RolloutPlanner(GreedyPlanner):
         """The planned positions (T + 1, M, 2), the starts first (planned once per scenario and setting, then cached)."""
         if self._waypoints is None:
             key = (
-                self.config, self.ue_positions.tobytes(), self.fairness_weight, self.fairness,
+                self.config, self.ue_positions.tobytes(), self.fairness_weight, self.energy_weight, self.fairness,
                 self.lookahead, self.offsets.tobytes(), self.margin, self.position_noise,
             )  # fmt: skip
             if key not in _PLANS:

@@ -149,6 +149,12 @@ def train(
     hyperparams.update(overrides or {})
     num_envs = int(hyperparams.pop("num_envs"))
     demonstrations = hyperparams.pop("demonstrations", None)
+    reach = (hyperparams.get("policy_kwargs") or {}).get("waypoint_reach")
+    if reach is not None and not np.isclose(reach, config.max_flight / config.side_length):
+        raise ValueError(
+            f"policy_kwargs waypoint_reach={reach!r} does not fit {env_id}: allowed d^max / L = "
+            f"{config.max_flight / config.side_length:g}"
+        )
     if threads is not None:
         th.set_num_threads(threads)
 

@@ -36,13 +36,18 @@ def get_latest_run_id(log_path: str | Path, env_name: str) -> int:
 
 
 def new_run_folder(folder: str | Path, env_name: str) -> Path:
-    """Create and return the next run folder ``<folder>/mat/<env_name>_<N+1>`` (never an existing one)."""
+    """Create and return the next run folder ``<folder>/mat/<env_name>_<N+1>`` (never an existing one, also when
+    runs start side by side: a number another run took first is skipped)."""
     log_path = Path(folder) / ALGO
     log_path.mkdir(parents=True, exist_ok=True)
-    run = log_path / f"{env_name}_{get_latest_run_id(log_path, env_name) + 1}"
-    run.mkdir()
-    (run / env_name).mkdir()
-    return run
+    while True:
+        run = log_path / f"{env_name}_{get_latest_run_id(log_path, env_name) + 1}"
+        try:
+            run.mkdir()
+        except FileExistsError:
+            continue
+        (run / env_name).mkdir()
+        return run
 
 
 def get_model_path(folder: str | Path, env_name: str, exp_id: int = 0, load_best: bool = False) -> tuple[Path, Path]:

@@ -94,6 +94,17 @@ def test_rollout_noisy_slot_model_by_hand():
     assert exact[0].tolist() == [[True, True, False]] and sharp[0].tolist() == [[1.0, 0.0, 0.0]]
 
 
+def test_rollout_objective_weights_by_hand():
+    # S_n = (2, 1, 1): f^e = 16 / (3 * 6) = 8/9; C_m = (3, 1): f^u = 16 / (2 * 10) = 4/5; E = 0.5 J.
+    config = MecConfig(num_uavs=2, num_ues=3, num_slots=2, uav_starts=((10.0, 50.0), (50.0, 50.0)))
+    ues = np.zeros((3, 2))
+    served, load, energy = np.array([[2.0, 1.0, 1.0]]), np.array([[3.0, 1.0]]), np.array([0.5])
+    for w, k in ((1.0, 1.0), (2.0, 1.0), (2.0, 3.0), (0.0, 0.0)):
+        planner = RolloutPlanner(config, ues, fairness_weight=w, energy_weight=k)
+        expected = (8 / 9) ** w * (4 / 5) / 0.5**k
+        assert planner.objective(served, load, energy)[0] == pytest.approx(expected, rel=1e-12)
+
+
 def test_rollout_with_position_noise_scores_at_least_greedy(small):
     config, ue, _ = small
     planner = RolloutPlanner(config, ue, rings=2, directions=12, position_noise=1.5)
@@ -110,6 +121,8 @@ def test_rollout_rejects_bad_settings():
         RolloutPlanner(config, layout(config), position_noise=-1)
     with pytest.raises(ValueError, match="fairness_weight=-1"):
         RolloutPlanner(config, layout(config), fairness_weight=-1)
+    with pytest.raises(ValueError, match=r"energy_weight=nan is invalid: allowed a finite number >= 0"):
+        RolloutPlanner(config, layout(config), energy_weight=float("nan"))
     with pytest.raises(ValueError, match="margin=60"):
         RolloutPlanner(config, layout(config), margin=60)
 
@@ -324,3 +337,67 @@ def test_periodic_actions_wrap_and_round_trip(tmp_path):
     np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], expected)
     with pytest.raises(ValueError, match=r"periodic_actions=\[2\] is invalid: allowed indices of the action in 0..1"):
         MAT("MlpPolicy", env, policy_kwargs={**TINY, "periodic_actions": [2]})
+
+
+def test_actions_to_moves_is_the_env_motion_and_inverts():
+    from sb3_mat.envs import system_model as sm
+    from sb3_mat.policies.mat_policy import actions_to_moves, moves_to_actions
+
+    actions = np.random.default_rng(0).uniform(-1, 1, (500, 2)).astype(np.float32)
+    alpha, distance = sm.action_to_motion(actions, 20.0)  # the env's own decoding, d^max 20 m
+    env_moves = distance[:, None] * np.stack((np.cos(alpha), np.sin(alpha)), axis=-1)
+    moves = actions_to_moves(th.as_tensor(actions))
+    np.testing.assert_allclose(20.0 * moves.numpy(), env_moves, atol=1e-4)
+    np.testing.assert_allclose(actions_to_moves(moves_to_actions(moves)).numpy(), moves.numpy(), atol=1e-5)
+    # By hand: north at half reach is heading -0.5 (alpha = pi/2), distance 0; west at full reach is 0, 1;
+    # south-east 0.75 of reach is 0.75 (alpha = 7 pi/4), 0.5; east (alpha = 0) is -1, and so is a hover.
+    root = np.sqrt(0.5)
+    by_hand = th.tensor([[0.0, 0.5], [-1.0, 0.0], [0.75 * root, -0.75 * root], [0.3, 0.0], [0.0, 0.0]])
+    expected = [[-0.5, 0.0], [0.0, 1.0], [0.75, 0.5], [-1.0, -0.4], [-1.0, -1.0]]
+    np.testing.assert_allclose(moves_to_actions(by_hand).numpy(), expected, atol=1e-5)
+
+
+def test_waypoint_actor_flies_to_its_point(tmp_path):
+    # The actor's point is sigmoid(bias) * L: (30, 50) m. From (10, 50), 20 m away, the UAV lands on it;
+    # from (90, 90), 72.1 m away, it flies d^max = 20 m toward it and lands 20 m along that line.
+    config = MecConfig(num_uavs=2, num_ues=12, num_slots=5, uav_starts=((10.0, 50.0), (90.0, 90.0)))
+    env = make_vec_env(1, config=config)
+    model = MAT("MlpPolicy", env, seed=0, demo_loss="move", policy_kwargs={**TINY, "waypoint_reach": 0.2})
+    with th.no_grad():
+        model.actor.mlp.weights[-1].zero_()
+        model.actor.mlp.biases[-1][...] = th.logit(th.tensor([0.3, 0.5]))
+    par = uav_mec_v0.parallel_env(config=config)
+    obs, _ = par.reset(seed=0)
+    actions, _ = model.predict(np.stack([obs[a] for a in par.possible_agents]), deterministic=True)
+    par.step(dict(zip(par.possible_agents, actions, strict=True)))
+    far = np.array([90.0, 90.0]) + 20.0 * np.array([-60.0, -40.0]) / np.hypot(60.0, 40.0)
+    np.testing.assert_allclose(par.trajectory[-1], [[30.0, 50.0], far], atol=1e-3)
+    model.save(tmp_path / "model")
+    assert MAT.load(tmp_path / "model", env=env).policy.waypoint_reach == 0.2
+    with pytest.raises(ValueError, match=r"waypoint_reach=0 is invalid: allowed None or a number in \(0, 2\]"):
+        MAT("MlpPolicy", env, policy_kwargs={**TINY, "waypoint_reach": 0})
+    with pytest.raises(ValueError, match=r"waypoint_reach=0.2 needs uav_mec_v0's 2-d action .* periodic_actions=\[0\]"):
+        MAT("MlpPolicy", env, policy_kwargs={**TINY, "waypoint_reach": 0.2, "periodic_actions": [0]})
+
+
+def test_move_loss_by_hand():
+    # One demonstration: the label flies north at full reach (heading -0.5, distance 1: move (0, 1) d^max).
+    # A waypoint actor at (0.5, 0.5) L whose point is 0.1 L east (half of reach 0.2 L) moves (0.5, 0) d^max:
+    # the error is 0.5^2 + 1^2 = 1.25 (in d^max^2).
+    env = make_vec_env(1, num_uavs=1, num_ues=4, num_slots=3, uav_starts=((50.0, 50.0),))
+    model = MAT("MlpPolicy", env, seed=0, demo_loss="move", policy_kwargs={**TINY, "waypoint_reach": 0.2})
+    with th.no_grad():
+        model.actor.mlp.weights[-1].zero_()
+        model.actor.mlp.biases[-1][...] = th.logit(th.tensor([0.6, 0.5]))
+    obs = th.zeros(1, 1, model.policy.obs_dim)
+    obs[..., :2] = 0.5
+    model.demo_observations, model.demo_actions = obs, th.tensor([[[-0.5, 1.0]]])
+    assert float(model._demo_loss().detach()[0]) == pytest.approx(1.25, abs=1e-5)
+
+
+def test_train_rejects_a_waypoint_reach_that_does_not_fit(tmp_path):
+    from sb3_mat.training import train
+
+    with pytest.raises(ValueError, match=r"waypoint_reach=0.3 does not fit UavMec-M2-v0: allowed d\^max / L = 0.2"):
+        train("UavMec-M2-v0", "waypoint", episodes=1, folder=tmp_path, overrides={"policy_kwargs": {"waypoint_reach": 0.3}})
+    assert not any(tmp_path.iterdir())  # nothing written

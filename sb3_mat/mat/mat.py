@@ -17,10 +17,10 @@ from tqdm.auto import tqdm
 
 from sb3_mat.buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
 from sb3_mat.noise import DecayingNormalNoise
-from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic
+from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic, actions_to_moves
 
 SelfMAT = TypeVar("SelfMAT", bound="MAT")
-DEMO_LOSSES = ("polar", "action")
+DEMO_LOSSES = ("polar", "action", "move")
 
 
 class MAT(DDPG):
@@ -72,7 +72,9 @@ class MAT(DDPG):
     :param demo_batch_size: demonstration samples per agent per update (None: ``batch_size``).
     :param demo_loss: ``"polar"``: :func:`polar_move_error`, the error in uav_mec_v0's encoding (heading
         ``pi (a_0 + 1)`` compared wrapped, so that -1 and +1, both east, agree; weighted by the target
-        distance ``(a_1 + 1) / 2``); ``"action"``: squared distance between the actions.
+        distance ``(a_1 + 1) / 2``); ``"action"``: squared distance between the actions; ``"move"``: squared
+        distance between the moves, in units of d^max (for waypoint actors, ``policy_kwargs`` ``waypoint_reach``:
+        their moves are linear in the point they output, so this loss has no seam and no stall).
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
@@ -310,8 +312,11 @@ class MAT(DDPG):
         size = self.demo_observations.shape[1]
         batch = self.demo_batch_size or self.batch_size
         idx = th.randint(0, size, (batch,), device=self.device)
-        predicted = self.actor(self.demo_observations[:, idx])
         target = self.demo_actions[:, idx]
+        if self.demo_loss == "move":
+            error = self.actor.moves(self.demo_observations[:, idx]) - actions_to_moves(target)
+            return (error * error).sum(dim=-1).mean(dim=1)
+        predicted = self.actor(self.demo_observations[:, idx])
         if self.demo_loss == "polar":
             return polar_move_error(predicted, target).mean(dim=1)
         return ((predicted - target) ** 2).sum(dim=-1).mean(dim=1)

@@ -111,6 +111,11 @@ class MultiAgentActor(nn.Module):
         -1 and +1 are the same): they are the network's output wrapped into [-1, 1) instead of
         squashed by tanh, so the output can turn past the seam at +-1 (through tanh it cannot, and an
         imitation loss on the wrapped heading error stalls there with the heading up to 30 degrees off).
+    :param waypoint_reach: None, or the actor is a waypoint actor for uav_mec_v0: the network outputs the
+        point to fly to, ``sigmoid(output)`` in the area's coordinates ``/ L``, and the action is the move
+        toward it (at most ``waypoint_reach`` = d^max / L) in the env's encoding, from the agent's own
+        position, the observation's first two features (``X / L, Y / L``). A policy that holds its point
+        needs no change of output when the UAV is off its path, so imitation errors do not compound.
     """
 
     agent_ids: th.Tensor
@@ -126,18 +131,20 @@ class MultiAgentActor(nn.Module):
         activation_fn: type[nn.Module],
         shared: bool,
         periodic: tuple[int, ...] = (),
+        waypoint_reach: float | None = None,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
         self.shared = shared
         self.periodic = tuple(periodic)
+        self.waypoint_reach = waypoint_reach
         self.mlp = BatchedMLP(
             1 if shared else num_agents,
             obs_dim + (num_agents if shared else 0),
             net_arch,
             action_dim,
             activation_fn,
-            squash=not self.periodic,
+            squash=not self.periodic and waypoint_reach is None,
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
         mask = th.zeros(action_dim, dtype=th.bool)
@@ -155,12 +162,49 @@ class MultiAgentActor(nn.Module):
 
     def forward_pre_squash(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Actions and their values before tanh, both (M, B, action_dim); the periodic components' values
-        are 0 in the second (they saturate nowhere)."""
+        are 0 in the second (they saturate nowhere), as are a waypoint actor's."""
+        if self.waypoint_reach is not None:
+            moves, out = self._waypoint_moves(obs)
+            return moves_to_actions(moves / self.waypoint_reach), th.zeros_like(out)
         if not self.periodic:
             return self.mlp.forward_pre_squash(self._inputs(obs))
         out = self.mlp(self._inputs(obs))
         wrapped = th.remainder(out + 1.0, 2.0) - 1.0
         return th.where(self.periodic_mask, wrapped, th.tanh(out)), out.masked_fill(self.periodic_mask, 0.0)
+
+    def _waypoint_moves(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """A waypoint actor's moves (M, B, 2) in units of L (at most ``waypoint_reach`` long) and its raw output."""
+        assert self.waypoint_reach is not None
+        out = self.mlp(self._inputs(obs))
+        delta = th.sigmoid(out) - obs[..., :2]
+        length = th.sqrt((delta * delta).sum(dim=-1, keepdim=True) + 1e-12)
+        return delta * th.clamp(self.waypoint_reach / length, max=1.0), out
+
+    def moves(self, obs: th.Tensor) -> th.Tensor:
+        """The moves (M, B, 2) the actions make, in units of d^max (uav_mec_v0's ``d (cos alpha, sin alpha)``).
+
+        A waypoint actor's are computed without its headings, so a loss on them has no seam or pole."""
+        if self.waypoint_reach is not None:
+            return self._waypoint_moves(obs)[0] / self.waypoint_reach
+        return actions_to_moves(self(obs))
+
+
+def actions_to_moves(actions: th.Tensor) -> th.Tensor:
+    """uav_mec_v0's actions (..., 2) -> the moves ``d / d^max (cos alpha, sin alpha)`` (..., 2), with
+    ``alpha = pi (a_0 + 1)`` and ``d / d^max = (a_1 + 1) / 2``."""
+    alpha = th.pi * (actions[..., 0] + 1.0)
+    distance = (actions[..., 1] + 1.0) * 0.5
+    return th.stack((distance * th.cos(alpha), distance * th.sin(alpha)), dim=-1)
+
+
+def moves_to_actions(moves: th.Tensor) -> th.Tensor:
+    """The inverse of :func:`actions_to_moves` for moves (..., 2) at most 1 long: the heading wrapped into
+    [-1, 1) (east is -1); a move of length 0 gets the heading east, and no gradient through its heading."""
+    length = th.sqrt((moves * moves).sum(dim=-1) + 1e-12)
+    still = length < 1e-5
+    safe = th.where(still[..., None], th.tensor([1.0, 0.0], dtype=moves.dtype, device=moves.device), moves)
+    heading = th.remainder(th.atan2(safe[..., 1], safe[..., 0]) / th.pi, 2.0) - 1.0
+    return th.stack((heading, th.clamp(2.0 * length - 1.0, -1.0, 1.0)), dim=-1)
 
 
 class MultiAgentCritic(nn.Module):
@@ -231,6 +275,9 @@ class MATPolicy(BasePolicy):
     :param periodic_actions: indices of the action components that are periodic over [-1, 1] (in
         uav_mec_v0, 0: the heading); the actors wrap them instead of squashing them with tanh. None: all
         squashed (the paper).
+    :param waypoint_reach: None (the paper), or the actors are waypoint actors (:class:`MultiAgentActor`)
+        that fly toward a point they output, at most ``waypoint_reach`` = d^max / L (0.2 in the paper's
+        scenario) a step; the own position is the observation's first two features, as in uav_mec_v0.
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -252,6 +299,7 @@ class MATPolicy(BasePolicy):
         share_critic: bool = False,
         n_critics: int = 1,
         periodic_actions: list[int] | None = None,
+        waypoint_reach: float | None = None,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -277,6 +325,17 @@ class MATPolicy(BasePolicy):
             raise ValueError(
                 f"periodic_actions={periodic_actions!r} is invalid: allowed indices of the action in 0..{action_dim - 1}"
             )
+        if waypoint_reach is not None:
+            if isinstance(waypoint_reach, bool) or not isinstance(waypoint_reach, (int, float)) or not 0 < waypoint_reach <= 2:
+                raise ValueError(
+                    f"waypoint_reach={waypoint_reach!r} is invalid: allowed None or a number in (0, 2] (d^max / L)"
+                )
+            if action_dim != 2 or periodic:
+                raise ValueError(
+                    f"waypoint_reach={waypoint_reach!r} needs uav_mec_v0's 2-d action (heading, distance) and no "
+                    f"periodic_actions; got an action of size {action_dim} and periodic_actions={periodic_actions!r}"
+                )
+            waypoint_reach = float(waypoint_reach)
         if net_arch is None:
             net_arch = DEFAULT_NET_ARCH
         if isinstance(net_arch, dict):
@@ -292,7 +351,17 @@ class MATPolicy(BasePolicy):
         self.share_critic = share_critic
         self.n_critics = n_critics
         self.periodic_actions = periodic
-        self._actor_args = (num_agents, self.obs_dim, self.action_dim, actor_arch, activation_fn, share_actor, tuple(periodic))
+        self.waypoint_reach = waypoint_reach
+        self._actor_args = (
+            num_agents,
+            self.obs_dim,
+            self.action_dim,
+            actor_arch,
+            activation_fn,
+            share_actor,
+            tuple(periodic),
+            waypoint_reach,
+        )
         self._critic_args = (
             num_agents,
             num_agents * self.obs_dim,
@@ -326,6 +395,7 @@ class MATPolicy(BasePolicy):
             share_critic=self.share_critic,
             n_critics=self.n_critics,
             periodic_actions=self.periodic_actions,
+            waypoint_reach=self.waypoint_reach,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
@@ -358,4 +428,12 @@ class MATPolicy(BasePolicy):
 
 MlpPolicy = MATPolicy
 
-__all__ = ["BatchedMLP", "MATPolicy", "MlpPolicy", "MultiAgentActor", "MultiAgentCritic"]
+__all__ = [
+    "BatchedMLP",
+    "MATPolicy",
+    "MlpPolicy",
+    "MultiAgentActor",
+    "MultiAgentCritic",
+    "actions_to_moves",
+    "moves_to_actions",
+]
