@@ -2,8 +2,10 @@
 
 ``paper`` is the paper's Section IV / Table III exactly; ``fast`` is this project's RL-only setting for
 training on a CPU; ``demo`` is ``fast`` learning from the ROLLOUT planner's demonstrations first;
-``robust``, the default, is ``demo`` with ROLLOUT planning for its imitator's position errors (see the README
-for how each was chosen and what each change measured).
+``robust`` is ``demo`` with ROLLOUT planning for its imitator's position errors; ``waypoint``, the default,
+is ``robust`` with actors that output the point to fly to, which imitate their teacher to a few decimetres;
+``energy`` is ``waypoint`` with a teacher that weights the UE energy more (see the README for how each was
+chosen and what each change measured).
 """
 
 from __future__ import annotations
@@ -93,10 +95,37 @@ DEMO: dict[str, Any] = {
 # "Training"), so its plan keeps UEs off the edge of coverage, where the imitator's 1-3 m errors lose them.
 ROBUST: dict[str, Any] = copy.deepcopy(DEMO)
 ROBUST["demonstrations"]["planner_kwargs"] = {"position_noise": 1.5}
+# ``robust`` with waypoint actors (``policy_kwargs`` ``waypoint_reach`` = d^max / L of the paper scenario): each
+# actor outputs the point to fly to and the move toward it is the action, so an actor off its path needs no
+# other output to get back, and the cloning loss is the squared error of the moves (``demo_loss="move"``).
+# They fly within 0.2-0.4 m of their teacher's points after a few DAgger rounds (the polar actors 1-3 m), so
+# the teacher plans for errors of 0.5 m and 8 rounds are enough.
+WAYPOINT: dict[str, Any] = copy.deepcopy(ROBUST)
+WAYPOINT["demo_loss"] = "move"
+WAYPOINT["policy_kwargs"]["waypoint_reach"] = 0.2
+WAYPOINT["demonstrations"]["dagger_rounds"] = 8
+WAYPOINT["demonstrations"]["planner_kwargs"] = {"position_noise": 0.5}
+# ``waypoint`` with a teacher whose objective weights the UE energy more, (f^e)^3 f^u / E^4, over a finer
+# candidate set (6 rings of 36 headings): a little less f^e, less UE energy.
+ENERGY: dict[str, Any] = copy.deepcopy(WAYPOINT)
+ENERGY["demonstrations"]["planner_kwargs"] = {
+    "position_noise": 0.5,
+    "fairness_weight": 3.0,
+    "energy_weight": 4.0,
+    "rings": 6,
+    "directions": 36,
+}
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
-PRESETS: dict[str, dict[str, Any]] = {"paper": PAPER, "fast": FAST, "demo": DEMO, "robust": ROBUST}
-DEFAULT_PRESET = "robust"
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": PAPER,
+    "fast": FAST,
+    "demo": DEMO,
+    "robust": ROBUST,
+    "waypoint": WAYPOINT,
+    "energy": ENERGY,
+}
+DEFAULT_PRESET = "waypoint"
 
 
 def preset(name: str) -> dict[str, Any]:
@@ -123,11 +152,13 @@ __all__ = [
     "DEFAULT_PRESET",
     "DEMO",
     "DEMO_EPISODES",
+    "ENERGY",
     "FAST",
     "PAPER",
     "PAPER_EPISODES",
     "PRESETS",
     "ROBUST",
+    "WAYPOINT",
     "paper_kwargs",
     "preset",
     "total_timesteps",

@@ -21,7 +21,7 @@ def test_paper_preset_matches_the_paper():
 
 def test_presets_build_models():
     env = make_vec_env(1, num_uavs=2, num_ues=5)
-    for name in ("paper", "fast", "demo", "robust"):
+    for name in ("paper", "fast", "demo", "robust", "waypoint", "energy"):
         kw = preset(name)
         kw.pop("num_envs")
         kw.pop("demonstrations", None)
@@ -46,7 +46,21 @@ def test_robust_preset_is_demo_with_a_noise_aware_teacher():
     demo, robust = preset("demo"), preset("robust")
     spec = robust["demonstrations"].pop("planner_kwargs")
     assert spec == {"position_noise": 1.5} and robust == demo
-    assert DEFAULT_PRESET == "robust"
+
+
+def test_waypoint_presets_are_robust_with_waypoint_actors():
+    robust, waypoint, energy = preset("robust"), preset("waypoint"), preset("energy")
+    assert DEFAULT_PRESET == "waypoint"
+    assert waypoint["policy_kwargs"] == {**robust["policy_kwargs"], "waypoint_reach": 0.2}  # d^max / L = 20 / 100
+    assert waypoint["demo_loss"] == "move" and waypoint["demonstrations"]["dagger_rounds"] == 8
+    assert waypoint["demonstrations"]["planner_kwargs"] == {"position_noise": 0.5}
+    teacher = energy["demonstrations"].pop("planner_kwargs")
+    assert teacher == {"position_noise": 0.5, "fairness_weight": 3.0, "energy_weight": 4.0, "rings": 6, "directions": 36}
+    waypoint["demonstrations"].pop("planner_kwargs")
+    assert energy == waypoint
+    own = ("demo_loss", "policy_kwargs", "demonstrations")
+    rest = {k: v for k, v in robust.items() if k not in own}
+    assert {k: v for k, v in preset("waypoint").items() if k not in own} == rest  # the rest as robust
 
 
 def test_scenario_ids():
