@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
 # Trains the shipped checkpoints in pretrained/ (rl-zoo3 layout): MAT on the paper scenario, M = 3 with
-# the `demo` preset and M = 4 with the default `robust` (demo with a teacher planned for position errors),
-# seeds 0, 1, 2: 680 episodes of ROLLOUT demonstrations and DAgger (over the 4 env copies), then 1000
-# RL episodes. Two runs at a time, one torch thread each (a 2-core machine). Then the final and best
-# models are re-saved without optimizer states and the TensorBoard logs are left out, to keep the
-# repository small.
+# the `energy` preset and M = 4 with the default `waypoint` (waypoint actors imitating ROLLOUT; `energy`'s
+# teacher weights the UE energy more), seeds 0, 1, 2: 400 episodes of ROLLOUT demonstrations and DAgger
+# (over the 4 env copies), then 300 RL episodes. Two runs at a time, one torch thread each (a 2-core
+# machine). Then the final and best models are re-saved without optimizer states and the TensorBoard
+# logs are left out, to keep the repository small.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
-EPISODES=${EPISODES:-1000}
-declare -A PRESET=([3]=demo [4]=robust)
+EPISODES=${EPISODES:-300}
+declare -A PRESET=([3]=energy [4]=waypoint)
 for seed in 0 1 2; do
   for m in 3 4; do
     "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$EPISODES" --seed "$seed" --preset "${PRESET[$m]}" \

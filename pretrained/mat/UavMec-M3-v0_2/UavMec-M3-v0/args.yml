@@ -3,14 +3,14 @@
 - - env
   - UavMec-M3-v0
 - - episodes
-  - 1000
+  - 300
 - - eval_episodes
   - 2
 - - eval_every
   - 25
 - - folder
-  - /tmp/runs
+  - /tmp/pre_s1
 - - preset
-  - demo
+  - energy
 - - seed
   - 1

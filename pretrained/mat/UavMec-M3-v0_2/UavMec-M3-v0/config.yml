@@ -6,6 +6,8 @@
   - 100000
 - - demo_coef
   - 5.0
+- - demo_loss
+  - move
 - - demonstrations
   - planner: ROLLOUT
     clean_episodes: 5
@@ -13,10 +15,16 @@
     noise: 0.05
     pretrain_steps: 3000
     pretrain_learning_rate: 0.001
-    dagger_rounds: 15
+    dagger_rounds: 8
     dagger_episodes: 10
     dagger_steps: 1500
     select_episodes: 2
+    planner_kwargs:
+      position_noise: 0.5
+      fairness_weight: 3.0
+      energy_weight: 4.0
+      rings: 6
+      directions: 36
 - - gamma
   - 0.95
 - - gradient_steps
@@ -26,7 +34,7 @@
 - - learning_starts
   - 0
 - - n_timesteps
-  - 60000
+  - 18000
 - - noise_decay
   - 1.0
 - - noise_decay_unit
@@ -39,10 +47,11 @@
   - net_arch:
     - 256
     - 256
+    waypoint_reach: 0.2
     n_critics: 1
     num_agents: 3
 - - preset
-  - demo
+  - energy
 - - prioritized
   - true
 - - replay_buffer_kwargs

@@ -6,6 +6,8 @@
   - 100000
 - - demo_coef
   - 5.0
+- - demo_loss
+  - move
 - - demonstrations
   - planner: ROLLOUT
     clean_episodes: 5
@@ -13,12 +15,12 @@
     noise: 0.05
     pretrain_steps: 3000
     pretrain_learning_rate: 0.001
-    dagger_rounds: 15
+    dagger_rounds: 8
     dagger_episodes: 10
     dagger_steps: 1500
     select_episodes: 2
     planner_kwargs:
-      position_noise: 1.5
+      position_noise: 0.5
 - - gamma
   - 0.95
 - - gradient_steps
@@ -28,7 +30,7 @@
 - - learning_starts
   - 0
 - - n_timesteps
-  - 80000
+  - 24000
 - - noise_decay
   - 1.0
 - - noise_decay_unit
@@ -41,10 +43,11 @@
   - net_arch:
     - 256
     - 256
+    waypoint_reach: 0.2
     n_critics: 1
     num_agents: 4
 - - preset
-  - robust
+  - waypoint
 - - prioritized
   - true
 - - replay_buffer_kwargs

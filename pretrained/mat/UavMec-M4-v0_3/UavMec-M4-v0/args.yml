@@ -3,14 +3,14 @@
 - - env
   - UavMec-M4-v0
 - - episodes
-  - 1000
+  - 300
 - - eval_episodes
   - 2
 - - eval_every
   - 25
 - - folder
-  - /tmp/runs_robust
+  - /tmp/pre_s2
 - - preset
-  - robust
+  - waypoint
 - - seed
   - 2
