@@ -8,9 +8,9 @@ For each scenario it plans ROLLOUT with several settings (``PLANS``: objectives 
 miss its points by N(0, s^2) m per axis, for s = 0 (flown exactly), 0.5 and 1.5 m
 (``RolloutPlanner.slot_outcome`` with ``position_noise`` s, each task at its mean size): f^e at T, f^u
 at T, the UE-slots served and the UE energy, relative to RANDOM's measured energy (``--episodes``
-seeded episodes). MAT's actors stray from their teacher's points by 1-3 m with the polar actors and
-0.2-0.4 m with waypoint actors (README, "Training"): the s = 1.5 and s = 0.5 columns are about what
-each can reach with each plan as its teacher. Prints the table and writes ``frontier.json`` and one
+seeded episodes). MAT's actors stray from their teacher's points by 1-3 m with the polar actors
+(about the s = 1.5 column) and 0.2-0.4 m with waypoint actors, which land between the s = 0 and
+s = 0.5 columns (README, "Training"). Prints the table and writes ``frontier.json`` and one
 ``frontier_<env>.png`` per scenario (f^e against energy / RANDOM, with the paper's bar).
 """
 
@@ -48,6 +48,7 @@ PLANS: tuple[dict[str, float], ...] = (
     {"fairness_weight": 3.0, "energy_weight": 4.0, "position_noise": 0.5, "rings": 6, "directions": 36},
 )
 ERRORS = (0.0, 0.5, 1.5)  # s, m: flown exactly, as a waypoint actor, as a polar actor
+COLORS = ("tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:blue", "tab:olive", "tab:cyan")
 TARGETS = {3: 0.85, 4: 0.90}  # the paper's f^e at T; energy <= 0.70x RANDOM for both
 
 
@@ -79,7 +80,7 @@ def plan(num_uavs: int, settings: dict[str, float] | None) -> dict[str, Any]:
 
 
 def plot(num_uavs: int, rows: list[dict[str, Any]], random_energy: float, out: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(7, 5))
+    fig, ax = plt.subplots(figsize=(12, 5.5))
     ax.fill_between(
         [0, 0.70], TARGETS[num_uavs], 1.0, color="tab:green", alpha=0.12, label="paper's bar (f^e, energy <= 0.70x)"
     )
@@ -87,7 +88,7 @@ def plot(num_uavs: int, rows: list[dict[str, Any]], random_energy: float, out: P
     for i, row in enumerate(rows):
         xs = [row["scores"][str(s)]["energy_j"] / random_energy for s in ERRORS]
         ys = [row["scores"][str(s)]["fairness_ue"] for s in ERRORS]
-        color = "black" if row["name"] == "GREEDY" else f"C{i}"
+        color = "black" if row["name"] == "GREEDY" else COLORS[i % len(COLORS)]
         ax.plot(xs, ys, "-", color=color, alpha=0.5, label=row["name"])
         for x, y, s in zip(xs, ys, ERRORS, strict=True):
             ax.plot(x, y, markers[str(s)], color=color)
@@ -101,7 +102,7 @@ def plot(num_uavs: int, rows: list[dict[str, Any]], random_energy: float, out: P
     ax.set_xlim(min(min(xs), 0.70) - 0.02, max(xs) + 0.02)
     ax.set_ylim(min(min(ys), TARGETS[num_uavs]) - 0.02, 1.0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     path = out / f"frontier_{env_id(num_uavs)}.png"
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -131,7 +132,10 @@ def main() -> None:
         mine = [r for r in rows if r["num_uavs"] == m]
         print(f"\n{env_id(m)}: RANDOM's UE energy {random_energy:.3f} J ({args.episodes} episodes)")
         print("each cell: f^e / f^u / UE-slots served / UE energy relative to RANDOM's")
-        print(f"{'path':<32}" + "".join(f"{'flown with s = ' + str(s) + ' m':>34}" for s in ERRORS) + f"{'planned in':>12}")
+        width = max(len(r["name"]) for r in mine) + 2
+        print(
+            f"{'path':<{width}}" + "".join(f"{'flown with s = ' + str(s) + ' m':>34}" for s in ERRORS) + f"{'planned in':>12}"
+        )
         for r in mine:
             cells = []
             for s in ERRORS:
@@ -140,7 +144,7 @@ def main() -> None:
                 cells.append(
                     f"{x['fairness_ue']:.3f} / {x['fairness_load']:.3f} / {x['served']:5.0f} / {x['energy_ratio']:.3f}"
                 )
-            print(f"{r['name']:<32}" + "".join(f"{c:>34}" for c in cells) + f"{r['seconds']:>11.0f}s")
+            print(f"{r['name']:<{width}}" + "".join(f"{c:>34}" for c in cells) + f"{r['seconds']:>11.0f}s")
         figure = plot(m, mine, random_energy, args.out)
         results[env_id(m)] = {"random_energy_j": random_energy, "paths": mine, "figure": str(figure)}
     (args.out / "frontier.json").write_text(json.dumps(results, indent=2))
