@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import inspect
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -12,7 +13,7 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from sb3_mat.baselines import make_baseline
+from sb3_mat.baselines import BASELINES, make_baseline
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import scenario_config
@@ -76,11 +77,15 @@ def learn_from_demonstrations(
         raise ValueError(
             f"demonstrations planner_kwargs={planner_kwargs!r} is invalid: allowed a mapping of keyword arguments"
         )
-    try:
-        planner = make_baseline(spec["planner"], config, layout_of(config), seed=seed, **planner_kwargs)
-    except TypeError as error:  # an argument the planner does not take
-        name = spec["planner"]
-        raise ValueError(f"demonstrations planner_kwargs={planner_kwargs!r} is invalid for {name}: {error}") from None
+    name = spec["planner"]
+    cls = BASELINES.get(name)
+    taken = set(inspect.signature(cls.__init__).parameters) - {"self", "config", "ue_positions", "seed"} if cls else set()
+    if cls is not None and not set(planner_kwargs) <= taken:
+        raise ValueError(
+            f"demonstrations planner_kwargs={planner_kwargs!r} is invalid for {name}: it takes no "
+            f"{sorted(set(planner_kwargs) - taken)}; allowed {sorted(taken)}"
+        )
+    planner = make_baseline(name, config, layout_of(config), seed=seed, **planner_kwargs)
     copies = model.n_envs // model.num_agents
     rate = spec["pretrain_learning_rate"]
     losses: dict[str, float] = {}

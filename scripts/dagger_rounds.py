@@ -1,8 +1,8 @@
 """How MAT's imitation of ROLLOUT moves with the DAgger rounds (no RL phase).
 
-    python scripts/dagger_rounds.py --num-uavs 3 --rounds 15
+    python scripts/dagger_rounds.py --num-uavs 3 --rounds 15 [--preset demo]
 
-Builds MAT with the ``demo`` preset and runs its demonstration recipe
+Builds MAT with a preset (default: the default preset) and runs its demonstration recipe
 (:func:`sb3_mat.training.learn_from_demonstrations`) with ``--rounds`` DAgger rounds (the model
 flies with N(0, noise), ROLLOUT labels, 1500 cloning updates), printing f^e, f^u, the UE energy and
 the penalties of the deterministic policy (2 seeded episodes) after cloning and after every round,
@@ -18,22 +18,25 @@ import torch as th
 from sb3_mat import MAT
 from sb3_mat.envs import MecConfig, make_vec_env
 from sb3_mat.evaluation import run_episodes
-from sb3_mat.presets import preset
+from sb3_mat.presets import DEFAULT_PRESET, PRESETS, preset
 from sb3_mat.training import learn_from_demonstrations
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--num-uavs", type=int, default=3, choices=range(1, 17), metavar="M", help="M (1..16)")
-    rounds = preset("demo")["demonstrations"]["dagger_rounds"]
-    parser.add_argument("--rounds", type=int, default=rounds, help=f"DAgger rounds (>= 0; default the preset's {rounds})")
+    with_demos = sorted(name for name, p in PRESETS.items() if "demonstrations" in p)
+    parser.add_argument(
+        "--preset", default=DEFAULT_PRESET, choices=with_demos, help=f"a preset with demonstrations ({DEFAULT_PRESET})"
+    )
+    parser.add_argument("--rounds", type=int, default=None, help="DAgger rounds (>= 0; default the preset's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the model, the envs and the noise")
     args = parser.parse_args()
-    if args.rounds < 0:
+    if args.rounds is not None and args.rounds < 0:
         parser.error(f"--rounds {args.rounds} is invalid: allowed an integer >= 0")
     th.set_num_threads(1)
     config = MecConfig(num_uavs=args.num_uavs)
-    hyperparams = preset("demo")
+    hyperparams = preset(args.preset)
     copies, spec = hyperparams.pop("num_envs"), hyperparams.pop("demonstrations")
     model = MAT("MlpPolicy", make_vec_env(copies, seed=args.seed, config=config), seed=args.seed, **hyperparams)
 
@@ -45,7 +48,9 @@ def main() -> None:
             flush=True,
         )
 
-    outcome = learn_from_demonstrations(model, config, {**spec, "dagger_rounds": args.rounds}, seed=args.seed, callback=report)
+    if args.rounds is not None:
+        spec["dagger_rounds"] = args.rounds
+    outcome = learn_from_demonstrations(model, config, spec, seed=args.seed, callback=report)
     print(f"kept: {outcome['kept']} (validation return {outcome['validation'][outcome['kept']]['return']:.0f})")
 
 

@@ -242,7 +242,11 @@ def test_learn_from_demonstrations_runs_its_stages():
         learn_from_demonstrations(model, config, {"planner": "GREEDY"})
     with pytest.raises(ValueError, match="select_episodes=-1 is invalid"):
         learn_from_demonstrations(model, config, {**spec, "select_episodes": -1})
-    with pytest.raises(ValueError, match=r"planner_kwargs=\{'position_noise': 1.5\} is invalid for GREEDY"):
+    with pytest.raises(
+        ValueError,
+        match=r"planner_kwargs=\{'position_noise': 1.5\} is invalid for GREEDY: it takes no \['position_noise'\]; "
+        r"allowed \['directions', 'fairness', 'lookahead', 'margin', 'rings'\]",
+    ):
         learn_from_demonstrations(model, config, {**spec, "planner_kwargs": {"position_noise": 1.5}})
     with pytest.raises(ValueError, match=r"planner_kwargs=1\.5 is invalid: allowed a mapping"):
         learn_from_demonstrations(model, config, {**spec, "planner_kwargs": 1.5})
