@@ -108,13 +108,7 @@ WAYPOINT["demonstrations"]["planner_kwargs"] = {"position_noise": 0.5}
 # ``waypoint`` with a teacher whose objective weights the UE energy more, (f^e)^3 f^u / E^4, over a finer
 # candidate set (6 rings of 36 headings): a little less f^e, less UE energy.
 ENERGY: dict[str, Any] = copy.deepcopy(WAYPOINT)
-ENERGY["demonstrations"]["planner_kwargs"] = {
-    "position_noise": 0.5,
-    "fairness_weight": 3.0,
-    "energy_weight": 4.0,
-    "rings": 6,
-    "directions": 36,
-}
+ENERGY["demonstrations"]["planner_kwargs"].update(fairness_weight=3.0, energy_weight=4.0, rings=6, directions=36)
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
 PRESETS: dict[str, dict[str, Any]] = {

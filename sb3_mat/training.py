@@ -78,13 +78,13 @@ def learn_from_demonstrations(
             f"demonstrations planner_kwargs={planner_kwargs!r} is invalid: allowed a mapping of keyword arguments"
         )
     name = spec["planner"]
-    cls = BASELINES.get(name)
-    taken = set(inspect.signature(cls.__init__).parameters) - {"self", "config", "ue_positions", "seed"} if cls else set()
-    if cls is not None and not set(planner_kwargs) <= taken:
-        raise ValueError(
-            f"demonstrations planner_kwargs={planner_kwargs!r} is invalid for {name}: it takes no "
-            f"{sorted(set(planner_kwargs) - taken)}; allowed {sorted(taken)}"
-        )
+    if name in BASELINES:  # an unknown name is make_baseline's error
+        allowed = set(inspect.signature(BASELINES[name]).parameters) - {"config", "ue_positions", "seed"}
+        if unknown := sorted(set(planner_kwargs) - allowed):
+            raise ValueError(
+                f"demonstrations planner_kwargs={planner_kwargs!r} is invalid for {name}: it takes no "
+                f"{unknown}; allowed {sorted(allowed)}"
+            )
     planner = make_baseline(name, config, layout_of(config), seed=seed, **planner_kwargs)
     copies = model.n_envs // model.num_agents
     rate = spec["pretrain_learning_rate"]

@@ -79,26 +79,28 @@ def plan(num_uavs: int, settings: dict[str, float] | None) -> dict[str, Any]:
     return {"num_uavs": num_uavs, "name": name, "settings": settings, "scores": scores, "seconds": time.perf_counter() - start}
 
 
-def plot(num_uavs: int, rows: list[dict[str, Any]], random_energy: float, out: Path) -> Path:
+def plot(num_uavs: int, rows: list[dict[str, Any]], out: Path) -> Path:
+    """f^e against energy / RANDOM of every path at every error; the paper's bar shaded."""
     fig, ax = plt.subplots(figsize=(12, 5.5))
     ax.fill_between(
         [0, 0.70], TARGETS[num_uavs], 1.0, color="tab:green", alpha=0.12, label="paper's bar (f^e, energy <= 0.70x)"
     )
     markers = dict(zip(map(str, ERRORS), ("o", "s", "^"), strict=True))
+    xs, ys = [], []
     for i, row in enumerate(rows):
-        xs = [row["scores"][str(s)]["energy_j"] / random_energy for s in ERRORS]
-        ys = [row["scores"][str(s)]["fairness_ue"] for s in ERRORS]
+        x = [row["scores"][str(s)]["energy_ratio"] for s in ERRORS]
+        y = [row["scores"][str(s)]["fairness_ue"] for s in ERRORS]
+        xs += x
+        ys += y
         color = "black" if row["name"] == "GREEDY" else COLORS[i % len(COLORS)]
-        ax.plot(xs, ys, "-", color=color, alpha=0.5, label=row["name"])
-        for x, y, s in zip(xs, ys, ERRORS, strict=True):
-            ax.plot(x, y, markers[str(s)], color=color)
+        ax.plot(x, y, "-", color=color, alpha=0.5, label=row["name"])
+        for xi, yi, s in zip(x, y, ERRORS, strict=True):
+            ax.plot(xi, yi, markers[str(s)], color=color)
     for s, m in markers.items():
         ax.plot([], [], m, color="gray", label=f"flown with errors s = {s} m")
     ax.set_xlabel("UE energy / RANDOM's")
     ax.set_ylabel("f^e at T")
     ax.set_title(f"{env_id(num_uavs)}: planned paths, flown exactly and with position errors")
-    xs = [r["scores"][str(s)]["energy_j"] / random_energy for r in rows for s in ERRORS]
-    ys = [r["scores"][str(s)]["fairness_ue"] for r in rows for s in ERRORS]
     ax.set_xlim(min(min(xs), 0.70) - 0.02, max(xs) + 0.02)
     ax.set_ylim(min(min(ys), TARGETS[num_uavs]) - 0.02, 1.0)
     ax.grid(alpha=0.3)
@@ -130,6 +132,9 @@ def main() -> None:
         config = MecConfig(num_uavs=m)
         random_energy = float(run_episodes(RandomPolicy(config, seed=0), config, args.episodes, seed=0).total_energy.mean())
         mine = [r for r in rows if r["num_uavs"] == m]
+        for r in mine:
+            for x in r["scores"].values():
+                x["energy_ratio"] = x["energy_j"] / random_energy
         print(f"\n{env_id(m)}: RANDOM's UE energy {random_energy:.3f} J ({args.episodes} episodes)")
         print("each cell: f^e / f^u / UE-slots served / UE energy relative to RANDOM's")
         width = max(len(r["name"]) for r in mine) + 2
@@ -140,12 +145,11 @@ def main() -> None:
             cells = []
             for s in ERRORS:
                 x = r["scores"][str(s)]
-                x["energy_ratio"] = x["energy_j"] / random_energy
                 cells.append(
                     f"{x['fairness_ue']:.3f} / {x['fairness_load']:.3f} / {x['served']:5.0f} / {x['energy_ratio']:.3f}"
                 )
             print(f"{r['name']:<{width}}" + "".join(f"{c:>34}" for c in cells) + f"{r['seconds']:>11.0f}s")
-        figure = plot(m, mine, random_energy, args.out)
+        figure = plot(m, mine, args.out)
         results[env_id(m)] = {"random_energy_j": random_energy, "paths": mine, "figure": str(figure)}
     (args.out / "frontier.json").write_text(json.dumps(results, indent=2))
     print(f"\nwrote {args.out / 'frontier.json'} and the figures")

@@ -165,7 +165,7 @@ class MultiAgentActor(nn.Module):
         are 0 in the second (they saturate nowhere), as are a waypoint actor's."""
         if self.waypoint_reach is not None:
             moves, out = self._waypoint_moves(obs)
-            return moves_to_actions(moves / self.waypoint_reach), th.zeros_like(out)
+            return moves_to_actions(moves), th.zeros_like(out)
         if not self.periodic:
             return self.mlp.forward_pre_squash(self._inputs(obs))
         out = self.mlp(self._inputs(obs))
@@ -173,19 +173,19 @@ class MultiAgentActor(nn.Module):
         return th.where(self.periodic_mask, wrapped, th.tanh(out)), out.masked_fill(self.periodic_mask, 0.0)
 
     def _waypoint_moves(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """A waypoint actor's moves (M, B, 2) in units of L (at most ``waypoint_reach`` long) and its raw output."""
+        """A waypoint actor's moves (M, B, 2) in units of d^max (at most 1 long) and its raw output."""
         assert self.waypoint_reach is not None
         out = self.mlp(self._inputs(obs))
-        delta = th.sigmoid(out) - obs[..., :2]
+        delta = th.sigmoid(out) - obs[..., :2]  # to the point, in units of L
         length = th.sqrt((delta * delta).sum(dim=-1, keepdim=True) + 1e-12)
-        return delta * th.clamp(self.waypoint_reach / length, max=1.0), out
+        return delta / th.clamp(length, min=self.waypoint_reach), out  # the whole way, or d^max toward it
 
     def moves(self, obs: th.Tensor) -> th.Tensor:
         """The moves (M, B, 2) the actions make, in units of d^max (uav_mec_v0's ``d (cos alpha, sin alpha)``).
 
         A waypoint actor's are computed without its headings, so a loss on them has no seam or pole."""
         if self.waypoint_reach is not None:
-            return self._waypoint_moves(obs)[0] / self.waypoint_reach
+            return self._waypoint_moves(obs)[0]
         return actions_to_moves(self(obs))
 
 
@@ -201,9 +201,8 @@ def moves_to_actions(moves: th.Tensor) -> th.Tensor:
     """The inverse of :func:`actions_to_moves` for moves (..., 2) at most 1 long: the heading wrapped into
     [-1, 1) (east is -1); a move of length 0 gets the heading east, and no gradient through its heading."""
     length = th.sqrt((moves * moves).sum(dim=-1) + 1e-12)
-    still = length < 1e-5
-    safe = th.where(still[..., None], th.tensor([1.0, 0.0], dtype=moves.dtype, device=moves.device), moves)
-    heading = th.remainder(th.atan2(safe[..., 1], safe[..., 0]) / th.pi, 2.0) - 1.0
+    east = moves[..., 0] + (length < 1e-5).to(moves.dtype)  # a hover's heading: atan2(~0, ~1), finite gradient
+    heading = th.remainder(th.atan2(moves[..., 1], east) / th.pi, 2.0) - 1.0
     return th.stack((heading, th.clamp(2.0 * length - 1.0, -1.0, 1.0)), dim=-1)
 
 
