@@ -4,7 +4,7 @@ Each has an SB3-like ``predict(observation, state=None, episode_start=None, dete
 that takes the VecEnv's per-agent observations (K * M rows, row i = agent i % M of copy i // M)
 and returns ``(actions, state)``. ``state`` carries the slot index of each copy, as SB3's
 recurrent policies carry theirs; ``episode_start`` (K * M flags) resets it.
-Positions and served counts are read back from the observations (MODEL.md's layout).
+Positions and served counts are read back from the observations (docs/MODEL.md's layout).
 """
 
 from __future__ import annotations
@@ -57,9 +57,10 @@ class _Baseline:
         """Actions (K * M, 2) that fly from ``positions`` toward ``targets`` (both (K, M, 2)), at most d^max."""
         delta = targets - positions
         # A hair short of the target, so that a point planned on the area's edge is not lost to rounding.
-        distance = np.minimum(np.hypot(delta[..., 0], delta[..., 1]) * (1 - 1e-9), self.config.max_flight)
-        alpha = np.mod(np.arctan2(delta[..., 1], delta[..., 0]), 2 * np.pi)
-        actions = np.stack((alpha / np.pi - 1.0, 2.0 * distance / self.config.max_flight - 1.0), axis=-1)
+        length = np.hypot(delta[..., 0], delta[..., 1])
+        distance = np.minimum(length * (1 - 1e-9), self.config.max_flight)
+        moves = delta * (distance / (np.maximum(length, 1e-300) * self.config.max_flight))[..., None]
+        actions = sm.encode_moves(moves, self.config.action_encoding)
         return np.clip(actions, -1.0, 1.0).reshape(-1, 2).astype(np.float32)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):

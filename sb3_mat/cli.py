@@ -170,21 +170,33 @@ def evaluate(
 
 
 def _report(
-    folder: Path, out: Path, seeds: int, episodes: int, seed: int, uav_counts: list[int], command: str, load_best: bool = False
+    folder: Path | list[tuple[str, Path]],
+    out: Path,
+    seeds: int,
+    episodes: int,
+    seed: int,
+    uav_counts: list[int],
+    command: str,
+    load_best: bool = False,
 ) -> None:
+    """Evaluate the latest ``seeds`` runs of each scenario: of one folder (labelled MAT) or of labelled folders."""
     from sb3_mat.envs.registration import env_id
-    from sb3_mat.experiments import evaluate_folder, write_report
+    from sb3_mat.experiments import evaluate_groups, write_report
     from sb3_mat.zoo import ALGO, get_latest_run_id
 
+    folders = [("MAT", folder)] if isinstance(folder, Path) else folder
     summaries = []
     for m in uav_counts:
         name = env_id(m)
-        latest = get_latest_run_id(folder / ALGO, name)
-        if latest == 0:
-            raise CliError(f"no run of mat on {name} under {folder / ALGO}: train one with 'sb3-mat train --num-uavs {m}'")
-        exp_ids = list(range(max(1, latest - seeds + 1), latest + 1))
-        summary = evaluate_folder(folder, name, out, episodes, seed, exp_ids, load_best=load_best)
-        typer.echo(f"\n{name} ({len(exp_ids)} training seeds, {episodes} episodes each)\n{summary['table']}")
+        groups = []
+        for label, path in folders:
+            latest = get_latest_run_id(path / ALGO, name)
+            if latest == 0:
+                raise CliError(f"no run of mat on {name} under {path / ALGO}: train one with 'sb3-mat train --num-uavs {m}'")
+            groups.append((label, path, list(range(max(1, latest - seeds + 1), latest + 1))))
+        summary = evaluate_groups(groups, name, out, episodes, seed, load_best=load_best)
+        count = ", ".join(f"{label}: {len(ids)}" for label, _, ids in groups)
+        typer.echo(f"\n{name} (training seeds {count}; {episodes} episodes each)\n{summary['table']}")
         summaries.append(summary)
     path = write_report(summaries, out, command)
     typer.echo(f"\nwrote {path} and the figures beside it")
@@ -235,10 +247,23 @@ def run(
     seeds: Annotated[int, typer.Option(help="training seeds per scenario to evaluate (the latest runs)")] = 3,
     episodes: Annotated[int, typer.Option(help="evaluation episodes per policy")] = 20,
     load_best: Annotated[bool, typer.Option(help="evaluate best_model.zip instead of the final models")] = False,
+    rl_folder: Annotated[
+        Path | None, typer.Option(help="checkpoints trained by RL alone, reported beside --folder's (default: <folder>/rl)")
+    ] = None,
 ) -> None:
-    """The main job: evaluate the shipped checkpoints against the baselines; write figures and a report."""
+    """The main job: evaluate the shipped checkpoints against the baselines; write figures and a report.
+
+    Where ``<folder>/rl`` (or ``--rl-folder``) holds runs too, they are reported as "MAT, RL only" beside
+    ``--folder``'s as "MAT, from demonstrations"."""
+    rl = rl_folder if rl_folder is not None else folder / "rl"
+    if rl_folder is not None and not rl.is_dir():
+        raise CliError(f"--rl-folder {rl}: no such folder")
+    folders: Path | list[tuple[str, Path]] = folder
+    if rl.is_dir():
+        folders = [("MAT, RL only", rl), ("MAT, from demonstrations", folder)]
     command = f"sb3-mat run --folder {folder} --out {out}" + (" --load-best" if load_best else "")
-    _report(folder, out, seeds, episodes, 0, [3, 4], command, load_best=load_best)
+    command += f" --rl-folder {rl_folder}" if rl_folder is not None else ""
+    _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best)
 
 
 def main() -> None:

@@ -82,53 +82,104 @@ def demonstration_episodes(run: Path) -> int | None:
     return int(read_yaml(path)["demonstration_episodes"]) if path.is_file() else None
 
 
+# Fields that change what a policy sees or how its actions are written, not what happens: runs that differ only
+# in these fly the same scenario, and the baselines fly it in the paper's encoding.
+VIEW_FIELDS = ("obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "action_encoding")
+
+
+def physics(config: MecConfig) -> dict[str, Any]:
+    """A config's fields less :data:`VIEW_FIELDS`: what two runs must share to be compared."""
+    return {k: v for k, v in config.to_dict().items() if k not in VIEW_FIELDS}
+
+
 def evaluate_folder(
     folder: Path, env_name: str, out: Path, episodes: int, seed: int, exp_ids: list[int], load_best: bool = False
 ) -> dict[str, Any]:
     """Evaluate runs ``exp_ids`` (0: the latest) of ``env_name`` against the baselines; write JSON, figures, a table."""
-    config = None
-    models: dict[str, MAT] = {}
-    runs = []
-    for exp_id in exp_ids:
-        run, model_path = get_model_path(folder, env_name, exp_id, load_best=load_best)
-        run_config = load_env_config(run, env_name)
-        if config is not None and run_config != config:
-            raise CheckpointMismatch(f"{run} was trained on another scenario than the other runs")
-        config = run_config
-        label = f"MAT ({run.name})"
-        models[label] = load_model(model_path, config)
-        runs.append(run)
-    assert config is not None
-    results = evaluate_policies(models, config, episodes, seed)
-    out.mkdir(parents=True, exist_ok=True)  # only once there is something to write
-    mat_results = [r for r in results if r.name.startswith("MAT")]
-    shown = ([pooled(mat_results, "MAT")] if len(mat_results) > 1 else mat_results) + [
-        r for r in results if not r.name.startswith("MAT")
+    return evaluate_groups([("MAT", folder, exp_ids)], env_name, out, episodes, seed, load_best=load_best)
+
+
+def evaluate_groups(
+    groups: list[tuple[str, Path, list[int]]],
+    env_name: str,
+    out: Path,
+    episodes: int,
+    seed: int,
+    load_best: bool = False,
+    baselines: tuple[str, ...] = BASELINE_NAMES,
+) -> dict[str, Any]:
+    """Evaluate groups of MAT runs against the baselines; write JSON, figures, a table.
+
+    Each group is ``(label, folder, exp_ids)``: its runs (0: the latest) are flown on their own env config,
+    each as ``"<label> (<run>)"`` and, with several runs, pooled as ``label``. All runs must share the
+    scenario's physics (:func:`physics`); the baselines fly it with the paper's observation and encoding.
+    """
+    base: MecConfig | None = None
+    results: list[EpisodeMetrics] = []
+    pooled_results: list[EpisodeMetrics] = []
+    curves: dict[str, list[np.ndarray]] = {}
+    runs: list[Path] = []
+    starts: set[int | None] = set()
+    first_run: dict[str, Path] = {}
+    for label, folder, exp_ids in groups:
+        config = None
+        group: list[EpisodeMetrics] = []
+        curves[label] = []
+        for exp_id in exp_ids:
+            run, model_path = get_model_path(folder, env_name, exp_id, load_best=load_best)
+            run_config = load_env_config(run, env_name)
+            if config is not None and run_config != config:
+                raise CheckpointMismatch(f"{run} was trained on another scenario than the other runs of {label!r}")
+            if base is not None and physics(run_config) != physics(base):
+                raise CheckpointMismatch(f"{run} was trained on another scenario than the other runs (not only its view)")
+            config = run_config
+            if base is None:
+                base = run_config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
+            first_run.setdefault(label, run)
+            model = load_model(model_path, config)
+            group.append(run_episodes(model, config, episodes, seed=seed, name=f"{label} ({run.name})"))
+            curves[label].append(monitor_returns(run))
+            starts.add(demonstration_episodes(run))
+            runs.append(run)
+        results += group
+        pooled_results.append(pooled(group, label) if len(group) > 1 else group[0])
+    assert base is not None
+    ue_positions = layout_of(base)
+    baseline_results = [
+        run_episodes(make_baseline(name, base, ue_positions, seed=seed), base, episodes, seed=seed, name=name)
+        for name in baselines
     ]
-    m = config.num_uavs
-    rows, table = summary_table(results if len(mat_results) == 1 else [*mat_results, *shown], m)
+    out.mkdir(parents=True, exist_ok=True)  # only once there is something to write
+    shown = pooled_results + baseline_results
+    per_run = [r for r in results if not any(r is p for p in pooled_results)]  # the runs of groups with several runs
+    rows, table = summary_table([*per_run, *shown], base.num_uavs)
     tag = env_name
-    plot_metrics(shown, out / f"metrics_{tag}.png", f"{tag}: mean and 95% interval over {shown[0].energy.shape[0]} episodes")
-    plot_trajectories(shown, config, out / f"trajectories_{tag}.png", f"{tag}: trajectories and times served (first episode)")
-    curves = {"MAT": [monitor_returns(run) for run in runs]}
-    starts = {demonstration_episodes(run) for run in runs}
-    rl_start = starts.pop() if len(starts) == 1 else None  # one line only where all runs agree
+    plot_metrics(shown, out / f"metrics_{tag}.png", f"{tag}: mean and 95% interval over {episodes} episodes per policy")
+    plot_trajectories(shown, base, out / f"trajectories_{tag}.png", f"{tag}: trajectories and times served (first episode)")
+    demo_starts = {s for s in starts if s is not None}
+    rl_start = demo_starts.pop() if len(demo_starts) == 1 else None  # one line only where all runs agree
     plot_training_curves(curves, out / f"training_{tag}.png", f"{tag}: training curve", rl_start=rl_start)
     summary = {
         "env": env_name,
         "algo": ALGO,
+        "groups": [label for label, _, _ in groups],
         "runs": [str(r) for r in runs],
         "episodes": episodes,
         "seed": seed,
         "load_best": load_best,
-        "config": config.to_dict(),
+        "config": base.to_dict(),
         "results": rows,
-        "hyperparams": read_yaml(runs[0] / env_name / "config.yml") if (runs[0] / env_name / "config.yml").is_file() else {},
+        "hyperparams": {label: _hyperparams(run, env_name) for label, run in first_run.items()},
     }
     with open(out / f"results_{tag}.json", "w") as f:
         json.dump(summary, f, indent=2, default=str)
     summary["table"] = table
     return summary
+
+
+def _hyperparams(run: Path, env_name: str) -> dict[str, Any]:
+    path = run / env_name / "config.yml"
+    return read_yaml(path) if path.is_file() else {}
 
 
 def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Path:
@@ -137,7 +188,7 @@ def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Pa
         "# MAT on the paper's scenario: results",
         "",
         f"Made by `{command}`. Every number below was measured by that command; the paper's columns are read off",
-        "its Figs 8-9 (MODEL.md). Intervals are 95% normal intervals over the evaluation episodes (all training",
+        "its Figs 8-9 (docs/MODEL.md). Intervals are 95% normal intervals over the evaluation episodes (all training",
         "seeds' episodes pooled for the MAT row; one row per seed above it). With the fixed UE layout a",
         "deterministic policy flies the same path every episode, so its f^e and f^u intervals are 0 and only",
         "the task sizes (hence the energy) vary.",
@@ -145,23 +196,24 @@ def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Pa
     ]
     for s in summaries:
         env_name = s["env"]
-        mat_rows = [r for r in s["results"] if r["policy"] == "MAT"] or [
-            r for r in s["results"] if r["policy"].startswith("MAT")
-        ]
         lines += [f"## {env_name}", "", s["table"], ""]
-        for planner in ("GREEDY", "ROLLOUT"):
-            other = next((r for r in s["results"] if r["policy"] == planner), None)
-            if mat_rows and other:
-                mat = mat_rows[0]
-                verdict = "beats" if mat["fairness_ue"] > other["fairness_ue"] else "does not beat"
-                lines.append(
-                    f"MAT {verdict} {planner} on f^e at t=T ({mat['fairness_ue']:.3f} against {other['fairness_ue']:.3f}); "
-                    f"its energy is {mat['energy_ratio_to_random']:.3f} of RANDOM's "
-                    f"({planner}: {other['energy_ratio_to_random']:.3f})."
-                )
-                lines.append("")
-        if mat_rows:
-            lines += [paper_level_line(mat_rows[0], s["config"]["num_uavs"]), ""]
+        for label in s.get("groups", ["MAT"]):
+            mat = next((r for r in s["results"] if r["policy"] == label), None) or next(
+                (r for r in s["results"] if r["policy"].startswith(label)), None
+            )
+            if mat is None:
+                continue
+            for planner in ("GREEDY", "ROLLOUT"):
+                other = next((r for r in s["results"] if r["policy"] == planner), None)
+                if other:
+                    verdict = "beats" if mat["fairness_ue"] > other["fairness_ue"] else "does not beat"
+                    lines.append(
+                        f"{label} {verdict} {planner} on f^e at t=T ({mat['fairness_ue']:.3f} against "
+                        f"{other['fairness_ue']:.3f}); its energy is {mat['energy_ratio_to_random']:.3f} of RANDOM's "
+                        f"({planner}: {other['energy_ratio_to_random']:.3f})."
+                    )
+                    lines.append("")
+            lines += [f"{label}: " + paper_level_line(mat, s["config"]["num_uavs"]), ""]
         lines += [
             f"![training](training_{env_name}.png)",
             "",
@@ -170,12 +222,29 @@ def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Pa
             f"![metrics](metrics_{env_name}.png)",
             "",
         ]
-        hp = s.get("hyperparams") or {}
-        if hp:
-            lines += ["Training hyperparameters (config.yml):", "", "```", json.dumps(hp, default=str, indent=1), "```", ""]
+        for label, hp in (s.get("hyperparams") or {}).items():
+            if hp:
+                lines += [
+                    f"{label}: training hyperparameters (config.yml):",
+                    "",
+                    "```",
+                    json.dumps(hp, default=str, indent=1),
+                    "```",
+                    "",
+                ]
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path
 
 
-__all__ = ["BASELINE_NAMES", "CheckpointMismatch", "evaluate_folder", "evaluate_policies", "load_model", "write_report"]
+__all__ = [
+    "BASELINE_NAMES",
+    "VIEW_FIELDS",
+    "CheckpointMismatch",
+    "evaluate_folder",
+    "evaluate_groups",
+    "evaluate_policies",
+    "load_model",
+    "physics",
+    "write_report",
+]

@@ -109,6 +109,33 @@ WAYPOINT["demonstrations"]["planner_kwargs"] = {"position_noise": 0.5}
 # candidate set (6 rings of 36 headings): a little less f^e, less UE energy.
 ENERGY: dict[str, Any] = copy.deepcopy(WAYPOINT)
 ENERGY["demonstrations"]["planner_kwargs"].update(fairness_weight=3.0, energy_weight=4.0, rings=6, directions=36)
+# Reinforcement learning alone, no demonstrations and no planner (docs/experiments.md, "RL alone"). The scenario
+# gains the probe-coverage observation (what each UAV would cover from points around it, and where the other
+# UAVs are) and Cartesian actions (the move itself, no heading seam); each actor is a parameter-shared waypoint
+# actor, whose point lies in the area, so no move it makes is refused at a wall; twin critics and target
+# smoothing (MATD3, Ackermann et al. 2019); sigma 0.3 decaying per episode to a floor of 0.05.
+RL: dict[str, Any] = {
+    **copy.deepcopy(FAST),
+    "num_envs": 8,
+    "batch_size": 128,
+    "env_kwargs": {"obs_coverage": True, "action_encoding": "cartesian"},
+    "noise_sigma": 0.3,
+    "noise_decay": 0.995,
+    "noise_decay_unit": "episode",
+    "noise_min_sigma": 0.05,
+    "policy_delay": 2,
+    "target_policy_noise": 0.2,
+    "target_noise_clip": 0.5,
+    "policy_kwargs": {
+        "net_arch": [256, 256],
+        "share_actor": True,
+        "n_critics": 2,
+        "waypoint_reach": 0.2,
+        "action_encoding": "cartesian",
+    },
+}
+RL_EPISODES = 3000
+
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
 PRESETS: dict[str, dict[str, Any]] = {
@@ -118,6 +145,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "robust": ROBUST,
     "waypoint": WAYPOINT,
     "energy": ENERGY,
+    "rl": RL,
 }
 DEFAULT_PRESET = "waypoint"
 
@@ -151,6 +179,8 @@ __all__ = [
     "PAPER",
     "PAPER_EPISODES",
     "PRESETS",
+    "RL",
+    "RL_EPISODES",
     "ROBUST",
     "WAYPOINT",
     "paper_kwargs",

@@ -11,7 +11,7 @@ from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.rendering import draw_scene
 from sb3_mat.evaluation import EpisodeMetrics, mean_ci
 
-# What the paper reports at t = T = 20 (MODEL.md, read off its Figs 8-9).
+# What the paper reports at t = T = 20 (docs/MODEL.md, read off its Figs 8-9).
 PAPER_RESULTS: dict[int, dict[str, dict[str, str]]] = {
     3: {
         "MAT": {"fairness_ue": "0.85", "fairness_load": "~1.00", "energy_ratio": "~0.68"},
@@ -24,7 +24,21 @@ PAPER_RESULTS: dict[int, dict[str, dict[str, str]]] = {
         "RANDOM": {"fairness_ue": "~0.50", "fairness_load": "~0.80", "energy_ratio": "1"},
     },
 }
-COLORS = {"MAT": "tab:red", "ROLLOUT": "tab:purple", "GREEDY": "tab:green", "CIRCLE": "tab:blue", "RANDOM": "tab:gray"}
+COLORS = {
+    "MAT": "tab:red",
+    "MAT, from demonstrations": "tab:red",
+    "MAT, RL only": "tab:orange",
+    "ROLLOUT": "tab:purple",
+    "GREEDY": "tab:green",
+    "CIRCLE": "tab:blue",
+    "RANDOM": "tab:gray",
+}
+
+
+def color_of(name: str) -> str | None:
+    """The colour of a policy's results: by its group label (``"MAT, RL only (run)"`` -> its label's)."""
+    label = name.split(" (")[0]
+    return COLORS.get(label, COLORS.get(label.split(",")[0]))
 
 
 # The issue's bar for "at least the paper": f^e at T per M, f^u at T, and energy relative to RANDOM.
@@ -74,7 +88,7 @@ def plot_metrics(results: list[EpisodeMetrics], path: Path, title: str) -> None:
             values = result.cumulative_energy() if key == "energy" else getattr(result, key)
             mean = values.mean(axis=0)
             half = 1.96 * values.std(axis=0, ddof=1) / np.sqrt(values.shape[0]) if values.shape[0] > 1 else 0 * mean
-            color = COLORS.get(result.name.split(" ")[0])
+            color = color_of(result.name)
             ax.plot(slots, mean, label=result.name, color=color, lw=1.8)
             ax.fill_between(slots, mean - half, mean + half, color=color, alpha=0.2)
             ax.set_xlabel("time slot t")
@@ -143,7 +157,7 @@ def summary_table(results: list[EpisodeMetrics], num_uavs: int) -> tuple[list[di
         energy, energy_ci = mean_ci(r.total_energy)
         penalties = float(r.penalties.sum(axis=1).mean())
         ratio = energy / random_energy
-        p = paper.get(r.name.split(" ")[0], {})
+        p = paper.get(r.name.split(" ")[0].rstrip(","), {})
         rows.append(
             {
                 "policy": r.name,

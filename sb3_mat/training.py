@@ -149,9 +149,10 @@ def train(
     """
     if episodes < 1:
         raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
-    config = scenario_config(env_id)
     hyperparams = preset(preset_name)
     hyperparams.update(overrides or {})
+    env_kwargs = hyperparams.pop("env_kwargs", None) or {}
+    config = scenario_config(env_id, **env_kwargs)
     num_envs = int(hyperparams.pop("num_envs"))
     demonstrations = hyperparams.pop("demonstrations", None)
     reach = (hyperparams.get("policy_kwargs") or {}).get("waypoint_reach")
@@ -168,6 +169,8 @@ def train(
     model = MAT("MlpPolicy", env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyperparams)
     n_timesteps = total_timesteps(episodes, config.num_uavs, config.num_slots)
     recorded = {**hyperparams, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
+    if env_kwargs:
+        recorded["env_kwargs"] = env_kwargs
     if demonstrations is not None:
         recorded["demonstrations"] = demonstrations
     write_yaml(run / env_id / "config.yml", recorded)

@@ -72,3 +72,16 @@ def test_scenario_ids():
     assert isinstance(reward, float) and not terminated and not truncated and "fairness_ue" in info
     with pytest.raises(ValueError, match="env id 'UavMec-v9' is unknown"):
         scenario_config("UavMec-v9")
+
+
+def test_rl_preset_has_no_demonstrations_and_the_learner_options():
+    rl = preset("rl")
+    assert "demonstrations" not in rl and rl.get("demo_coef", 0.0) == 0.0
+    assert rl["env_kwargs"] == {"obs_coverage": True, "action_encoding": "cartesian"}
+    assert rl["policy_kwargs"]["action_encoding"] == "cartesian" and rl["policy_kwargs"]["waypoint_reach"] == 0.2
+    assert rl["policy_kwargs"]["share_actor"] and rl["policy_kwargs"]["n_critics"] == 2
+    assert (rl["noise_decay_unit"], rl["noise_min_sigma"]) == ("episode", 0.05)
+    env_kwargs = rl.pop("env_kwargs")
+    env = make_vec_env(rl.pop("num_envs"), seed=0, config=scenario_config("UavMec-M3-v0", **env_kwargs))
+    model = MAT("MlpPolicy", env, **rl)
+    assert model.exploration_sigma == 0.3 and model.policy.actor.shared

@@ -16,6 +16,7 @@ import numpy as np
 # The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
 PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
 UE_LAYOUTS = ("fixed", "random")
+ACTION_ENCODINGS = ("polar", "cartesian")  # as system_model.ACTION_ENCODINGS
 
 
 def default_uav_starts(num_uavs: int, side_length: float) -> tuple[tuple[float, float], ...]:
@@ -45,7 +46,7 @@ def _fail(name: str, value: Any, allowed: str) -> None:
 
 @dataclass(frozen=True)
 class MecConfig:
-    """System-model parameters of the multi-UAV MEC scenario (MODEL.md, paper Table III).
+    """System-model parameters of the multi-UAV MEC scenario (docs/MODEL.md, paper Table III).
 
     :param num_uavs: M, the number of UAVs (agents).
     :param num_ues: N, the number of ground UEs.
@@ -74,6 +75,11 @@ class MecConfig:
     :param obs_ue_positions: append the UE positions ``x_n / L, y_n / L`` to each observation (opt-in).
     :param obs_relative_ues: append each UE's position relative to the observing UAV,
         ``(x_n - X_m) / L, (y_n - Y_m) / L`` (opt-in; in [-1, 1]).
+    :param obs_coverage: append what the UAV would cover from probe points around it and where the
+        other UAVs are (opt-in; :func:`~sb3_mat.envs.system_model.coverage_features`, docs/MODEL.md).
+    :param action_encoding: ``"polar"`` (the paper: heading ``pi (a_0 + 1)``, distance
+        ``d^max (a_1 + 1) / 2``) or ``"cartesian"`` (the action is the move ``(dx, dy) / d^max``,
+        shortened to length 1), see docs/MODEL.md "Action and motion".
     """
 
     num_uavs: int = 4
@@ -102,6 +108,8 @@ class MecConfig:
     obs_time: bool = False
     obs_ue_positions: bool = False
     obs_relative_ues: bool = False
+    obs_coverage: bool = False
+    action_encoding: str = "polar"
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -139,10 +147,16 @@ class MecConfig:
             _fail("ue_layout", self.ue_layout, f"one of {UE_LAYOUTS}")
         if isinstance(self.layout_seed, bool) or not isinstance(self.layout_seed, (int, np.integer)) or self.layout_seed < 0:
             _fail("layout_seed", self.layout_seed, "an integer >= 0")
-        for name in ("obs_time", "obs_ue_positions", "obs_relative_ues"):
+        self._check_view()
+        self._check_starts()
+
+    def _check_view(self) -> None:
+        """The fields of what an agent sees and how its actions are written."""
+        if self.action_encoding not in ACTION_ENCODINGS:
+            _fail("action_encoding", self.action_encoding, f"one of {ACTION_ENCODINGS}")
+        for name in ("obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, getattr(self, name), "True or False")
-        self._check_starts()
 
     def _check_starts(self) -> None:
         starts = self.uav_starts
@@ -222,4 +236,4 @@ def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
-__all__ = ["PAPER_UAV_STARTS", "UE_LAYOUTS", "MecConfig", "default_uav_starts"]
+__all__ = ["ACTION_ENCODINGS", "PAPER_UAV_STARTS", "UE_LAYOUTS", "MecConfig", "default_uav_starts"]

@@ -151,7 +151,7 @@ def _decide(positions, draws, ue_positions, params, tasks, z):
 
 @njit(cache=True)
 def fill_observations(obs, positions, served, load, ue_positions, side, n_slots, t, extra_time, extra_ue, extra_relative):
-    """Write MODEL.md's observation layout into ``obs`` (M, obs_dim), float32."""
+    """Write docs/MODEL.md's observation layout into ``obs`` (M, obs_dim), float32."""
     m_count = positions.shape[0]
     n_count = served.shape[0]
     scale = 1.0 / (math.sqrt(2.0) * side)

@@ -2,7 +2,7 @@
 
 An id names a scenario: the paper's defaults with ``M`` UAVs. ``gymnasium.make(id)`` gives the
 centralized single-agent view :class:`JointMecEnv` (joint observation and action, mean reward),
-for single-agent tools; MAT trains on :func:`scenario_vec_env`, the per-agent VecEnv.
+for single-agent tools; MAT trains on :func:`sb3_mat.envs.make_vec_env`, the per-agent VecEnv.
 """
 
 from __future__ import annotations

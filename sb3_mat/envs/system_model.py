@@ -1,4 +1,4 @@
-"""The paper's system model as pure, vectorized numpy functions (MODEL.md, paper Section II).
+"""The paper's system model as pure, vectorized numpy functions (docs/MODEL.md, paper Section II).
 
 Names follow the paper's symbols. Shapes: ``N`` UEs, ``M`` UAVs. No function loops over
 UEs; the env (:mod:`sb3_mat.envs.uav_mec_v0`) is a thin layer over this module.
@@ -34,6 +34,102 @@ def action_to_motion(actions: np.ndarray, max_flight: float) -> tuple[np.ndarray
     alpha = np.pi * (actions[:, 0] + 1.0)
     distance = max_flight * (actions[:, 1] + 1.0) * 0.5
     return alpha, distance
+
+
+ACTION_ENCODINGS = ("polar", "cartesian")
+
+
+def moves_to_polar(moves: np.ndarray) -> np.ndarray:
+    """Moves ``(dx, dy) / d^max`` (shape (..., 2)) -> the polar actions that fly them (..., 2).
+
+    A move longer than 1 is shortened to length 1 (d^max) along its own direction. The heading
+    ``a_0 = alpha / pi - 1`` lies in [-1, 1) (east is -1) and ``a_1 = 2 |move| - 1``; a move of
+    length 0 gets the heading east.
+    """
+    moves = np.asarray(moves, dtype=np.float64)
+    length = np.minimum(np.hypot(moves[..., 0], moves[..., 1]), 1.0)
+    alpha = np.mod(np.arctan2(moves[..., 1], moves[..., 0]), 2.0 * np.pi)
+    heading = np.where(alpha >= 2.0 * np.pi, 0.0, alpha) / np.pi - 1.0
+    return np.stack((heading, 2.0 * length - 1.0), axis=-1)
+
+
+def polar_to_moves(actions: np.ndarray) -> np.ndarray:
+    """Polar actions (..., 2) in [-1, 1]^2 -> their moves ``d / d^max (cos alpha, sin alpha)`` (..., 2)."""
+    actions = np.asarray(actions, dtype=np.float64)
+    alpha = np.pi * (actions[..., 0] + 1.0)
+    distance = (actions[..., 1] + 1.0) * 0.5
+    return np.stack((distance * np.cos(alpha), distance * np.sin(alpha)), axis=-1)
+
+
+def encode_moves(moves: np.ndarray, encoding: str) -> np.ndarray:
+    """Moves ``(dx, dy) / d^max`` (..., 2), at most 1 long, as actions of ``encoding`` (docs/MODEL.md "Action and motion")."""
+    if encoding == "polar":
+        return moves_to_polar(moves)
+    if encoding == "cartesian":
+        return np.asarray(moves, dtype=np.float64)
+    raise ValueError(f"action_encoding={encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
+
+
+def decode_actions(actions: np.ndarray, encoding: str) -> np.ndarray:
+    """Actions of ``encoding`` (..., 2), already clipped to [-1, 1]^2 -> the polar actions the env flies.
+
+    ``"polar"``: unchanged. ``"cartesian"``: the action is the move ``(dx, dy) / d^max``, shortened to
+    length 1 where it is longer (the corners of the square fly d^max diagonally).
+    """
+    if encoding == "polar":
+        return np.asarray(actions, dtype=np.float64)
+    if encoding == "cartesian":
+        return moves_to_polar(actions)
+    raise ValueError(f"action_encoding={encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
+
+
+def coverage_points(positions: np.ndarray, max_flight: float, rings: tuple[float, ...], directions: int) -> np.ndarray:
+    """The probe points (M, P, 2) of each UAV: its position, then ``directions`` headings (east first,
+    counter-clockwise) on each ring of radius ``r d^max`` for ``r`` in ``rings``."""
+    angles = 2.0 * np.pi * np.arange(directions) / directions
+    unit = np.stack((np.cos(angles), np.sin(angles)), axis=-1)  # (H, 2)
+    offsets = np.concatenate((np.zeros((1, 2)), (np.asarray(rings)[:, None, None] * max_flight * unit).reshape(-1, 2)))
+    return positions[:, None, :] + offsets[None]
+
+
+def jain_gradient_weights(served: np.ndarray) -> np.ndarray:
+    """``w_n = 1 - S_n sum_k S_k / sum_k S_k^2``: the sign and relative size of ``d f^e / d S_n``.
+
+    Jain's index ``J = (sum S)^2 / (N sum S^2)`` has ``dJ/dS_n = 2 (sum S) / (N sum S^2) * w_n``, so
+    serving UE ``n`` once more raises f^e when ``w_n > 0`` and lowers it when ``w_n < 0``. Before any
+    UE is served (``sum S^2 = 0``) every ``w_n`` is 1.
+    """
+    served = np.asarray(served, dtype=np.float64)
+    square = float((served * served).sum())
+    if square == 0.0:
+        return np.ones_like(served)
+    return 1.0 - served * served.sum() / square
+
+
+def coverage_features(
+    positions: np.ndarray,
+    ue_positions: np.ndarray,
+    served: np.ndarray,
+    coverage_radius: float,
+    side_length: float,
+    max_flight: float,
+    rings: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0),
+    directions: int = 8,
+) -> np.ndarray:
+    """What each UAV would cover from a few points around it: shape (M, 2 P), P = 1 + len(rings) directions.
+
+    For every probe point ``q`` of :func:`coverage_points`, two sums over the UEs within ``R^max`` of
+    ``q``: their count (each covered UE offloads, which lowers the UE energy) and their
+    :func:`jain_gradient_weights` (how covering them changes f^e), both divided by ``N pi R^max^2 / L^2``,
+    the count a disk holds on average under a uniform layout. Counts first (P values), then weights.
+    """
+    points = coverage_points(positions, max_flight, rings, directions)  # (M, P, 2)
+    d2 = ((points[:, :, None, :] - ue_positions[None, None, :, :]) ** 2).sum(axis=-1)  # (M, P, N)
+    inside = (d2 <= coverage_radius * coverage_radius).astype(np.float64)
+    scale = side_length * side_length / (len(ue_positions) * np.pi * coverage_radius * coverage_radius)
+    counts = inside.sum(axis=-1) * scale
+    weights = inside @ jain_gradient_weights(served) * scale
+    return np.concatenate((counts, weights), axis=-1)
 
 
 def move_uavs(
@@ -155,16 +251,24 @@ def reward(fairness_load: float, fairness_ue: float, energy: np.ndarray, penalti
 
 
 __all__ = [
+    "ACTION_ENCODINGS",
     "LOCAL",
     "action_to_motion",
+    "coverage_features",
+    "coverage_points",
+    "decode_actions",
+    "encode_moves",
     "horizontal_distance",
+    "jain_gradient_weights",
     "jain_index",
     "local_execution",
     "move_uavs",
+    "moves_to_polar",
     "noise_power_w",
     "offloading",
     "offloading_decision",
     "pairwise_distance",
+    "polar_to_moves",
     "reward",
     "snr_coefficient",
     "uav_cpu_allocation",

@@ -7,7 +7,7 @@ reward of the paper's eq. 26: UE fairness times UAV-load fairness over the mean 
 
 This is the environment of Wang et al., "Multi-Agent Deep Reinforcement Learning Based
 Trajectory Planning for Multi-UAV Assisted Mobile Edge Computing" (IEEE TCCN 2021),
-pinned down equation by equation in the project's ``MODEL.md``.
+pinned down equation by equation in the project's ``docs/MODEL.md``.
 
 | | |
 |---|---|
@@ -15,7 +15,7 @@ pinned down equation by equation in the project's ``MODEL.md``.
 | API | Parallel (``parallel_env``); AEC through ``env`` |
 | Agents | ``uav_0 .. uav_{M-1}`` (``possible_agents``), all act every slot |
 | Action space | ``Box(-1, 1, (2,), float32)`` |
-| Observation space | ``Box(0, 1, (2 + (M - 1) + N + M,), float32)`` (extras appended, see below) |
+| Observation space | ``Box(0, 1, (2 + (M - 1) + N + M,), float32)`` (opt-in blocks appended, see below) |
 | State space | ``Box(0, 1, (M * obs_dim,), float32)``: all observations, agent by agent |
 
 ## Observation of agent ``m`` (float32, in this order)
@@ -29,11 +29,14 @@ pinned down equation by equation in the project's ``MODEL.md``.
 | then, if ``obs_time`` | ``t / T`` |
 | then, if ``obs_ue_positions`` | ``x_0 / L, y_0 / L, ..., x_{N-1} / L, y_{N-1} / L`` |
 | then, if ``obs_relative_ues`` | ``(x_0 - X_m) / L, (y_0 - Y_m) / L, ...`` for every UE, in [-1, 1] |
+| then, if ``obs_coverage`` | UE counts and f^e weights within R^max of 33 probes, then other UAVs' offsets / L |
 
 ## Action
 
-``a in [-1, 1]^2`` (out-of-range values are clipped; NaN/inf is an error): the heading
-``alpha = pi (a_0 + 1)`` and the distance ``d = d^max (a_1 + 1) / 2``. A UAV whose move would
+``a in [-1, 1]^2`` (out-of-range values are clipped; NaN/inf is an error). With
+``action_encoding="polar"`` (the paper) it is the heading ``alpha = pi (a_0 + 1)`` and the distance
+``d = d^max (a_1 + 1) / 2``; with ``"cartesian"`` it is the move ``(dx, dy) / d^max``, shortened to
+length 1 where longer. A UAV whose move would
 leave the area, or come closer than ``R^u`` to another UAV's next position, stays where it
 is and is penalized.
 
@@ -61,7 +64,8 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 ``min_separation``, ``altitude``, ``bandwidth``, ``tx_power``, ``noise_dbm``,
 ``energy_coeff``, ``energy_exponent``, ``g0``, ``G0``, ``slot_duration``, ``task_kbits``,
 ``cycles_per_bit``, ``ue_cpu_hz``, ``penalty``, ``uav_starts``, ``ue_layout``,
-``layout_seed``, ``obs_time``, ``obs_ue_positions``, ``obs_relative_ues``). ``reset(seed, options)`` takes
+``layout_seed``, ``obs_time``, ``obs_ue_positions``, ``obs_relative_ues``, ``obs_coverage``,
+``action_encoding``). ``reset(seed, options)`` takes
 ``options={"ue_positions": array (N, 2)}`` to place the UEs explicitly.
 
 ## Version history
@@ -96,6 +100,8 @@ from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 
 BACKENDS = ("numba", "numpy")
+COVERAGE_RINGS = (0.5, 1.0, 2.0, 3.0)  # probe rings of obs_coverage, in units of d^max
+COVERAGE_DIRECTIONS = 8
 _DRAW_BLOCK = 64
 
 
@@ -136,16 +142,20 @@ class raw_env(ParallelEnv):
         self._dist_scale = 1.0 / (math.sqrt(2.0) * c.side_length)
 
         base = 2 + (c.num_uavs - 1) + c.num_ues + c.num_uavs + int(c.obs_time) + 2 * c.num_ues * int(c.obs_ue_positions)
-        self.obs_dim = base + 2 * c.num_ues * int(c.obs_relative_ues)
+        self._coverage_start = base + 2 * c.num_ues * int(c.obs_relative_ues)
+        probes = 1 + len(COVERAGE_RINGS) * COVERAGE_DIRECTIONS
+        self.obs_dim = self._coverage_start + (2 * probes + 2 * (c.num_uavs - 1)) * int(c.obs_coverage)
         low = np.zeros(self.obs_dim, np.float32)
-        low[base:] = -1.0  # relative UE positions
-        obs_space = spaces.Box(low, np.ones(self.obs_dim, np.float32), dtype=np.float32)
+        high = np.ones(self.obs_dim, np.float32)
+        low[base:] = -1.0  # relative UE and UAV positions
+        # coverage sums: counts in [0, N / disk mean], Jain weights can be negative
+        low[self._coverage_start : self._coverage_start + 2 * probes] = -np.inf
+        high[self._coverage_start : self._coverage_start + 2 * probes] = np.inf
+        obs_space = spaces.Box(low, high, dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_spaces = dict.fromkeys(self.possible_agents, obs_space)
         self.action_spaces = dict.fromkeys(self.possible_agents, act_space)
-        self.state_space = spaces.Box(
-            np.tile(low, c.num_uavs), np.ones(c.num_uavs * self.obs_dim, np.float32), dtype=np.float32
-        )
+        self.state_space = spaces.Box(np.tile(low, c.num_uavs), np.tile(high, c.num_uavs), dtype=np.float32)
 
         self._rng = np.random.default_rng()
         self._fixed_layout = np.random.default_rng(c.layout_seed).uniform(0.0, c.side_length, (c.num_ues, 2))
@@ -202,9 +212,9 @@ class raw_env(ParallelEnv):
             raise RuntimeError("uav_mec_v0: step() called on a finished episode (all agents truncated); call reset() first")
         if self.backend == "numba":
             return self._step_fused(actions)
-        a = self._check_actions(actions)
+        a = sm.decode_actions(self._check_actions(actions), c.action_encoding)
 
-        # Motion (MODEL.md "Action -> motion")
+        # Motion (docs/MODEL.md "Action and motion")
         alpha, distance = sm.action_to_motion(a, c.max_flight)
         self.positions, stays = sm.move_uavs(self.positions, alpha, distance, c.side_length, c.min_separation)
         penalties = stays * c.penalty  # p_m
@@ -244,6 +254,10 @@ class raw_env(ParallelEnv):
         """The same slot through :func:`sb3_mat.envs.fast_slot.fused_slot`."""
         c = self.config
         a = self._stack_actions(actions)  # the kernel checks finiteness and clips
+        if c.action_encoding != "polar":
+            if not np.isfinite(a).all():
+                self._diagnose_actions(actions)
+            a = sm.decode_actions(np.clip(a, -1.0, 1.0), c.action_encoding)
         draws = self._task_draws()
         m, n = c.num_uavs, c.num_ues
         state = self._state.copy()
@@ -260,6 +274,8 @@ class raw_env(ParallelEnv):
             self._raise_infeasible_fused(status - 1, out[n : 2 * n], out[:n], positions)
         self._state = state
         self.positions, self.served, self.load, self._obs = positions, state[2 * m : 2 * m + n], state[2 * m + n :], obs
+        if c.obs_coverage:
+            obs[:, self._coverage_start :] = self._coverage()
         self.t += 1
         rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]
         return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
@@ -338,8 +354,21 @@ class raw_env(ParallelEnv):
             k += 2 * c.num_ues
         if c.obs_relative_ues:
             relative = (self.ue_positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, N, 2)
-            obs[:, k:] = relative.reshape(m, -1)
+            obs[:, k : k + 2 * c.num_ues] = relative.reshape(m, -1)
+        if c.obs_coverage:
+            obs[:, self._coverage_start :] = self._coverage()
         return obs
+
+    def _coverage(self) -> np.ndarray:
+        """The ``obs_coverage`` block (M, 2 P + 2 (M - 1)): the probe sums, then the other UAVs' relative positions."""
+        c = self.config
+        m = c.num_uavs
+        probes = sm.coverage_features(
+            self.positions, self.ue_positions, self.served, c.coverage_radius, c.side_length, c.max_flight,
+            COVERAGE_RINGS, COVERAGE_DIRECTIONS,
+        )  # fmt: skip
+        others = (self.positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, M, 2): j seen from m
+        return np.concatenate((probes, others[self._offdiag].reshape(m, -1)), axis=1)
 
     def _stack_actions(self, actions: dict[str, Any]) -> np.ndarray:
         """The live agents' actions as one float32/float64 array (M, 2); a clear error for anything else."""

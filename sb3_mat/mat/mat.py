@@ -57,6 +57,7 @@ class MAT(DDPG):
     :param noise_sigma: sigma0 of the default noise (the paper: 1).
     :param noise_decay: its decay factor (the paper: 0.9995).
     :param noise_decay_unit: ``"step"`` or ``"episode"``: what the decay counts.
+    :param noise_min_sigma: the floor of the default noise's sigma (0: none, as the paper).
     :param prioritized: prioritized replay with one sum tree per agent; False: uniform joint sampling.
     :param replay_buffer_class: overrides ``prioritized`` when given.
     :param replay_buffer_kwargs: e.g. ``alpha``, ``beta``, ``epsilon``, ``beta_anneal_steps``.
@@ -111,6 +112,7 @@ class MAT(DDPG):
         noise_sigma: float = 1.0,
         noise_decay: float = 0.9995,
         noise_decay_unit: str = "step",
+        noise_min_sigma: float = 0.0,
         prioritized: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
@@ -163,10 +165,13 @@ class MAT(DDPG):
         self.demo_batch_size = demo_batch_size
         self.demo_loss = demo_loss
         self.save_optimizers = True
+        self.save_critics = True
+        self.critics_loaded = True
         self.actor_learning_rate = learning_rate if actor_learning_rate is None else actor_learning_rate
         self.noise_sigma = noise_sigma
         self.noise_decay = noise_decay
         self.noise_decay_unit = noise_decay_unit
+        self.noise_min_sigma = noise_min_sigma
         self.prioritized = prioritized
         if num_agents is None and self.env is not None:
             num_agents = getattr(self.env, "num_agents", None)
@@ -206,7 +211,9 @@ class MAT(DDPG):
         if self.action_noise is None:
             # SB3 gives each of the n_envs sub-envs its own copy (VectorizedActionNoise).
             action_dim = int(np.prod(self.action_space.shape))  # type: ignore[arg-type]
-            self.action_noise = DecayingNormalNoise(action_dim, self.noise_sigma, self.noise_decay, self.noise_decay_unit)
+            self.action_noise = DecayingNormalNoise(
+                action_dim, self.noise_sigma, self.noise_decay, self.noise_decay_unit, self.noise_min_sigma
+            )
         self._episode_energy = np.zeros(self.n_envs // m)
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._episode_metrics: deque[tuple[float, float, float]] = deque(maxlen=self.stats_window_size)
@@ -498,18 +505,49 @@ class MAT(DDPG):
             progress_bar=progress_bar,
         )
 
-    def save(self, path: Any, exclude: Any = None, include: Any = None, optimizers: bool = True) -> None:
-        """SB3's ``save``; ``optimizers=False`` leaves the Adam states out (a checkpoint about half the size,
-        for shipping): such a model loads and predicts as it was saved, and training it again starts with
-        fresh optimizer states."""
-        self.save_optimizers = optimizers  # saved with the model, so that load() expects the same entries
+    def save(
+        self, path: Any, exclude: Any = None, include: Any = None, optimizers: bool = True, policy_only: bool = False
+    ) -> None:
+        """SB3's ``save``; ``optimizers=False`` leaves the Adam states out (a checkpoint about half the size):
+        such a model loads and predicts as it was saved, and training it again starts with fresh optimizer
+        states. ``policy_only=True`` (for shipping) keeps the actors alone, without optimizers, critics or
+        target networks: the model loads and predicts exactly as saved, with freshly initialized critics
+        (``critics_loaded`` is then False), so training it further relearns the values first."""
+        # saved with the model, so that load() expects the same entries
+        self.save_optimizers = optimizers and not policy_only
+        self.save_critics = not policy_only
         try:
             super().save(path, exclude=exclude, include=include)
         finally:
             self.save_optimizers = True
+            self.save_critics = True
+
+    def get_parameters(self) -> dict[str, dict]:
+        params = super().get_parameters()
+        if not getattr(self, "save_critics", True):
+            params["policy"] = {k: v for k, v in params["policy"].items() if k.startswith("actor.")}
+        return params
+
+    def set_parameters(self, load_path_or_dict: Any, exact_match: bool = True, device: th.device | str = "auto") -> None:
+        """SB3's ``set_parameters``; a policy-only checkpoint (:meth:`save`) gets this model's own fresh critics
+        and its actor as the actor target."""
+        self.critics_loaded = True
+        if isinstance(load_path_or_dict, dict) and not getattr(self, "save_critics", True):
+            saved = load_path_or_dict["policy"]
+            state = self.policy.state_dict()
+            unknown = sorted(set(saved) - {k for k in state if k.startswith("actor.")})
+            if unknown:
+                raise ValueError(f"a policy-only checkpoint holds {unknown[:3]}: allowed only the actors' weights")
+            state.update(saved)
+            state.update({"actor_target." + k[len("actor.") :]: v for k, v in saved.items()})
+            load_path_or_dict = {**load_path_or_dict, "policy": state}
+            self.save_critics = True
+            self.critics_loaded = False
+        super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_episode_energy", "_episode_metrics", "demo_observations", "demo_actions"]
+        excluded = ["_episode_energy", "_episode_metrics", "demo_observations", "demo_actions", "critics_loaded"]
+        return [*super()._excluded_save_params(), *excluded]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         if not self.save_optimizers:

@@ -116,6 +116,10 @@ class MultiAgentActor(nn.Module):
         toward it (at most ``waypoint_reach`` = d^max / L) in the env's encoding, from the agent's own
         position, the observation's first two features (``X / L, Y / L``). A policy that holds its point
         needs no change of output when the UAV is off its path, so imitation errors do not compound.
+    :param action_encoding: the env's encoding a waypoint actor emits: ``"polar"`` or ``"cartesian"`` (the move).
+    :param waypoint_relative: a waypoint actor's point is ``sigmoid(logit(X / L, Y / L) + output)`` instead of
+        ``sigmoid(output)``: an output of 0 hovers, the output says where to go from here (suits egocentric
+        observations), and the point stays inside the area with a gradient that never vanishes at a wall.
     """
 
     agent_ids: th.Tensor
@@ -132,9 +136,13 @@ class MultiAgentActor(nn.Module):
         shared: bool,
         periodic: tuple[int, ...] = (),
         waypoint_reach: float | None = None,
+        action_encoding: str = "polar",
+        waypoint_relative: bool = False,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
+        self.action_encoding = action_encoding
+        self.waypoint_relative = waypoint_relative
         self.shared = shared
         self.periodic = tuple(periodic)
         self.waypoint_reach = waypoint_reach
@@ -165,7 +173,8 @@ class MultiAgentActor(nn.Module):
         are 0 in the second (they saturate nowhere), as are a waypoint actor's."""
         if self.waypoint_reach is not None:
             moves, out = self._waypoint_moves(obs)
-            return moves_to_actions(moves), th.zeros_like(out)
+            actions = moves if self.action_encoding == "cartesian" else moves_to_actions(moves)
+            return actions, th.zeros_like(out)
         if not self.periodic:
             return self.mlp.forward_pre_squash(self._inputs(obs))
         out = self.mlp(self._inputs(obs))
@@ -176,7 +185,10 @@ class MultiAgentActor(nn.Module):
         """A waypoint actor's moves (M, B, 2) in units of d^max (at most 1 long) and its raw output."""
         assert self.waypoint_reach is not None
         out = self.mlp(self._inputs(obs))
-        delta = th.sigmoid(out) - obs[..., :2]  # to the point, in units of L
+        position = obs[..., :2]
+        if self.waypoint_relative:  # the output shifts the own position in logit space: 0 hovers
+            out = out + th.logit(position.clamp(1e-4, 1.0 - 1e-4))
+        delta = th.sigmoid(out) - position  # to the point, in units of L
         length = th.sqrt((delta * delta).sum(dim=-1, keepdim=True) + 1e-12)
         return delta / th.clamp(length, min=self.waypoint_reach), out  # the whole way, or d^max toward it
 
@@ -277,6 +289,10 @@ class MATPolicy(BasePolicy):
     :param waypoint_reach: None (the paper), or the actors are waypoint actors (:class:`MultiAgentActor`)
         that fly toward a point they output, at most ``waypoint_reach`` = d^max / L (0.2 in the paper's
         scenario) a step; the own position is the observation's first two features, as in uav_mec_v0.
+    :param action_encoding: the env's ``action_encoding`` that waypoint actors emit their moves in:
+        ``"polar"`` (heading, distance) or ``"cartesian"`` (the move itself, in units of d^max).
+    :param waypoint_relative: waypoint actors output where to go from the own position (in logit space,
+        0 hovers) instead of an absolute point (:class:`MultiAgentActor`).
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -299,6 +315,8 @@ class MATPolicy(BasePolicy):
         n_critics: int = 1,
         periodic_actions: list[int] | None = None,
         waypoint_reach: float | None = None,
+        action_encoding: str = "polar",
+        waypoint_relative: bool = False,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -335,6 +353,8 @@ class MATPolicy(BasePolicy):
                     f"periodic_actions; got an action of size {action_dim} and periodic_actions={periodic_actions!r}"
                 )
             waypoint_reach = float(waypoint_reach)
+        if action_encoding not in ("polar", "cartesian"):
+            raise ValueError(f"action_encoding={action_encoding!r} is invalid: allowed 'polar' or 'cartesian'")
         if net_arch is None:
             net_arch = DEFAULT_NET_ARCH
         if isinstance(net_arch, dict):
@@ -351,6 +371,8 @@ class MATPolicy(BasePolicy):
         self.n_critics = n_critics
         self.periodic_actions = periodic
         self.waypoint_reach = waypoint_reach
+        self.action_encoding = action_encoding
+        self.waypoint_relative = bool(waypoint_relative)
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -360,6 +382,8 @@ class MATPolicy(BasePolicy):
             share_actor,
             tuple(periodic),
             waypoint_reach,
+            action_encoding,
+            waypoint_relative,
         )
         self._critic_args = (
             num_agents,
@@ -395,6 +419,8 @@ class MATPolicy(BasePolicy):
             n_critics=self.n_critics,
             periodic_actions=self.periodic_actions,
             waypoint_reach=self.waypoint_reach,
+            action_encoding=self.action_encoding,
+            waypoint_relative=self.waypoint_relative,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )

@@ -1,0 +1,126 @@
+"""Why does (or doesn't) an RL-trained MAT fly well? The critic's ranking, the actor's saturation, refused moves.
+
+For each run folder given:
+
+* **Critic ranking.** GREEDY flies ``--episodes`` episodes on the run's scenario; on every state it visits,
+  each agent ``m``'s critic scores the joint action with GREEDY's move for ``m`` against the same joint
+  action with ``m`` hovering, and with ``m`` taking its own actor's move (the other agents keep GREEDY's
+  moves). It prints how often ``Q_m(s, a_greedy) > Q_m(s, a_hover)`` and the mean gaps, in units of the
+  mean ``|Q|``. A critic that already ranks GREEDY's sweep above hovering leaves the fault with the actor
+  step or the exploration; one that does not puts it in the value.
+* **Actor saturation.** On the states its own deterministic policy visits, the share of actor outputs
+  whose squashing function is in its flat tail (``|pre-squash| > 3``: tanh' < 0.01, sigmoid' < 0.05).
+* **Refused moves.** The share of its own moves that the env refused (a penalty: the move left the area
+  or came too close to another UAV).
+
+    python scripts/diagnose_rl.py runs/sweep/fast/mat/UavMec-M3-v0_1 runs/sweep/rl/mat/UavMec-M3-v0_1
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import torch as th
+
+from sb3_mat.baselines import make_baseline
+from sb3_mat.envs import system_model as sm
+from sb3_mat.envs import uav_mec_v0
+from sb3_mat.evaluation import run_episodes
+from sb3_mat.experiments import layout_of, load_model
+from sb3_mat.zoo import load_env_config, run_env_name
+
+
+def greedy_states(config, episodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """The joint observations (S, M, obs) GREEDY visits and its actions there (S, M, 2)."""
+    planner = make_baseline("GREEDY", config, layout_of(config), seed=0)
+    env = uav_mec_v0.parallel_env(config=config)
+    states, actions = [], []
+    for e in range(episodes):
+        obs, _ = env.reset(seed=e)
+        state, start = None, np.ones(config.num_uavs, bool)
+        for _ in range(config.num_slots):
+            stacked = np.stack([obs[a] for a in env.possible_agents])
+            action, state = planner.predict(stacked, state=state, episode_start=start)
+            start = np.zeros(config.num_uavs, bool)
+            states.append(stacked)
+            actions.append(action)
+            obs, *_ = env.step(dict(zip(env.possible_agents, action, strict=True)))
+    return np.array(states, np.float32), np.array(actions, np.float32)
+
+
+def critic_ranking(model, states: np.ndarray, greedy: np.ndarray, encoding: str) -> dict[str, float]:
+    m = model.num_agents
+    s, obs_dim = states.shape[0], states.shape[2]
+    hover = np.broadcast_to(sm.encode_moves(np.zeros(2), encoding).astype(np.float32), (2,))
+    with th.no_grad():
+        obs_t = th.as_tensor(states)
+        own = model.actor(obs_t.transpose(0, 1)).transpose(0, 1).numpy()  # (S, M, 2)
+        joint_state = obs_t.reshape(1, s, m * obs_dim).expand(m, -1, -1)
+        scores = {}
+        for name in ("greedy", "hover", "policy"):
+            joint = np.broadcast_to(greedy, (m, s, m, 2)).copy()
+            for k in range(m):
+                if name == "hover":
+                    joint[k, :, k] = hover
+                elif name == "policy":
+                    joint[k, :, k] = own[:, k]
+            q = model.critic.q1_forward(joint_state, th.as_tensor(joint.reshape(m, s, m * 2)))
+            scores[name] = q.squeeze(-1).numpy()  # (M, S)
+    scale = np.abs(scores["greedy"]).mean()
+    return {
+        "greedy_over_hover": float((scores["greedy"] > scores["hover"]).mean()),
+        "greedy_over_policy": float((scores["greedy"] > scores["policy"]).mean()),
+        "gap_greedy_hover": float((scores["greedy"] - scores["hover"]).mean() / scale),
+        "gap_greedy_policy": float((scores["greedy"] - scores["policy"]).mean() / scale),
+        "mean_q": float(scale),
+    }
+
+
+def actor_saturation(model, config, episodes: int) -> tuple[float, float, float]:
+    """(share of saturated pre-squash outputs, share of refused moves, f^e at T) on the policy's own episodes."""
+    metrics = run_episodes(model, config, episodes, seed=0)
+    env = uav_mec_v0.parallel_env(config=config)
+    seen = []
+    for e in range(episodes):
+        obs, _ = env.reset(seed=e)
+        for _ in range(config.num_slots):
+            stacked = np.stack([obs[a] for a in env.possible_agents])
+            seen.append(stacked)
+            action, _ = model.predict(stacked, deterministic=True)
+            obs, *_ = env.step(dict(zip(env.possible_agents, action, strict=True)))
+    obs_t = th.as_tensor(np.array(seen, np.float32)).transpose(0, 1)  # (M, S, obs)
+    with th.no_grad():
+        out = model.actor.mlp(model.actor._inputs(obs_t))  # raw outputs, before tanh or sigmoid
+    saturated = float((out.abs() > 3.0).float().mean())
+    refused = float(metrics.penalties.sum() / (episodes * config.num_slots * config.num_uavs))
+    return saturated, refused, float(metrics.fairness_ue[:, -1].mean())
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="run folders (<folder>/mat/<env>_<N>)")
+    parser.add_argument("--episodes", type=int, default=5, help="GREEDY episodes and policy episodes")
+    parser.add_argument("--model", default="final", choices=["final", "best"], help="which checkpoint")
+    args = parser.parse_args()
+    print(
+        "| run | f^e at T | Q(greedy) > Q(hover) | Q(greedy) > Q(own) | gap greedy-hover | gap greedy-own "
+        "| saturated | refused |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for run in args.runs:
+        env_id = run_env_name(run)
+        config = load_env_config(run, env_id)
+        model = load_model(run / (f"{env_id}.zip" if args.model == "final" else "best_model.zip"), config)
+        states, greedy = greedy_states(config, args.episodes)
+        rank = critic_ranking(model, states, greedy, config.action_encoding)
+        saturated, refused, fe = actor_saturation(model, config, args.episodes)
+        print(
+            f"| {run} | {fe:.3f} | {rank['greedy_over_hover']:.2f} | {rank['greedy_over_policy']:.2f} | "
+            f"{rank['gap_greedy_hover']:+.3f} | {rank['gap_greedy_policy']:+.3f} | {saturated:.2f} | {refused:.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()

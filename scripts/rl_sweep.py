@@ -1,0 +1,215 @@
+"""RL-only variants of MAT over training seeds: one table of f^e, f^u and UE energy / RANDOM at T.
+
+Each variant is a preset plus MAT overrides (and ``env_kwargs`` for the scenario). Every (variant, seed)
+run trains with :func:`sb3_mat.training.train` into ``<folder>/<variant>/mat/<env>_<N>`` and is then
+flown for ``--eval-episodes`` seeded deterministic episodes (reset seeds 0, 1, ...; the same as
+``sb3-mat evaluate``). RANDOM flies the same episodes for the energy ratio. The table gives, per
+variant, the mean over training seeds and the half-width of a t-based 95% interval, and the median
+wall time of one run. Runs go ``--jobs`` at a time in worker processes (one torch thread each).
+
+    python scripts/rl_sweep.py --env UavMec-M3-v0 --variants rl --seeds 0 1 2 --episodes 1000
+    python scripts/rl_sweep.py --list        # the variants
+
+Results: ``<folder>/sweep_<env>.json`` (every run) and a markdown table on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+# Each variant: (preset, MAT overrides). Overrides replace the preset's keys; "env_kwargs" replaces the scenario's fields.
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "fast": ("fast", {}),
+    "fast+coverage": ("fast", {"env_kwargs": {"obs_coverage": True}}),
+    "rl-polar": ("rl", {"env_kwargs": {"obs_coverage": True, "action_encoding": "polar"}}),
+    "rl-no-coverage": ("rl", {"env_kwargs": {"obs_coverage": False, "action_encoding": "cartesian"}}),
+    "rl-tanh": ("rl", {"policy_kwargs": {"net_arch": [256, 256], "share_actor": True, "n_critics": 2}}),
+    "rl-relative": (
+        "rl",
+        {
+            "policy_kwargs": {
+                "net_arch": [256, 256],
+                "share_actor": True,
+                "n_critics": 2,
+                "waypoint_reach": 0.2,
+                "action_encoding": "cartesian",
+                "waypoint_relative": True,
+            }
+        },
+    ),
+    "rl-uniform": ("rl", {"prioritized": False, "replay_buffer_kwargs": {"reward_scale": 0.01}}),
+    "rl-gamma0.9": ("rl", {"gamma": 0.9}),
+    "rl-relative-gamma0.8": (
+        "rl",
+        {
+            "gamma": 0.8,
+            "policy_kwargs": {
+                "net_arch": [256, 256],
+                "share_actor": True,
+                "n_critics": 2,
+                "waypoint_reach": 0.2,
+                "action_encoding": "cartesian",
+                "waypoint_relative": True,
+            },
+        },
+    ),
+    "rl-relative-gamma0.5": (
+        "rl",
+        {
+            "gamma": 0.5,
+            "policy_kwargs": {
+                "net_arch": [256, 256],
+                "share_actor": True,
+                "n_critics": 2,
+                "waypoint_reach": 0.2,
+                "action_encoding": "cartesian",
+                "waypoint_relative": True,
+            },
+        },
+    ),
+    "rl-q128-k4": (
+        "rl",
+        {
+            "num_envs": 4,
+            "policy_kwargs": {
+                "net_arch": {"pi": [256, 256], "qf": [128, 128]},
+                "share_actor": True,
+                "n_critics": 2,
+                "waypoint_reach": 0.2,
+                "action_encoding": "cartesian",
+                "waypoint_relative": True,
+            },
+        },
+    ),
+    "rl-q128-k4-sigma0.5": (
+        "rl",
+        {
+            "num_envs": 4,
+            "noise_sigma": 0.5,
+            "noise_min_sigma": 0.1,
+            "policy_kwargs": {
+                "net_arch": {"pi": [256, 256], "qf": [128, 128]},
+                "share_actor": True,
+                "n_critics": 2,
+                "waypoint_reach": 0.2,
+                "action_encoding": "cartesian",
+                "waypoint_relative": True,
+            },
+        },
+    ),
+    "rl": ("rl", {}),
+}
+
+
+def _run(variant: str, env_id: str, seed: int, episodes: int, folder: str, eval_episodes: int) -> dict[str, Any]:
+    import torch as th
+
+    from sb3_mat.evaluation import run_episodes
+    from sb3_mat.experiments import load_model
+    from sb3_mat.training import train
+    from sb3_mat.zoo import load_env_config
+
+    th.set_num_threads(1)
+    preset_name, overrides = VARIANTS[variant]
+    start = time.perf_counter()
+    run = train(env_id, preset_name, episodes, seed, Path(folder) / variant, eval_every=0, overrides=copy.deepcopy(overrides))
+    wall = time.perf_counter() - start
+    config = load_env_config(run, env_id)
+    model = load_model(run / f"{env_id}.zip", config)
+    metrics = run_episodes(model, config, eval_episodes, seed=0, name=variant)
+    return {
+        "variant": variant,
+        "seed": seed,
+        "run": str(run),
+        "wall_s": wall,
+        "fairness_ue": float(metrics.fairness_ue[:, -1].mean()),
+        "fairness_load": float(metrics.fairness_load[:, -1].mean()),
+        "energy_j": float(metrics.total_energy.mean()),
+        "penalties": float(metrics.penalties.sum(axis=1).mean()),
+    }
+
+
+def random_energy(env_id: str, episodes: int) -> float:
+    from sb3_mat.baselines import make_baseline
+    from sb3_mat.envs.registration import scenario_config
+    from sb3_mat.evaluation import run_episodes
+
+    config = scenario_config(env_id)
+    return float(run_episodes(make_baseline("RANDOM", config, None, seed=0), config, episodes, seed=0).total_energy.mean())
+
+
+def interval(values: list[float]) -> tuple[float, float]:
+    """Mean and the half-width of a t-based 95% interval over training seeds."""
+    x = np.asarray(values, dtype=np.float64)
+    if x.size < 2:
+        return float(x.mean()), float("nan")
+    return float(x.mean()), float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+
+
+def table(rows: list[dict[str, Any]], reference: float) -> str:
+    lines = [
+        "| variant | seeds | f^e at T | f^u at T | energy / RANDOM | penalties / episode | wall per run (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for variant in dict.fromkeys(r["variant"] for r in rows):
+        group = [r for r in rows if r["variant"] == variant]
+        cells = []
+        for key, scale in (("fairness_ue", 1.0), ("fairness_load", 1.0), ("energy_j", 1.0 / reference)):
+            mean, half = interval([r[key] * scale for r in group])
+            cells.append(f"{mean:.3f} ± {half:.3f}")
+        penalties = np.mean([r["penalties"] for r in group])
+        wall = np.median([r["wall_s"] for r in group])
+        lines.append(f"| {variant} | {len(group)} | {' | '.join(cells)} | {penalties:.2f} | {wall:.0f} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--env", default="UavMec-M3-v0", help="scenario id")
+    parser.add_argument("--variants", nargs="+", default=["rl"], help=f"variants, of {sorted(VARIANTS)}")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="training seeds")
+    parser.add_argument("--episodes", type=int, default=1000, help="training episodes over all env copies")
+    parser.add_argument("--eval-episodes", type=int, default=20, help="seeded evaluation episodes per run")
+    parser.add_argument("--folder", default="runs/sweep", help="where the runs go")
+    parser.add_argument("--jobs", type=int, default=2, help="runs at a time")
+    parser.add_argument("--list", action="store_true", help="print the variants and exit")
+    args = parser.parse_args()
+    if args.list:
+        for name, (base, overrides) in VARIANTS.items():
+            print(f"{name}: preset {base} + {overrides}")
+        return
+    unknown = sorted(set(args.variants) - set(VARIANTS))
+    if unknown:
+        parser.error(f"--variants {unknown} are unknown: allowed {sorted(VARIANTS)}")
+    if args.episodes < 1 or args.eval_episodes < 1 or args.jobs < 1:
+        parser.error("--episodes, --eval-episodes and --jobs must be >= 1")
+    jobs = [(v, args.env, s, args.episodes, args.folder, args.eval_episodes) for v in args.variants for s in args.seeds]
+    rows: list[dict[str, Any]] = []
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        for row in pool.map(_run, *zip(*jobs, strict=True)):
+            rows.append(row)
+            print(
+                f"{row['variant']} seed {row['seed']}: f^e {row['fairness_ue']:.3f} f^u {row['fairness_load']:.3f} "
+                f"energy {row['energy_j']:.3f} J, {row['wall_s']:.0f} s ({row['run']})",
+                flush=True,
+            )
+    reference = random_energy(args.env, args.eval_episodes)
+    out = Path(args.folder) / f"sweep_{args.env}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    previous = json.loads(out.read_text())["rows"] if out.is_file() else []
+    json.dump({"env": args.env, "random_energy_j": reference, "rows": previous + rows}, out.open("w"), indent=2)
+    print(f"\n{args.env}, {args.episodes} training episodes, RANDOM energy {reference:.3f} J\n")
+    print(table(rows, reference))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,90 @@
+"""RL alone: the ``rl`` preset trains and evaluates end to end; RL-only and demonstration runs are reported side by
+side; policy-only checkpoints load and predict as saved."""
+
+import json
+
+import numpy as np
+import pytest
+
+from sb3_mat import MAT
+from sb3_mat.envs import make_vec_env
+from sb3_mat.experiments import CheckpointMismatch, evaluate_groups, physics
+from sb3_mat.training import train
+from sb3_mat.zoo import load_env_config, read_yaml, save_env_config
+
+TINY = {"num_envs": 1, "learning_starts": 40, "batch_size": 16, "buffer_size": 2000}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """One tiny run of the rl preset and one of fast (the paper's view), both M = 2."""
+    root = tmp_path_factory.mktemp("runs")
+    rl = train(
+        "UavMec-M2-v0", "rl", 6, 0, root / "rl", eval_every=2, eval_episodes=1,
+        overrides={**TINY, "policy_kwargs": {"net_arch": [16], "share_actor": True, "n_critics": 2,
+                                              "waypoint_reach": 0.2, "action_encoding": "cartesian"}},
+    )  # fmt: skip
+    fast = train(
+        "UavMec-M2-v0", "fast", 6, 0, root / "demo", eval_every=0, overrides={**TINY, "policy_kwargs": {"net_arch": [16]}}
+    )
+    return root, rl, fast
+
+
+def test_rl_run_records_its_scenario_view(runs):
+    _, rl, fast = runs
+    config = load_env_config(rl, "UavMec-M2-v0")
+    assert config.obs_coverage and config.action_encoding == "cartesian"
+    assert read_yaml(rl / "UavMec-M2-v0" / "config.yml")["env_kwargs"] == {
+        "obs_coverage": True,
+        "action_encoding": "cartesian",
+    }
+    assert "demonstrations" not in read_yaml(rl / "UavMec-M2-v0" / "config.yml")
+    plain = load_env_config(fast, "UavMec-M2-v0")
+    assert physics(config) == physics(plain) and config != plain
+    assert (rl / "best_model.zip").is_file()
+
+
+def test_groups_are_evaluated_side_by_side(runs, tmp_path):
+    root, _, _ = runs
+    groups = [("MAT, RL only", root / "rl", [1]), ("MAT, from demonstrations", root / "demo", [1])]
+    summary = evaluate_groups(groups, "UavMec-M2-v0", tmp_path, 2, 0, baselines=("GREEDY", "RANDOM"))
+    names = [row["policy"] for row in summary["results"]]
+    # one run per group: one row each, under its run's name
+    assert names == ["MAT, RL only (UavMec-M2-v0_1)", "MAT, from demonstrations (UavMec-M2-v0_1)", "GREEDY", "RANDOM"]
+    saved = json.loads((tmp_path / "results_UavMec-M2-v0.json").read_text())
+    assert saved["groups"] == ["MAT, RL only", "MAT, from demonstrations"]
+    assert saved["config"]["action_encoding"] == "polar" and not saved["config"]["obs_coverage"]  # the baselines' view
+    assert set(saved["hyperparams"]) == {"MAT, RL only", "MAT, from demonstrations"}
+    for figure in ("metrics", "trajectories", "training"):
+        assert (tmp_path / f"{figure}_UavMec-M2-v0.png").stat().st_size > 10_000
+
+
+def test_groups_of_another_scenario_are_refused(runs, tmp_path):
+    root, _, _ = runs
+    other = train(
+        "UavMec-M2-v0", "fast", 2, 0, root / "other", eval_every=0, overrides={**TINY, "policy_kwargs": {"net_arch": [8]}}
+    )
+    save_env_config(other, "UavMec-M2-v0", load_env_config(other, "UavMec-M2-v0").replace(coverage_radius=25.0))
+    groups = [("A", root / "rl", [1]), ("B", root / "other", [1])]
+    with pytest.raises(CheckpointMismatch, match="another scenario"):
+        evaluate_groups(groups, "UavMec-M2-v0", tmp_path, 1, 0, baselines=("RANDOM",))
+
+
+def test_policy_only_checkpoint_predicts_as_saved(runs, tmp_path):
+    _, rl, _ = runs
+    config = load_env_config(rl, "UavMec-M2-v0")
+    env = make_vec_env(1, seed=0, config=config)
+    model = MAT.load(rl / "UavMec-M2-v0.zip", env=env)
+    assert model.critics_loaded
+    model.save(tmp_path / "full.zip")
+    model.save(tmp_path / "policy.zip", policy_only=True)
+    assert (tmp_path / "policy.zip").stat().st_size < 0.5 * (tmp_path / "full.zip").stat().st_size
+    slim = MAT.load(tmp_path / "policy.zip", env=env)
+    obs = env.reset()
+    np.testing.assert_array_equal(slim.predict(obs)[0], model.predict(obs)[0])
+    assert not slim.critics_loaded
+    for a, b in zip(slim.actor.parameters(), slim.actor_target.parameters(), strict=True):
+        assert np.array_equal(a.detach().numpy(), b.detach().numpy())  # the target starts as the actor
+    slim.learn(40)  # trains on, with fresh critics
+    slim.save(tmp_path / "again.zip")
+    assert MAT.load(tmp_path / "again.zip", env=env).critics_loaded  # a later full save holds its critics
