@@ -1,9 +1,11 @@
 """RL-only variants of MAT over training seeds: one table of f^e, f^u and UE energy / RANDOM at T.
 
 Each variant is a preset plus MAT overrides (and ``env_kwargs`` for the scenario). Every (variant, seed)
-run trains with :func:`sb3_mat.training.train` into ``<folder>/<variant>/mat/<env>_<N>`` and is then
-flown for ``--eval-episodes`` seeded deterministic episodes (reset seeds 0, 1, ...; the same as
-``sb3-mat evaluate``). RANDOM flies the same episodes for the energy ratio. The table gives, per
+run trains with :func:`sb3_mat.training.train` into ``<folder>/<variant>/mat/<env>_<N>``, validating every
+``--eval-every`` episodes of each env copy for ``best_model.zip`` as ``sb3-mat train`` does, and its best
+model (the final one without validation; the final one too, as ``final_*``) is then flown for
+``--eval-episodes`` seeded deterministic episodes (reset seeds 0, 1, ...; the same as ``sb3-mat evaluate``).
+RANDOM flies the same episodes for the energy ratio. The table gives, per
 variant, the mean over training seeds and the half-width of a t-based 95% interval, and the median
 wall time of one run. Runs go ``--jobs`` at a time in worker processes (one torch thread each).
 
@@ -106,11 +108,44 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             },
         },
     ),
+    "rl-q128-k4-ln": (
+        "rl",
+        {
+            "num_envs": 4,
+            "policy_kwargs": {
+                "net_arch": {"pi": [256, 256], "qf": [128, 128]},
+                "share_actor": True,
+                "n_critics": 2,
+                "waypoint_reach": 0.2,
+                "action_encoding": "cartesian",
+                "waypoint_relative": True,
+                "critic_layer_norm": True,
+            },
+        },
+    ),
+    "rl-q128-k4-ln-time": (
+        "rl",
+        {
+            "num_envs": 4,
+            "env_kwargs": {"obs_coverage": True, "action_encoding": "cartesian", "obs_time": True},
+            "policy_kwargs": {
+                "net_arch": {"pi": [256, 256], "qf": [128, 128]},
+                "share_actor": True,
+                "n_critics": 2,
+                "waypoint_reach": 0.2,
+                "action_encoding": "cartesian",
+                "waypoint_relative": True,
+                "critic_layer_norm": True,
+            },
+        },
+    ),
     "rl": ("rl", {}),
 }
 
 
-def _run(variant: str, env_id: str, seed: int, episodes: int, folder: str, eval_episodes: int) -> dict[str, Any]:
+def _run(
+    variant: str, env_id: str, seed: int, episodes: int, folder: str, eval_episodes: int, eval_every: int
+) -> dict[str, Any]:
     import torch as th
 
     from sb3_mat.evaluation import run_episodes
@@ -121,21 +156,22 @@ def _run(variant: str, env_id: str, seed: int, episodes: int, folder: str, eval_
     th.set_num_threads(1)
     preset_name, overrides = VARIANTS[variant]
     start = time.perf_counter()
-    run = train(env_id, preset_name, episodes, seed, Path(folder) / variant, eval_every=0, overrides=copy.deepcopy(overrides))
+    run = train(
+        env_id, preset_name, episodes, seed, Path(folder) / variant, eval_every=eval_every, overrides=copy.deepcopy(overrides)
+    )
     wall = time.perf_counter() - start
     config = load_env_config(run, env_id)
-    model = load_model(run / f"{env_id}.zip", config)
-    metrics = run_episodes(model, config, eval_episodes, seed=0, name=variant)
-    return {
-        "variant": variant,
-        "seed": seed,
-        "run": str(run),
-        "wall_s": wall,
-        "fairness_ue": float(metrics.fairness_ue[:, -1].mean()),
-        "fairness_load": float(metrics.fairness_load[:, -1].mean()),
-        "energy_j": float(metrics.total_energy.mean()),
-        "penalties": float(metrics.penalties.sum(axis=1).mean()),
-    }
+    row: dict[str, Any] = {"variant": variant, "seed": seed, "run": str(run), "wall_s": wall}
+    for kind, name in (("final", f"{env_id}.zip"), ("best", "best_model.zip")):
+        if not (run / name).is_file():
+            continue
+        metrics = run_episodes(load_model(run / name, config), config, eval_episodes, seed=0, name=variant)
+        prefix = "" if kind == "best" or not (run / "best_model.zip").is_file() else "final_"
+        row[prefix + "fairness_ue"] = float(metrics.fairness_ue[:, -1].mean())
+        row[prefix + "fairness_load"] = float(metrics.fairness_load[:, -1].mean())
+        row[prefix + "energy_j"] = float(metrics.total_energy.mean())
+        row[prefix + "penalties"] = float(metrics.penalties.sum(axis=1).mean())
+    return row
 
 
 def random_energy(env_id: str, episodes: int) -> float:
@@ -157,8 +193,9 @@ def interval(values: list[float]) -> tuple[float, float]:
 
 def table(rows: list[dict[str, Any]], reference: float) -> str:
     lines = [
-        "| variant | seeds | f^e at T | f^u at T | energy / RANDOM | penalties / episode | wall per run (s) |",
-        "|---|---|---|---|---|---|---|",
+        "| variant | seeds | f^e at T | f^u at T | energy / RANDOM | penalties / episode | final model's f^e "
+        "| wall per run (s) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for variant in dict.fromkeys(r["variant"] for r in rows):
         group = [r for r in rows if r["variant"] == variant]
@@ -168,7 +205,9 @@ def table(rows: list[dict[str, Any]], reference: float) -> str:
             cells.append(f"{mean:.3f} ± {half:.3f}")
         penalties = np.mean([r["penalties"] for r in group])
         wall = np.median([r["wall_s"] for r in group])
-        lines.append(f"| {variant} | {len(group)} | {' | '.join(cells)} | {penalties:.2f} | {wall:.0f} |")
+        final = [r["final_fairness_ue"] for r in group if "final_fairness_ue" in r]
+        final_cell = "{:.3f} ± {:.3f}".format(*interval(final)) if len(final) == len(group) else "-"
+        lines.append(f"| {variant} | {len(group)} | {' | '.join(cells)} | {penalties:.2f} | {final_cell} | {wall:.0f} |")
     return "\n".join(lines)
 
 
@@ -180,6 +219,12 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=1000, help="training episodes over all env copies")
     parser.add_argument("--eval-episodes", type=int, default=20, help="seeded evaluation episodes per run")
     parser.add_argument("--folder", default="runs/sweep", help="where the runs go")
+    parser.add_argument(
+        "--eval-every",
+        type=int,
+        default=25,
+        help="validation every this many episodes of each env copy, for best_model (0: none)",
+    )
     parser.add_argument("--jobs", type=int, default=2, help="runs at a time")
     parser.add_argument("--list", action="store_true", help="print the variants and exit")
     args = parser.parse_args()
@@ -192,7 +237,11 @@ def main() -> None:
         parser.error(f"--variants {unknown} are unknown: allowed {sorted(VARIANTS)}")
     if args.episodes < 1 or args.eval_episodes < 1 or args.jobs < 1:
         parser.error("--episodes, --eval-episodes and --jobs must be >= 1")
-    jobs = [(v, args.env, s, args.episodes, args.folder, args.eval_episodes) for v in args.variants for s in args.seeds]
+    jobs = [
+        (v, args.env, s, args.episodes, args.folder, args.eval_episodes, args.eval_every)
+        for v in args.variants
+        for s in args.seeds
+    ]
     rows: list[dict[str, Any]] = []
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         for row in pool.map(_run, *zip(*jobs, strict=True)):

@@ -188,6 +188,33 @@ def test_slim_checkpoints_script(trained, tmp_path):
     assert missing.returncode == 2 and "no run folders" in missing.stderr
 
 
+def test_slim_checkpoints_policy_only_keeps_one_model_per_run(trained, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from sb3_mat import MAT
+    from sb3_mat.envs import make_vec_env
+
+    folder = tmp_path / "mat"
+    shutil.copytree(trained / "mat" / "UavMec-M2-v0_1", folder / "UavMec-M2-v0_1")
+    env = make_vec_env(1, seed=0, num_uavs=2)
+    obs = env.reset()
+    before = MAT.load(folder / "UavMec-M2-v0_1" / "best_model.zip", env=env).predict(obs)[0]
+    size = (folder / "UavMec-M2-v0_1" / "best_model.zip").stat().st_size
+    script = Path(__file__).resolve().parents[1] / "scripts" / "slim_checkpoints.py"
+    done = subprocess.run(
+        [sys.executable, str(script), str(folder), "--policy-only", "--keep", "best"], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert [p.name for p in (folder / "UavMec-M2-v0_1").glob("*.zip")] == ["best_model.zip"]
+    slim = folder / "UavMec-M2-v0_1" / "best_model.zip"
+    assert slim.stat().st_size < size / 2
+    model = MAT.load(slim, env=env)
+    np.testing.assert_array_equal(model.predict(obs)[0], before)
+    assert not model.critics_loaded
+
+
 def test_demonstration_episodes_marks_where_rl_starts(trained, tmp_path):
     from sb3_mat.experiments import demonstration_episodes
     from sb3_mat.reporting import plot_training_curves

@@ -184,3 +184,23 @@ def test_noise_floor_holds_in_training():
     )  # fmt: skip
     model.learn(2 * 2 * 3 * 4)  # 4 episodes of each copy: 0.5 * 0.5^4 = 0.03 < the floor
     assert model.exploration_sigma == pytest.approx(0.1)
+
+
+def test_critic_layer_norm_matches_a_plain_computation():
+    import torch as th
+
+    from sb3_mat.policies.mat_policy import BatchedMLP, MATPolicy
+
+    th.manual_seed(0)
+    mlp = BatchedMLP(2, 3, [5, 4], 1, th.nn.ReLU, side_dim=2, layer_norm=True)
+    x, side = th.randn(2, 7, 3), th.randn(2, 7, 2)
+    for g in range(2):  # member g by hand: [x, side] W + b, then (h - mean) / sqrt(var + 1e-5), ReLU
+        h = th.cat((x[g], side[g]), -1) @ th.cat((mlp.weights[0][g], mlp.side_weight[g])) + mlp.biases[0][g]
+        for i in (1, 2):
+            h = (h - h.mean(-1, keepdim=True)) / th.sqrt(h.var(-1, unbiased=False, keepdim=True) + 1e-5)
+            h = th.relu(h) @ mlp.weights[i][g] + mlp.biases[i][g]
+        th.testing.assert_close(mlp(x, side)[g], h)
+    space = __import__("gymnasium").spaces.Box(-1, 1, (2,))
+    policy = MATPolicy(space, space, lambda _: 1e-3, num_agents=2, net_arch=[4], critic_layer_norm=True)
+    assert all(q.layer_norm for q in policy.critic.q_networks) and not policy.actor.mlp.layer_norm
+    assert policy._get_constructor_parameters()["critic_layer_norm"] is True

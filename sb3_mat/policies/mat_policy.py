@@ -35,6 +35,8 @@ class BatchedMLP(nn.Module):
     :param activation_fn: the hidden activation (in place where it supports it).
     :param squash: apply ``tanh`` to the output.
     :param side_dim: features of the second input of the first layer (0: none).
+    :param layer_norm: normalize each hidden layer's pre-activations over its features (layer norm without
+        learned scale or shift; Ba et al. 2016), as off-policy critics often are (Ball et al. 2023).
     """
 
     def __init__(
@@ -46,6 +48,7 @@ class BatchedMLP(nn.Module):
         activation_fn: type[nn.Module] = nn.ReLU,
         squash: bool = False,
         side_dim: int = 0,
+        layer_norm: bool = False,
     ) -> None:
         super().__init__()
         dims = [in_dim, *hidden, out_dim]
@@ -67,6 +70,7 @@ class BatchedMLP(nn.Module):
             self.activation = activation_fn()
         self.squash = squash
         self.num_members = num_members
+        self.layer_norm = layer_norm
 
     @staticmethod
     def _affine(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
@@ -85,6 +89,8 @@ class BatchedMLP(nn.Module):
             else:
                 x = self._affine(x, weight, bias)
             if i < last:
+                if self.layer_norm:
+                    x = nn.functional.layer_norm(x, x.shape[-1:])
                 x = self.activation(x)
         return th.tanh(x) if self.squash else x
 
@@ -228,6 +234,7 @@ class MultiAgentCritic(nn.Module):
     :param activation_fn: hidden activation.
     :param shared: one network for all agents, with a one-hot agent id appended to its input.
     :param n_critics: critics per agent (2 for the TD3 variant).
+    :param layer_norm: layer norm on the hidden layers (:class:`BatchedMLP`).
     """
 
     agent_ids: th.Tensor
@@ -242,6 +249,7 @@ class MultiAgentCritic(nn.Module):
         activation_fn: type[nn.Module],
         shared: bool,
         n_critics: int = 1,
+        layer_norm: bool = False,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
@@ -249,7 +257,8 @@ class MultiAgentCritic(nn.Module):
         in_dim = state_dim + (num_agents if shared else 0)
         groups = 1 if shared else num_agents
         self.q_networks = nn.ModuleList(
-            BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=joint_action_dim) for _ in range(n_critics)
+            BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=joint_action_dim, layer_norm=layer_norm)
+            for _ in range(n_critics)
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
 
@@ -293,6 +302,7 @@ class MATPolicy(BasePolicy):
         ``"polar"`` (heading, distance) or ``"cartesian"`` (the move itself, in units of d^max).
     :param waypoint_relative: waypoint actors output where to go from the own position (in logit space,
         0 hovers) instead of an absolute point (:class:`MultiAgentActor`).
+    :param critic_layer_norm: layer norm on the critics' hidden layers (:class:`BatchedMLP`).
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -317,6 +327,7 @@ class MATPolicy(BasePolicy):
         waypoint_reach: float | None = None,
         action_encoding: str = "polar",
         waypoint_relative: bool = False,
+        critic_layer_norm: bool = False,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -373,6 +384,7 @@ class MATPolicy(BasePolicy):
         self.waypoint_reach = waypoint_reach
         self.action_encoding = action_encoding
         self.waypoint_relative = bool(waypoint_relative)
+        self.critic_layer_norm = bool(critic_layer_norm)
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -393,6 +405,7 @@ class MATPolicy(BasePolicy):
             activation_fn,
             share_critic,
             n_critics,
+            bool(critic_layer_norm),
         )
         self._build(lr_schedule)
 
@@ -421,6 +434,7 @@ class MATPolicy(BasePolicy):
             waypoint_reach=self.waypoint_reach,
             action_encoding=self.action_encoding,
             waypoint_relative=self.waypoint_relative,
+            critic_layer_norm=self.critic_layer_norm,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
