@@ -110,15 +110,17 @@ WAYPOINT["demonstrations"]["planner_kwargs"] = {"position_noise": 0.5}
 ENERGY: dict[str, Any] = copy.deepcopy(WAYPOINT)
 ENERGY["demonstrations"]["planner_kwargs"].update(fairness_weight=3.0, energy_weight=4.0, rings=6, directions=36)
 # Reinforcement learning alone, no demonstrations and no planner (docs/experiments.md, "RL alone"). The scenario
-# gains the probe-coverage observation (what each UAV would cover from points around it, and where the other
-# UAVs are) and Cartesian actions (the move itself, no heading seam); each actor is a parameter-shared waypoint
-# actor, whose point lies in the area, so no move it makes is refused at a wall; twin critics and target
-# smoothing (MATD3, Ackermann et al. 2019); sigma 0.3 decaying per episode to a floor of 0.05.
+# gains the coverage observation (what each UAV would cover from probe points around it, and where the other
+# UAVs are), the slot t / T (the horizon is fixed, so values depend on the slots left) and Cartesian actions
+# (the move itself, no heading seam). One parameter-shared relative waypoint actor: its output shifts the own
+# position in logit space (0 hovers), so every point it picks lies in the area and no move is refused at a
+# wall; twin layer-normalized critics of [128, 128] with target smoothing (MATD3, Ackermann et al. 2019);
+# 4 env copies, batch 128; sigma 0.3 decaying per episode to a floor of 0.05.
 RL: dict[str, Any] = {
     **copy.deepcopy(FAST),
-    "num_envs": 8,
+    "num_envs": 4,
     "batch_size": 128,
-    "env_kwargs": {"obs_coverage": True, "action_encoding": "cartesian"},
+    "env_kwargs": {"obs_coverage": True, "obs_time": True, "action_encoding": "cartesian"},
     "noise_sigma": 0.3,
     "noise_decay": 0.995,
     "noise_decay_unit": "episode",
@@ -127,14 +129,16 @@ RL: dict[str, Any] = {
     "target_policy_noise": 0.2,
     "target_noise_clip": 0.5,
     "policy_kwargs": {
-        "net_arch": [256, 256],
+        "net_arch": {"pi": [256, 256], "qf": [128, 128]},
         "share_actor": True,
         "n_critics": 2,
+        "critic_layer_norm": True,
         "waypoint_reach": 0.2,
+        "waypoint_relative": True,
         "action_encoding": "cartesian",
     },
 }
-RL_EPISODES = 3000
+RL_EPISODES = 2000  # training episodes over the 4 copies
 
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 

@@ -1,21 +1,31 @@
 #!/usr/bin/env bash
-# Trains the shipped checkpoints in pretrained/ (rl-zoo3 layout): MAT on the paper scenario, M = 3 with
-# the `energy` preset and M = 4 with the default `waypoint` (waypoint actors imitating ROLLOUT; `energy`'s
-# teacher weights the UE energy more), seeds 0, 1, 2: 400 episodes of ROLLOUT demonstrations and DAgger
-# (over the 4 env copies), then 300 RL episodes. Two runs at a time, one torch thread each (a 2-core
-# machine). Then the final and best models are re-saved without optimizer states and the TensorBoard
-# logs are left out, to keep the repository small.
+# Trains the shipped checkpoints (rl-zoo3 layout), seeds 0, 1, 2, two runs at a time with one torch thread
+# each (a 2-core machine):
+#   pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: the `rl` preset, reinforcement learning alone, 2000 episodes;
+#   pretrained/mat/UavMec-M{3,4}-v0_{1,2,3}: waypoint actors imitating ROLLOUT (`energy` for M = 3, the default
+#     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes.
+# Then each run keeps one model, its best_model.zip, saved policy-only (the actors alone), and the TensorBoard
+# logs are left out, to keep the repository small (docs/experiments.md says how a retrain avoids growing the
+# history: replace the files in one commit, never commit intermediate checkpoints).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
-EPISODES=${EPISODES:-300}
+RL_EPISODES=${RL_EPISODES:-2000}
+DEMO_EPISODES=${DEMO_EPISODES:-300}
 declare -A PRESET=([3]=energy [4]=waypoint)
 for seed in 0 1 2; do
   for m in 3 4; do
-    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$EPISODES" --seed "$seed" --preset "${PRESET[$m]}" \
+    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$RL_EPISODES" --seed "$seed" --preset rl \
+      --folder pretrained/rl --eval-every 25 --eval-episodes 5 --threads 1 --no-progress &
+  done
+  wait
+  for m in 3 4; do
+    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$DEMO_EPISODES" --seed "$seed" --preset "${PRESET[$m]}" \
       --folder pretrained --eval-every 25 --eval-episodes 2 --threads 1 --no-progress &
   done
   wait
 done
-rm -rf pretrained/mat/*/tb
-"$BIN/python" scripts/slim_checkpoints.py pretrained/mat
+rm -rf pretrained/mat/*/tb pretrained/rl/mat/*/tb
+for folder in pretrained/mat pretrained/rl/mat; do
+  "$BIN/python" scripts/slim_checkpoints.py "$folder" --policy-only --keep best
+done

@@ -181,6 +181,29 @@ def test_noise_decays_in_training():
     assert model.exploration_sigma == pytest.approx(0.81)
 
 
+def test_replay_settings_of_the_other_buffer_are_named():
+    env = make_vec_env(1, num_uavs=2, num_ues=5)
+    with pytest.raises(ValueError, match=r"\['alpha', 'beta'\] are invalid for MultiAgentReplayBuffer .*prioritized=True"):
+        MAT("MlpPolicy", env, prioritized=False, replay_buffer_kwargs={"alpha": 0.6, "beta": 0.4})
+    with pytest.raises(ValueError, match=r"\['alpah'\] are invalid for PrioritizedMultiAgentReplayBuffer: allowed \['alpha'"):
+        MAT("MlpPolicy", env, replay_buffer_kwargs={"alpah": 0.6})
+    model = MAT("MlpPolicy", env, prioritized=False, replay_buffer_kwargs={"reward_scale": 0.01})
+    assert type(model.replay_buffer) is MultiAgentReplayBuffer
+
+
+def test_episode_noise_schedule_counts_episodes_of_any_env():
+    """An env without the UAV env's info keys (here the reach env, 10 steps) still decays sigma per episode."""
+    from sb3_mat.envs import vec_env_from_parallel
+
+    env = vec_env_from_parallel(ReachEnv(), 2, seed=0)
+    model = MAT(
+        "MlpPolicy", env, noise_sigma=1.0, noise_decay=0.9, noise_decay_unit="episode", learning_starts=10,
+        batch_size=8, policy_kwargs={"net_arch": [8]}, seed=0,
+    )  # fmt: skip
+    model.learn(2 * 2 * 30)  # 30 VecEnv steps: 3 episodes of each copy
+    assert model.exploration_sigma == pytest.approx(0.9**3)
+
+
 def evaluate(model, env, episodes=8):
     returns = []
     env.seed(123)

@@ -77,9 +77,10 @@ def test_scenario_ids():
 def test_rl_preset_has_no_demonstrations_and_the_learner_options():
     rl = preset("rl")
     assert "demonstrations" not in rl and rl.get("demo_coef", 0.0) == 0.0
-    assert rl["env_kwargs"] == {"obs_coverage": True, "action_encoding": "cartesian"}
-    assert rl["policy_kwargs"]["action_encoding"] == "cartesian" and rl["policy_kwargs"]["waypoint_reach"] == 0.2
-    assert rl["policy_kwargs"]["share_actor"] and rl["policy_kwargs"]["n_critics"] == 2
+    assert rl["env_kwargs"] == {"obs_coverage": True, "obs_time": True, "action_encoding": "cartesian"}
+    policy = rl["policy_kwargs"]
+    assert policy["action_encoding"] == "cartesian" and policy["waypoint_reach"] == 0.2 and policy["waypoint_relative"]
+    assert policy["share_actor"] and policy["n_critics"] == 2 and policy["critic_layer_norm"]
     assert (rl["noise_decay_unit"], rl["noise_min_sigma"]) == ("episode", 0.05)
     env_kwargs = rl.pop("env_kwargs")
     env = make_vec_env(rl.pop("num_envs"), seed=0, config=scenario_config("UavMec-M3-v0", **env_kwargs))

@@ -36,6 +36,7 @@ def test_rl_run_records_its_scenario_view(runs):
     assert config.obs_coverage and config.action_encoding == "cartesian"
     assert read_yaml(rl / "UavMec-M2-v0" / "config.yml")["env_kwargs"] == {
         "obs_coverage": True,
+        "obs_time": True,
         "action_encoding": "cartesian",
     }
     assert "demonstrations" not in read_yaml(rl / "UavMec-M2-v0" / "config.yml")

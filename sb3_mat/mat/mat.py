@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections import deque
 from typing import Any, ClassVar, TypeVar
 
@@ -21,6 +22,18 @@ from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCr
 
 SelfMAT = TypeVar("SelfMAT", bound="MAT")
 DEMO_LOSSES = ("polar", "action", "move")
+# the replay buffer's arguments that MAT fills in itself, not replay_buffer_kwargs
+_BUFFER_ARGUMENTS = {
+    "self",
+    "args",
+    "kwargs",
+    "buffer_size",
+    "observation_space",
+    "action_space",
+    "device",
+    "n_envs",
+    "num_agents",
+}
 
 
 class MAT(DDPG):
@@ -203,6 +216,16 @@ class MAT(DDPG):
         if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
             name = self.replay_buffer_class.__name__
             raise ValueError(f"replay_buffer_class={name} is invalid: allowed a MultiAgentReplayBuffer subclass")
+        accepted = set(inspect.signature(MultiAgentReplayBuffer.__init__).parameters)
+        if issubclass(self.replay_buffer_class, PrioritizedMultiAgentReplayBuffer):
+            accepted |= set(inspect.signature(PrioritizedMultiAgentReplayBuffer.__init__).parameters)
+        unknown = sorted(set(self.replay_buffer_kwargs) - accepted)
+        if unknown and self.replay_buffer_class in (MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer):
+            hint = " (prioritized replay's settings: pass prioritized=True or drop them)" if not self.prioritized else ""
+            raise ValueError(
+                f"replay_buffer_kwargs {unknown} are invalid for {self.replay_buffer_class.__name__}{hint}: allowed "
+                f"{sorted(accepted - _BUFFER_ARGUMENTS)}"
+            )
         self.replay_buffer_kwargs["num_agents"] = m
         self.policy_kwargs["num_agents"] = m
         self.policy_kwargs.setdefault("n_critics", 1)
@@ -471,11 +494,12 @@ class MAT(DDPG):
         m = self.num_agents
         for copy in range(len(infos) // m):
             info = infos[copy * m]
-            if "energy" not in info:
+            done = dones is not None and bool(dones[copy * m])
+            self._copy_episodes += int(done)  # any env: the noise schedule counts episodes by their ends
+            if "energy" not in info:  # the paper's metrics, where the env reports them
                 continue
             self._episode_energy[copy] += info["energy"]
-            if dones is not None and dones[copy * m]:
-                self._copy_episodes += 1
+            if done:
                 self._episode_metrics.append((info["fairness_ue"], info["fairness_load"], self._episode_energy[copy]))
                 self._episode_energy[copy] = 0.0
 
