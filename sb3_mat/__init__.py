@@ -1,6 +1,23 @@
 """sb3_mat: multi-agent DDPG (MAT) for multi-UAV mobile edge computing, on Stable-Baselines3 and PettingZoo."""
 
-from sb3_mat.mat import MAT
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from sb3_mat.version import __version__
+
+if TYPE_CHECKING:
+    from sb3_mat.mat import MAT
+
+
+def __getattr__(name: str) -> Any:
+    """``sb3_mat.MAT`` is imported on first use (PEP 562), so that importing the package, and ``sb3-mat --help``,
+    do not load torch."""
+    if name == "MAT":
+        from sb3_mat.mat import MAT
+
+        return MAT
+    raise AttributeError(f"module 'sb3_mat' has no attribute {name!r}")
+
 
 __all__ = ["MAT", "__version__"]

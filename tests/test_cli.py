@@ -237,3 +237,18 @@ def test_dagger_rounds_script_rejects_negative_rounds():
     script = Path(__file__).resolve().parents[1] / "scripts" / "dagger_rounds.py"
     done = subprocess.run([sys.executable, str(script), "--rounds", "-1"], capture_output=True, text=True)
     assert done.returncode == 2 and "--rounds -1 is invalid: allowed an integer >= 0" in done.stderr
+
+
+def test_help_does_not_import_torch():
+    """``sb3-mat --help`` answers without loading torch (the slow import); ``sb3_mat.MAT`` loads it on first use."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from typer.testing import CliRunner; import sb3_mat.cli as cli; "
+        "r = CliRunner().invoke(cli.app, ['--help']); assert r.exit_code == 0, r.output; "
+        "print('torch' in sys.modules); import sb3_mat; sb3_mat.MAT; print('torch' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True"]
