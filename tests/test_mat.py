@@ -333,3 +333,26 @@ def test_action_reg_keeps_actor_out_of_tanh_tails():
         return model._actor_joint_action(data)[1].abs().mean().item()
 
     assert pre_squash_size(10.0) < 0.5 * pre_squash_size(0.0)
+
+
+def test_save_is_atomic(tmp_path, monkeypatch):
+    """A save that fails half-way leaves the earlier file as it was, and no temporary file behind."""
+    from stable_baselines3.common import base_class
+
+    env = make_vec_env(1, num_uavs=2, num_ues=5)
+    model = MAT("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, seed=0)
+    model.save(tmp_path / "model")  # SB3's naming: a path without a suffix gets .zip
+    good = (tmp_path / "model.zip").read_bytes()
+
+    def broken(save_path, data=None, params=None, pytorch_variables=None):
+        save_path.write(b"PK half a zip")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(base_class, "save_to_zip_file", broken)
+    with pytest.raises(KeyboardInterrupt):
+        model.save(tmp_path / "model.zip")
+    assert (tmp_path / "model.zip").read_bytes() == good
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]
+    monkeypatch.undo()
+    model.save(tmp_path / "run.v1")  # another suffix is kept, as SB3 keeps it
+    assert MAT.load(tmp_path / "run.v1", env=env).num_agents == 2

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import inspect
+import os
+import pathlib
+import tempfile
 from collections import deque
 from typing import Any, ClassVar, TypeVar
 
@@ -536,12 +539,30 @@ class MAT(DDPG):
         such a model loads and predicts as it was saved, and training it again starts with fresh optimizer
         states. ``policy_only=True`` (for shipping) keeps the actors alone, without optimizers, critics or
         target networks: the model loads and predicts exactly as saved, with freshly initialized critics
-        (``critics_loaded`` is then False), so training it further relearns the values first."""
+        (``critics_loaded`` is then False), so training it further relearns the values first.
+
+        A save to a path is atomic: the zip is written to a temporary file beside it and renamed over
+        ``path`` only once complete, so an interrupted or failed save leaves any earlier file as it was."""
         # saved with the model, so that load() expects the same entries
         self.save_optimizers = optimizers and not policy_only
         self.save_critics = not policy_only
         try:
-            super().save(path, exclude=exclude, include=include)
+            if isinstance(path, (str, os.PathLike)):
+                final = pathlib.Path(path)
+                if final.suffix == "":  # as SB3's save_to_zip_file names it
+                    final = pathlib.Path(f"{final}.zip")
+                final.parent.mkdir(parents=True, exist_ok=True)
+                fd, tmp = tempfile.mkstemp(prefix=f".{final.stem}.", suffix=".zip.tmp", dir=final.parent)
+                os.close(fd)
+                try:
+                    with open(tmp, "wb") as f:  # a file object: SB3 writes to it as it is, adding no suffix
+                        super().save(f, exclude=exclude, include=include)
+                    os.replace(tmp, final)
+                finally:
+                    if os.path.exists(tmp):
+                        os.unlink(tmp)
+            else:
+                super().save(path, exclude=exclude, include=include)
         finally:
             self.save_optimizers = True
             self.save_critics = True
