@@ -213,7 +213,7 @@ def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Pa
                         f"({planner}: {other['energy_ratio_to_random']:.3f})."
                     )
                     lines.append("")
-            lines += [f"{label}: " + paper_level_line(mat, s["config"]["num_uavs"]), ""]
+            lines += [paper_level_line(mat, s["config"]["num_uavs"]), ""]
         lines += [
             f"![training](training_{env_name}.png)",
             "",

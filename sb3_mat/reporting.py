@@ -41,10 +41,11 @@ def color_of(name: str) -> str | None:
     return COLORS.get(label, COLORS.get(label.split(",")[0]))
 
 
-# The bar for "at least the paper": f^e at T per M, f^u at T, and energy relative to RANDOM.
+# The bar for "the paper's level": f^e at T per M, f^u at T, and energy relative to RANDOM (the paper's
+# ~0.68 and ~0.59 with a little room).
 PAPER_LEVEL: dict[int, dict[str, float]] = {
     3: {"fairness_ue": 0.85, "fairness_load": 0.98, "energy_ratio": 0.70},
-    4: {"fairness_ue": 0.90, "fairness_load": 0.98, "energy_ratio": 0.70},
+    4: {"fairness_ue": 0.90, "fairness_load": 0.98, "energy_ratio": 0.62},
 }
 
 

@@ -291,6 +291,7 @@ def test_paper_level_line():
         "MAT at the paper's level? f^e 0.860 >= 0.85: yes; f^u 0.990 >= 0.98: yes; energy / RANDOM 0.740 <= 0.70: no."
     )
     assert "f^e 0.860 >= 0.90: no" in paper_level_line(row, 4)
+    assert "energy / RANDOM 0.740 <= 0.62: no" in paper_level_line(row, 4)  # the paper's ~0.59 for M = 4
 
 
 def clone_heading(periodic, start, target, steps=400):
