@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import inspect
 from collections.abc import Callable
@@ -21,7 +20,7 @@ from sb3_mat.evaluation import run_episodes
 from sb3_mat.experiments import layout_of
 from sb3_mat.mat import MAT
 from sb3_mat.presets import DEFAULT_PRESET, preset, total_timesteps
-from sb3_mat.zoo import new_run_folder, save_env_config, write_yaml
+from sb3_mat.zoo import new_run_folder, save_env_config, write_status, write_yaml
 
 DEMONSTRATION_KEYS = (
     "planner", "clean_episodes", "noisy_episodes", "noise", "pretrain_steps",
@@ -191,12 +190,18 @@ def train(
                 verbose=verbose,
             )
         )
-    if demonstrations is not None:
-        outcome = learn_from_demonstrations(model, config, demonstrations, seed=seed, progress_bar=progress_bar)
-        write_yaml(run / env_id / "demonstrations.yml", outcome)
-    with contextlib.suppress(KeyboardInterrupt):  # as rl-zoo3: an interrupted run keeps what it learnt
+    write_status(run, env_id, "running", 0, n_timesteps)
+    status = "interrupted"
+    try:  # as rl-zoo3: an interrupted run keeps what it learnt, in either phase
+        if demonstrations is not None:
+            outcome = learn_from_demonstrations(model, config, demonstrations, seed=seed, progress_bar=progress_bar)
+            write_yaml(run / env_id / "demonstrations.yml", outcome)
         model.learn(n_timesteps, callback=callbacks, progress_bar=progress_bar, tb_log_name="MAT")
+        status = "finished"
+    except KeyboardInterrupt:
+        pass
     model.save(run / f"{env_id}.zip")
+    write_status(run, env_id, status, model.num_timesteps, n_timesteps)
     return run
 
 

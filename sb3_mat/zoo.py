@@ -6,7 +6,8 @@ A run of algorithm ``mat`` on scenario ``UavMec-M3-v0`` lives in ``<folder>/mat/
 * ``evaluations.npz``: SB3's ``EvalCallback`` record (timesteps, results, ep_lengths);
 * ``0.monitor.csv``: the per-agent episode returns (SB3's ``VecMonitor``);
 * ``UavMec-M3-v0/config.yml``: the hyperparameters, ``UavMec-M3-v0/args.yml``: the command's
-  arguments, ``UavMec-M3-v0/env_config.yml``: the :class:`MecConfig` that rebuilds the env;
+  arguments, ``UavMec-M3-v0/env_config.yml``: the :class:`MecConfig` that rebuilds the env,
+  ``UavMec-M3-v0/status.yml``: ``running``, ``finished`` or ``interrupted``, and the timestep reached;
 * ``tb/``: TensorBoard logs.
 """
 
@@ -50,15 +51,56 @@ def new_run_folder(folder: str | Path, env_name: str) -> Path:
         return run
 
 
+STATUSES = ("running", "finished", "interrupted")
+
+
+def write_status(run: Path, env_name: str, status: str, timesteps: int, n_timesteps: int) -> None:
+    """Record in ``<run>/<env>/status.yml`` whether the run is ``running``, ``finished`` or ``interrupted``, and at
+    which timestep (written atomically: a reader never sees half a file)."""
+    if status not in STATUSES:
+        raise ValueError(f"status={status!r} is invalid: allowed one of {STATUSES}")
+    path = run / env_name / "status.yml"
+    tmp = path.with_name(".status.yml.tmp")
+    write_yaml(tmp, {"status": status, "timesteps": int(timesteps), "n_timesteps": int(n_timesteps)})
+    os.replace(tmp, path)
+
+
+def run_status(run: Path) -> str:
+    """A run's status: ``finished`` where ``status.yml`` says so or where there is none (runs made before it)."""
+    path = run / run_env_name(run) / "status.yml"
+    if not path.is_file():
+        return "finished"
+    try:
+        return str(read_yaml(path)["status"])
+    except (OSError, ValueError, TypeError, KeyError, yaml.YAMLError):
+        return "unreadable"
+
+
 def get_model_path(folder: str | Path, env_name: str, exp_id: int = 0, load_best: bool = False) -> tuple[Path, Path]:
-    """``(run folder, model path)`` of experiment ``exp_id`` (0: the latest), as rl-zoo3's ``get_model_path``."""
+    """``(run folder, model path)`` of experiment ``exp_id`` (0: the latest finished run), as rl-zoo3's
+    ``get_model_path``. The lookup of the latest passes over runs that are still running or were interrupted,
+    and names them; ``exp_id`` reaches any run."""
     log_path = Path(folder) / ALGO
     if not Path(folder).is_dir():
         raise FileNotFoundError(f"--folder {folder}: no such folder")
     if exp_id == 0:
-        exp_id = get_latest_run_id(log_path, env_name)
-        if exp_id == 0:
+        latest = get_latest_run_id(log_path, env_name)
+        if latest == 0:
             raise FileNotFoundError(f"no run of {ALGO} on {env_name} under {log_path} (expected {env_name}_<N> folders)")
+        skipped = []
+        for candidate in range(latest, 0, -1):
+            run = log_path / f"{env_name}_{candidate}"
+            if not run.is_dir():
+                continue
+            status = run_status(run)
+            if status == "finished":
+                exp_id = candidate
+                break
+            skipped.append(f"{run.name} ({status})")
+        if exp_id == 0:
+            raise FileNotFoundError(
+                f"no finished run of {ALGO} on {env_name} under {log_path}: {', '.join(skipped)}; pick one with --exp-id N"
+            )
     run = log_path / f"{env_name}_{exp_id}"
     if not run.is_dir():
         raise FileNotFoundError(f"--exp-id {exp_id}: {run} does not exist")
@@ -110,12 +152,15 @@ def run_env_name(run: Path) -> str:
 
 __all__ = [
     "ALGO",
+    "STATUSES",
     "get_latest_run_id",
     "get_model_path",
     "load_env_config",
     "new_run_folder",
     "read_yaml",
     "run_env_name",
+    "run_status",
     "save_env_config",
+    "write_status",
     "write_yaml",
 ]

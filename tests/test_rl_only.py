@@ -89,3 +89,29 @@ def test_policy_only_checkpoint_predicts_as_saved(runs, tmp_path):
     slim.learn(40)  # trains on, with fresh critics
     slim.save(tmp_path / "again.zip")
     assert MAT.load(tmp_path / "again.zip", env=env).critics_loaded  # a later full save holds its critics
+
+
+def test_runs_say_whether_they_finished_and_the_lookup_skips_the_rest(runs, tmp_path, monkeypatch):
+    from sb3_mat.zoo import get_model_path, run_status
+
+    root, rl, _ = runs
+    assert read_yaml(rl / "UavMec-M2-v0" / "status.yml") == {"status": "finished", "timesteps": 6 * 20 * 2, "n_timesteps": 240}
+
+    def interrupt(self, *args, **kwargs):  # a SIGINT during learn()
+        self.num_timesteps = 40
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(MAT, "learn", interrupt)
+    cut = train(
+        "UavMec-M2-v0", "fast", 6, 0, root / "demo", eval_every=0, overrides={**TINY, "policy_kwargs": {"net_arch": [8]}}
+    )
+    assert read_yaml(cut / "UavMec-M2-v0" / "status.yml") == {"status": "interrupted", "timesteps": 40, "n_timesteps": 240}
+    assert (cut / "UavMec-M2-v0.zip").is_file() and run_status(cut) == "interrupted"
+    run, _ = get_model_path(root / "demo", "UavMec-M2-v0")
+    assert run.name == "UavMec-M2-v0_1"  # the latest finished run, not the interrupted _2
+    assert get_model_path(root / "demo", "UavMec-M2-v0", exp_id=2)[0] == cut  # --exp-id still reaches it
+    only = tmp_path / "only" / "mat" / "UavMec-M2-v0_1"
+    (only / "UavMec-M2-v0").mkdir(parents=True)
+    (only / "UavMec-M2-v0" / "status.yml").write_text(cut.joinpath("UavMec-M2-v0", "status.yml").read_text())
+    with pytest.raises(FileNotFoundError, match=r"no finished run .*UavMec-M2-v0_1 \(interrupted\).*--exp-id"):
+        get_model_path(tmp_path / "only", "UavMec-M2-v0")
