@@ -157,6 +157,9 @@ def evaluate(
     episodes: Annotated[int, typer.Option(help="seeded evaluation episodes per policy")] = 20,
     seed: Annotated[int, typer.Option(help="the first episode's seed")] = 0,
     out: Annotated[Path, typer.Option(help="folder for the results JSON and the figures")] = Path("results/evaluate"),
+    trusted: Annotated[
+        bool, typer.Option(help="load checkpoints with SB3's full load, which unpickles code: only for files you trust")
+    ] = False,
 ) -> None:
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout."""
     from sb3_mat.experiments import evaluate_folder
@@ -164,7 +167,7 @@ def evaluate(
     if algo != "mat":
         raise CliError(f"--algo {algo!r} is not supported: allowed 'mat'")
     _num_uavs_env(env, 1)
-    summary = evaluate_folder(folder, env, out, episodes, seed, exp_id or [0], load_best=load_best)
+    summary = evaluate_folder(folder, env, out, episodes, seed, exp_id or [0], load_best=load_best, trusted=trusted)
     typer.echo(summary["table"])
     typer.echo(f"wrote {out / ('results_' + env + '.json')} and figures in {out}")
 
@@ -178,6 +181,7 @@ def _report(
     uav_counts: list[int],
     command: str,
     load_best: bool = False,
+    trusted: bool = False,
 ) -> None:
     """Evaluate the latest ``seeds`` runs of each scenario: of one folder (labelled MAT) or of labelled folders."""
     from sb3_mat.envs.registration import env_id
@@ -194,7 +198,7 @@ def _report(
             if latest == 0:
                 raise CliError(f"no run of mat on {name} under {path / ALGO}: train one with 'sb3-mat train --num-uavs {m}'")
             groups.append((label, path, list(range(max(1, latest - seeds + 1), latest + 1))))
-        summary = evaluate_groups(groups, name, out, episodes, seed, load_best=load_best)
+        summary = evaluate_groups(groups, name, out, episodes, seed, load_best=load_best, trusted=trusted)
         count = ", ".join(f"{label}: {len(ids)}" for label, _, ids in groups)
         typer.echo(f"\n{name} (training seeds {count}; {episodes} episodes each)\n{summary['table']}")
         summaries.append(summary)
@@ -250,6 +254,9 @@ def run(
     rl_folder: Annotated[
         Path | None, typer.Option(help="checkpoints trained by RL alone, reported beside --folder's (default: <folder>/rl)")
     ] = None,
+    trusted: Annotated[
+        bool, typer.Option(help="load checkpoints with SB3's full load, which unpickles code: only for files you trust")
+    ] = False,
 ) -> None:
     """The main job: evaluate the shipped checkpoints against the baselines; write figures and a report.
 
@@ -263,7 +270,7 @@ def run(
         folders = [("MAT, RL only", rl), ("MAT, from demonstrations", folder)]
     command = f"sb3-mat run --folder {folder} --out {out}" + (" --load-best" if load_best else "")
     command += f" --rl-folder {rl_folder}" if rl_folder is not None else ""
-    _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best)
+    _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted)
 
 
 def main() -> None:

@@ -14,6 +14,7 @@ from sb3_mat.envs import make_vec_env, uav_mec_v0
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import env_id
 from sb3_mat.evaluation import EpisodeMetrics, run_episodes
+from sb3_mat.loading import UnsafeCheckpoint, load_mat
 from sb3_mat.mat import MAT
 from sb3_mat.reporting import paper_level_line, plot_metrics, plot_training_curves, plot_trajectories, summary_table
 from sb3_mat.zoo import ALGO, get_model_path, load_env_config, read_yaml, run_env_name
@@ -25,11 +26,14 @@ class CheckpointMismatch(ValueError):
     """A checkpoint that does not fit the env it is asked to act in."""
 
 
-def load_model(model_path: Path, config: MecConfig) -> MAT:
-    """Load a MAT checkpoint for a scenario, checking that they fit."""
+def load_model(model_path: Path, config: MecConfig, trusted: bool = False) -> MAT:
+    """Load a MAT checkpoint for a scenario, checking that they fit. Nothing is unpickled from the file unless
+    ``trusted`` (:func:`sb3_mat.loading.load_mat`)."""
     env = make_vec_env(1, seed=0, config=config)
     try:
-        model = MAT.load(model_path, env=env, device="cpu")
+        model = load_mat(model_path, env, device="cpu", trusted=trusted)
+    except UnsafeCheckpoint:
+        raise
     except ValueError as err:  # SB3 says "Observation spaces do not match" and the like
         raise CheckpointMismatch(f"{model_path} does not match the env {env_id(config.num_uavs)}: {err}") from err
     except Exception as err:
@@ -93,10 +97,17 @@ def physics(config: MecConfig) -> dict[str, Any]:
 
 
 def evaluate_folder(
-    folder: Path, env_name: str, out: Path, episodes: int, seed: int, exp_ids: list[int], load_best: bool = False
+    folder: Path,
+    env_name: str,
+    out: Path,
+    episodes: int,
+    seed: int,
+    exp_ids: list[int],
+    load_best: bool = False,
+    trusted: bool = False,
 ) -> dict[str, Any]:
     """Evaluate runs ``exp_ids`` (0: the latest) of ``env_name`` against the baselines; write JSON, figures, a table."""
-    return evaluate_groups([("MAT", folder, exp_ids)], env_name, out, episodes, seed, load_best=load_best)
+    return evaluate_groups([("MAT", folder, exp_ids)], env_name, out, episodes, seed, load_best=load_best, trusted=trusted)
 
 
 def evaluate_groups(
@@ -107,6 +118,7 @@ def evaluate_groups(
     seed: int,
     load_best: bool = False,
     baselines: tuple[str, ...] = BASELINE_NAMES,
+    trusted: bool = False,
 ) -> dict[str, Any]:
     """Evaluate groups of MAT runs against the baselines; write JSON, figures, a table.
 
@@ -136,7 +148,7 @@ def evaluate_groups(
             if base is None:
                 base = run_config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
             first_run.setdefault(label, run)
-            model = load_model(model_path, config)
+            model = load_model(model_path, config, trusted=trusted)
             group.append(run_episodes(model, config, episodes, seed=seed, name=f"{label} ({run.name})"))
             curves[label].append(monitor_returns(run))
             starts.add(demonstration_episodes(run))

@@ -1,0 +1,101 @@
+"""Loading MAT checkpoints without running code from them.
+
+An SB3 zip keeps some of its ``data`` entries as base64 cloudpickle (the policy class, the spaces, the
+schedules, ...), and ``MAT.load`` unpickles them: a crafted file runs whatever it holds. :func:`load_mat`
+reads ``data`` as JSON only, rebuilds every pickled entry it knows from the plain entries and the env, and
+hands them to SB3's own ``custom_objects``, which then skips their pickles; tensors are read with
+``torch.load(weights_only=True)`` (as SB3 reads them). A pickled entry it does not know is refused.
+
+What is rebuilt rather than read (it affects further training, not prediction): the train frequency
+(``(1, "step")``), the exploration noise's state (built anew from ``noise_sigma`` and its schedule), the
+episode-info buffers and the last observation.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
+from stable_baselines3.common.utils import FloatSchedule
+
+from sb3_mat.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.mat import MAT
+from sb3_mat.policies.mat_policy import MATPolicy
+
+
+class UnsafeCheckpoint(ValueError):
+    """A checkpoint that holds pickled objects :func:`load_mat` does not rebuild (or is not a MAT zip)."""
+
+
+def _schedule(key: str) -> Callable[[dict[str, Any], Any], Any]:
+    def rebuild(data: dict[str, Any], env: Any) -> Any:
+        value = data.get(key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UnsafeCheckpoint(f"its {key} is not a number (a pickled schedule)")
+        return FloatSchedule(float(value))
+
+    return rebuild
+
+
+# How each pickled entry of a MAT zip is rebuilt without its pickle.
+REBUILT: dict[str, Callable[[dict[str, Any], Any], Any]] = {
+    "policy_class": lambda data, env: MATPolicy,
+    "observation_space": lambda data, env: env.observation_space,
+    "action_space": lambda data, env: env.action_space,
+    "replay_buffer_class": lambda data, env: (
+        PrioritizedMultiAgentReplayBuffer if data.get("prioritized", True) else MultiAgentReplayBuffer
+    ),
+    "train_freq": lambda data, env: TrainFreq(1, TrainFrequencyUnit.STEP),
+    "lr_schedule": _schedule("learning_rate"),
+    "actor_lr_schedule": _schedule("actor_learning_rate"),
+    "action_noise": lambda data, env: None,  # MAT builds its default noise from noise_sigma, noise_decay, ...
+    "_last_obs": lambda data, env: None,
+    "_last_episode_starts": lambda data, env: None,
+    "_last_original_obs": lambda data, env: None,
+    "ep_info_buffer": lambda data, env: None,
+    "ep_success_buffer": lambda data, env: None,
+}
+
+
+def read_data(path: str | Path) -> dict[str, Any]:
+    """The ``data`` entry of an SB3 zip, parsed as JSON (nothing unpickled)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            raw = archive.read("data")
+        data = json.loads(raw)
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError) as err:
+        raise UnsafeCheckpoint(f"{path} is not an SB3 checkpoint (a zip with a JSON 'data' entry): {err}") from err
+    if not isinstance(data, dict):
+        raise UnsafeCheckpoint(f"{path} is not an SB3 checkpoint: its 'data' entry is not a mapping")
+    return data
+
+
+def load_mat(path: str | Path, env: Any, device: str = "cpu", trusted: bool = False) -> MAT:
+    """Load a MAT checkpoint for ``env`` without unpickling anything from it (``trusted=False``, the default).
+
+    ``trusted=True`` is SB3's full ``MAT.load``, which unpickles the file's objects: only for files you trust.
+    """
+    if trusted:
+        return MAT.load(path, env=env, device=device)
+    data = read_data(path)
+    custom: dict[str, Any] = {}
+    for key, value in data.items():
+        if not (isinstance(value, dict) and ":serialized:" in value):
+            continue
+        if key not in REBUILT:
+            raise UnsafeCheckpoint(
+                f"{path}: its {key!r} entry is a pickled object that sb3_mat does not rebuild; load it with "
+                "trusted=True (sb3-mat --trusted) only if you trust the file"
+            )
+        try:
+            custom[key] = REBUILT[key](data, env)
+        except UnsafeCheckpoint as err:
+            raise UnsafeCheckpoint(f"{path}: {err}; load it with trusted=True only if you trust the file") from err
+    return MAT.load(path, env=env, device=device, custom_objects=custom)
+
+
+__all__ = ["REBUILT", "UnsafeCheckpoint", "load_mat", "read_data"]
