@@ -1,7 +1,6 @@
 """Loading checkpoints never runs code from them unless asked to (sb3_mat.loading)."""
 
 import base64
-import contextlib
 import json
 import zipfile
 
