@@ -1,6 +1,7 @@
 """Loading checkpoints never runs code from them unless asked to (sb3_mat.loading)."""
 
 import base64
+import contextlib
 import json
 import zipfile
 
@@ -67,10 +68,8 @@ def test_a_crafted_payload_does_not_run(saved, tmp_path, key):
     else:
         load_mat(bad, env)  # rebuilt from the plain entries: the pickle is never read
     assert not marker.exists()
-    try:  # SB3's full load does run it (and may then fail on what it got)
+    with contextlib.suppress(Exception):  # SB3's full load does run it (and may then fail on what it got)
         MAT.load(bad, env=env)
-    except Exception:
-        pass
     assert marker.exists()
 
 
