@@ -36,7 +36,7 @@ def one_line_errors(fn: F) -> F:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return fn(*args, **kwargs)
-        except (CliError, ValueError, FileNotFoundError, KeyError) as err:
+        except (CliError, ValueError, FileNotFoundError, KeyError, FloatingPointError) as err:
             message = err.args[0] if err.args else str(err)
             typer.secho(f"error: {message}", err=True, fg=typer.colors.RED)
             raise typer.Exit(2) from None

@@ -200,6 +200,9 @@ def train(
         status = "finished"
     except KeyboardInterrupt:
         pass
+    except FloatingPointError:  # the NaN guard: keep the last good files (best_model.zip), save nothing non-finite
+        write_status(run, env_id, "failed", model.num_timesteps, n_timesteps)
+        raise
     model.save(run / f"{env_id}.zip")
     write_status(run, env_id, status, model.num_timesteps, n_timesteps)
     return run

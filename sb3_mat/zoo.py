@@ -51,11 +51,12 @@ def new_run_folder(folder: str | Path, env_name: str) -> Path:
         return run
 
 
-STATUSES = ("running", "finished", "interrupted")
+STATUSES = ("running", "finished", "interrupted", "failed")
 
 
 def write_status(run: Path, env_name: str, status: str, timesteps: int, n_timesteps: int) -> None:
-    """Record in ``<run>/<env>/status.yml`` whether the run is ``running``, ``finished`` or ``interrupted``, and at
+    """Record in ``<run>/<env>/status.yml`` whether the run is ``running``, ``finished``, ``interrupted`` or ``failed``
+    (stopped by the finite guard), and at
     which timestep (written atomically: a reader never sees half a file)."""
     if status not in STATUSES:
         raise ValueError(f"status={status!r} is invalid: allowed one of {STATUSES}")

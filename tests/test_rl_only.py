@@ -115,3 +115,35 @@ def test_runs_say_whether_they_finished_and_the_lookup_skips_the_rest(runs, tmp_
     (only / "UavMec-M2-v0" / "status.yml").write_text(cut.joinpath("UavMec-M2-v0", "status.yml").read_text())
     with pytest.raises(FileNotFoundError, match=r"no finished run .*UavMec-M2-v0_1 \(interrupted\).*--exp-id"):
         get_model_path(tmp_path / "only", "UavMec-M2-v0")
+
+
+def test_the_finite_guard_names_the_first_non_finite_quantity(tmp_path):
+    """A reward overflow (1e-300-bit tasks: the mean UE energy underflows to 0) stops at the first step, by name."""
+    env = make_vec_env(1, seed=0, num_uavs=2, num_ues=5, task_kbits=(1e-300, 1e-300))
+    env.reset()
+    with pytest.raises(FloatingPointError, match=r"non-finite reward = inf from agent 0 of env copy 0"):
+        env.step(np.zeros((2, 2), np.float32))
+
+
+def test_a_non_finite_critic_loss_stops_training_before_the_weights_change():
+    env = make_vec_env(1, seed=0, num_uavs=2, num_ues=5)
+    model = MAT("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, learning_starts=10, batch_size=8, seed=0)
+    model.learn(60)
+    model.replay_buffer.rewards[:] = np.nan
+    before = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    with pytest.raises(FloatingPointError, match=r"non-finite critic loss of agent 0 at update \d+"):
+        model.train(1, 8)
+    after = model.policy.state_dict()
+    assert all(np.array_equal(before[k].numpy(), after[k].numpy()) for k in before)
+
+
+def test_a_failed_run_keeps_its_last_good_files(tmp_path, monkeypatch):
+    def overflow(self, *args, **kwargs):
+        raise FloatingPointError("non-finite critic loss of agent 0 at update 7")
+
+    monkeypatch.setattr(MAT, "learn", overflow)
+    with pytest.raises(FloatingPointError):
+        train("UavMec-M2-v0", "fast", 2, 0, tmp_path, eval_every=0, overrides={**TINY, "policy_kwargs": {"net_arch": [8]}})
+    run = tmp_path / "mat" / "UavMec-M2-v0_1"
+    assert read_yaml(run / "UavMec-M2-v0" / "status.yml")["status"] == "failed"
+    assert not (run / "UavMec-M2-v0.zip").exists()  # nothing saved from the non-finite model

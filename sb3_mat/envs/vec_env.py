@@ -63,7 +63,20 @@ class MecVecEnv(VecEnvWrapper):
         self._pending_seed = int(seed)
         return [self._pending_seed + i // self.num_agents for i in range(self.num_envs)]
 
-    def reset(self) -> np.ndarray:
+    def _finite(self, values: np.ndarray, what: str, first: int = 0) -> np.ndarray:
+        """``values`` (one row per sub-env), or a clear error naming the first non-finite one (NaN guard)."""
+        arr = np.asarray(values)
+        if arr.dtype.kind == "f" and not np.isfinite(arr).all():
+            bad = np.argwhere(~np.isfinite(arr.reshape(len(arr), -1)))[0]
+            i = int(bad[0]) + first
+            where = f" feature {int(bad[1])}" if arr.ndim > 1 else ""
+            raise FloatingPointError(
+                f"non-finite {what}{where} = {arr.reshape(len(arr), -1)[bad[0], bad[1]]} from agent {i % self.num_agents} "
+                f"of env copy {i // self.num_agents}: check the env's config (a reward or observation overflowed)"
+            )
+        return values
+
+    def _reset(self) -> np.ndarray:
         if self._pending_seed is None and not self._seeded:
             self.seed(None)
         concat = self.venv.venv  # type: ignore[attr-defined]  # SuperSuit's ConcatVecEnv under its SB3 wrapper
@@ -77,8 +90,16 @@ class MecVecEnv(VecEnvWrapper):
     def step_async(self, actions: np.ndarray) -> None:
         self.venv.step_async(actions)
 
+    def reset(self) -> np.ndarray:
+        return self._finite(self._reset(), "observation")
+
     def step_wait(self) -> VecEnvStepReturn:
         observations, rewards, dones, infos = self.venv.step_wait()
+        self._finite(rewards, "reward")
+        self._finite(observations, "observation")
+        for i in np.flatnonzero(dones):
+            if infos[i].get("terminal_observation") is not None:
+                self._finite(infos[i]["terminal_observation"][None], "terminal observation", first=i)
         if dones.any():
             for i in np.flatnonzero(dones):
                 infos[i]["TimeLimit.truncated"] = self._truncated

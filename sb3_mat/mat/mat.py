@@ -273,6 +273,12 @@ class MAT(DDPG):
             # eq. 30: importance-weighted squared TD error, averaged over each agent's batch, summed over agents
             per_agent = [(weights * (target_q - q) ** 2).mean(dim=(1, 2)) for q in current_q]
             critic_loss = th.stack(per_agent).sum()
+            if not th.isfinite(critic_loss):
+                agent = int(th.nonzero(~th.isfinite(th.stack(per_agent)))[0, 0])
+                raise FloatingPointError(
+                    f"non-finite critic loss of agent {agent} at update {self._n_updates} (rewards up to "
+                    f"{data.rewards.abs().max().item():.3g} in this batch): training stopped before the weights were changed"
+                )
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
