@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from stable_baselines3 import DDPG
 
-from sb3_mat.envs import make_vec_env, uav_mec_v0
+from sb3_mat.envs import make_vec_env, uav_mec_v0, vec_env_from_parallel
 
 
 def test_shapes_and_convention():
@@ -77,3 +77,35 @@ def test_sb3_ddpg_learns_with_seed():
         return model.policy.actor.mu[0].weight.detach().numpy().copy()
 
     np.testing.assert_array_equal(train(), train())
+
+
+def test_any_env_time_limits_are_read_from_its_truncations():
+    """An outside env (the reach env truncates at its horizon, never terminates): its last step is a time limit."""
+    from tests.reach_env import ReachEnv
+
+    class Terminating(ReachEnv):
+        def step(self, actions):
+            obs, rewards, terminations, truncations, infos = super().step(actions)
+            return obs, rewards, truncations, dict.fromkeys(truncations, False), infos  # ends as true terminations
+
+    for par_env, truncated in ((ReachEnv(horizon=3), True), (Terminating(horizon=3), False)):
+        venv = vec_env_from_parallel(par_env, 2, seed=0)
+        venv.reset()
+        for step in range(3):
+            _, _, dones, infos = venv.step(np.zeros((4, 2), np.float32))
+        assert dones.all() and step == 2
+        assert [info["TimeLimit.truncated"] for info in infos] == [truncated] * 4
+        assert all(info["terminal_observation"].shape == (4,) for info in infos)
+
+
+def test_raw_supersuit_path_names_the_adapter():
+    import supersuit as ss
+
+    from sb3_mat import MAT
+    from tests.reach_env import ReachEnv
+
+    raw = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(ReachEnv()), 2, num_cpus=0, base_class="stable_baselines3")
+    with pytest.raises(ValueError, match=r"vec_env_from_parallel\(parallel_env, num_envs\)"):
+        MAT("MlpPolicy", raw)
+    with pytest.raises(ValueError, match=r"vec_env_from_parallel\(parallel_env, num_envs\)"):
+        MAT("MlpPolicy", raw, num_agents=2, seed=0)

@@ -10,12 +10,15 @@ Two SuperSuit 3.11 pitfalls are handled here:
   ``reset()``; copy ``k`` is reset with ``seed + k``. Unseeded, a fresh seed is drawn once,
   because SuperSuit makes the copies by pickling one env and they would otherwise share
   their random streams.
-* SuperSuit never sets ``TimeLimit.truncated``. The paper's objective (problem P1) is a finite
-  sum over the ``T`` slots, so by default (``horizon="terminal"``) the last slot ends the
-  problem: its transition is stored with ``done = 1`` and nothing is bootstrapped past it.
-  ``horizon="truncated"`` reads the horizon as a time limit instead: the last transition
-  carries ``TimeLimit.truncated = True`` and SB3's replay buffers (and MAT's) bootstrap from
-  its ``terminal_observation``.
+* SuperSuit's SB3 wrapper merges terminations and truncations into ``dones`` and never sets
+  ``TimeLimit.truncated``, so SB3 would treat every time limit as a true end. :class:`MecVecEnv`
+  reads both from SuperSuit's vector env underneath: with ``horizon=None`` (the default of
+  :func:`vec_env_from_parallel`, for any PettingZoo env) a sub-env that was truncated and not
+  terminated carries ``TimeLimit.truncated = True``, and SB3's replay buffers (and MAT's)
+  bootstrap from its ``terminal_observation``. ``horizon="terminal"`` or ``"truncated"`` reads
+  every end as one or the other. For ``uav_mec_v0``, :func:`make_vec_env` uses ``"terminal"``:
+  the paper's objective (problem P1) is a finite sum over the ``T`` slots, so the last slot ends
+  the problem and nothing is bootstrapped past it.
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvStepRetu
 from sb3_mat.envs import uav_mec_v0
 from sb3_mat.envs.config import MecConfig
 
-HORIZONS = ("terminal", "truncated")
+HORIZONS = ("terminal", "truncated")  # or None: as the env says
 
 
 class MecVecEnv(VecEnvWrapper):
@@ -40,12 +43,15 @@ class MecVecEnv(VecEnvWrapper):
     :param venv: the output of ``concat_vec_envs_v1(..., base_class="stable_baselines3")``.
     :param num_agents: M, the agents per env copy.
     :param config: the scenario of every copy (None for other PettingZoo envs).
-    :param horizon: ``"terminal"`` or ``"truncated"``; see the module docstring.
+    :param horizon: ``None`` (each end as the env reports it), ``"terminal"`` or ``"truncated"``; see the module
+        docstring.
     """
 
-    def __init__(self, venv: VecEnv, num_agents: int, config: MecConfig | None = None, horizon: str = "terminal") -> None:
-        if horizon not in HORIZONS:
-            raise ValueError(f"horizon={horizon!r} is invalid: allowed one of {HORIZONS}")
+    def __init__(
+        self, venv: VecEnv, num_agents: int, config: MecConfig | None = None, horizon: str | None = "terminal"
+    ) -> None:
+        if horizon is not None and horizon not in HORIZONS:
+            raise ValueError(f"horizon={horizon!r} is invalid: allowed None (as the env says) or one of {HORIZONS}")
         self.num_agents = num_agents
         self.num_copies = venv.num_envs // num_agents
         self.config = config
@@ -94,14 +100,19 @@ class MecVecEnv(VecEnvWrapper):
         return self._finite(self._reset(), "observation")
 
     def step_wait(self) -> VecEnvStepReturn:
-        observations, rewards, dones, infos = self.venv.step_wait()
+        # SuperSuit's vector env under its SB3 wrapper: terminations and truncations still apart
+        observations, rewards, terminations, truncations, infos = self.venv.venv.step_wait()  # type: ignore[attr-defined]
+        terminations, truncations = np.asarray(terminations, bool), np.asarray(truncations, bool)
+        dones = terminations | truncations
         self._finite(rewards, "reward")
         self._finite(observations, "observation")
         for i in np.flatnonzero(dones):
             if infos[i].get("terminal_observation") is not None:
                 self._finite(infos[i]["terminal_observation"][None], "terminal observation", first=i)
-        if dones.any():
-            for i in np.flatnonzero(dones):
+        for i in np.flatnonzero(dones):
+            if self.horizon is None:
+                infos[i]["TimeLimit.truncated"] = bool(truncations[i] and not terminations[i])
+            else:
                 infos[i]["TimeLimit.truncated"] = self._truncated
         return observations, rewards, dones, infos
 
@@ -152,11 +163,14 @@ def vec_env_from_parallel(
     par_env: ParallelEnv,
     num_envs: int = 1,
     seed: int | None = None,
-    horizon: str = "terminal",
+    horizon: str | None = None,
     monitor_file: str | None = None,
     config: MecConfig | None = None,
 ) -> VecMonitor:
-    """Any PettingZoo ``ParallelEnv`` (all agents alive, same spaces) as MAT's VecEnv; see :func:`make_vec_env`."""
+    """Any PettingZoo ``ParallelEnv`` (all agents alive, same spaces) as MAT's VecEnv; see :func:`make_vec_env`.
+
+    Seeded copies, the agent layout MAT expects, and each episode end as the env reports it (``horizon=None``:
+    a truncation without termination is a time limit, bootstrapped; see the module docstring)."""
     if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
         raise ValueError(f"num_envs={num_envs!r} is invalid: allowed an integer >= 1")
     markov = ss.pettingzoo_env_to_vec_env_v1(par_env)

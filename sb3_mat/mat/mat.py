@@ -149,6 +149,12 @@ class MAT(DDPG):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
+        if type(env).__module__.startswith("supersuit"):
+            raise ValueError(
+                f"env is SuperSuit's {type(env).__name__}, which SB3 cannot seed and which ends every episode as a true "
+                "end (time limits are not bootstrapped): build it with sb3_mat.envs.vec_env_from_parallel(parallel_env, "
+                "num_envs) instead of pettingzoo_env_to_vec_env_v1 + concat_vec_envs_v1"
+            )
         super().__init__(
             policy=policy,  # type: ignore[arg-type]
             env=env,  # type: ignore[arg-type]
@@ -192,7 +198,12 @@ class MAT(DDPG):
         if num_agents is None and self.env is not None:
             num_agents = getattr(self.env, "num_agents", None)
             if num_agents is None:
-                raise ValueError("num_agents is required: the env has no num_agents attribute (use sb3_mat.envs.make_vec_env)")
+                raise ValueError(
+                    "num_agents is required: the env has no num_agents attribute. Build the VecEnv with "
+                    "sb3_mat.envs.vec_env_from_parallel(parallel_env, num_envs) (any PettingZoo env: it seeds the "
+                    "copies, keeps time limits apart from true ends and tells MAT the agents), or "
+                    "sb3_mat.envs.make_vec_env for the UAV env"
+                )
         self.num_agents = num_agents  # type: ignore[assignment]  # None until load() restores it
         if _init_setup_model:
             self._setup_model()
