@@ -85,7 +85,7 @@ def test_any_env_time_limits_are_read_from_its_truncations():
 
     class Terminating(ReachEnv):
         def step(self, actions):
-            obs, rewards, terminations, truncations, infos = super().step(actions)
+            obs, rewards, _, truncations, infos = super().step(actions)
             return obs, rewards, truncations, dict.fromkeys(truncations, False), infos  # ends as true terminations
 
     for par_env, truncated in ((ReachEnv(horizon=3), True), (Terminating(horizon=3), False)):
