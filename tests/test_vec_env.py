@@ -91,9 +91,9 @@ def test_any_env_time_limits_are_read_from_its_truncations():
     for par_env, truncated in ((ReachEnv(horizon=3), True), (Terminating(horizon=3), False)):
         venv = vec_env_from_parallel(par_env, 2, seed=0)
         venv.reset()
-        for step in range(3):
-            _, _, dones, infos = venv.step(np.zeros((4, 2), np.float32))
-        assert dones.all() and step == 2
+        ends = [venv.step(np.zeros((4, 2), np.float32))[2].all() for _ in range(2)]
+        _, _, dones, infos = venv.step(np.zeros((4, 2), np.float32))
+        assert dones.all() and not any(ends)  # the third step ends the episode, not before
         assert [info["TimeLimit.truncated"] for info in infos] == [truncated] * 4
         assert all(info["terminal_observation"].shape == (4,) for info in infos)
 
