@@ -101,4 +101,38 @@ def run_episodes(
     return EpisodeMetrics(name, fe, fu, energy, penalties, reward, trajectory, served, env.ue_positions.copy())
 
 
-__all__ = ["EpisodeMetrics", "mean_ci", "run_episodes"]
+# Layouts that training never sees: the reset seeds of the held-out UE layouts of a random-layout scenario
+# (each seed draws one layout, then that episode's tasks). Training refuses seeds from HELDOUT_SEED_FLOOR on.
+HELDOUT_LAYOUT_SEEDS: tuple[int, ...] = tuple(range(1_000_000, 1_000_020))
+HELDOUT_SEED_FLOOR = 900_000
+
+
+def layout_for_seed(config: MecConfig, seed: int) -> np.ndarray:
+    """The UE positions (N, 2) that a reset with ``seed`` gives (a random layout is drawn from the reset seed)."""
+    env = uav_mec_v0.parallel_env(config=config)
+    env.reset(seed=seed)
+    return env.ue_positions.copy()
+
+
+def run_layouts(
+    make_policy: Any, config: MecConfig, seeds: tuple[int, ...] = HELDOUT_LAYOUT_SEEDS, name: str = "policy"
+) -> list[EpisodeMetrics]:
+    """One episode on each layout of ``seeds`` (a random-layout ``config``): the per-layout results, in order.
+
+    :param make_policy: ``make_policy(ue_positions)`` gives the policy for one layout (a planner built for it;
+        a learned policy ignores the argument).
+    """
+    if config.ue_layout != "random":
+        raise ValueError(f"run_layouts needs a random-layout scenario: config.ue_layout={config.ue_layout!r}")
+    return [run_episodes(make_policy(layout_for_seed(config, s)), config, 1, seed=s, name=name) for s in seeds]
+
+
+__all__ = [
+    "HELDOUT_LAYOUT_SEEDS",
+    "HELDOUT_SEED_FLOOR",
+    "EpisodeMetrics",
+    "layout_for_seed",
+    "mean_ci",
+    "run_episodes",
+    "run_layouts",
+]

@@ -16,7 +16,7 @@ from sb3_mat.baselines import BASELINES, make_baseline
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import scenario_config
-from sb3_mat.evaluation import run_episodes
+from sb3_mat.evaluation import HELDOUT_SEED_FLOOR, run_episodes
 from sb3_mat.experiments import layout_of
 from sb3_mat.mat import MAT
 from sb3_mat.presets import DEFAULT_PRESET, preset, total_timesteps
@@ -148,6 +148,11 @@ def train(
     """
     if episodes < 1:
         raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
+    if not 0 <= seed < HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET:
+        raise ValueError(
+            f"--seed {seed} is invalid: allowed 0 <= seed < {HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET} "
+            f"(reset seeds from {HELDOUT_SEED_FLOOR} on are the held-out layouts, never trained on)"
+        )
     hyperparams = preset(preset_name)
     hyperparams.update(overrides or {})
     env_kwargs = hyperparams.pop("env_kwargs", None) or {}

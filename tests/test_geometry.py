@@ -204,3 +204,46 @@ def test_critic_layer_norm_matches_a_plain_computation():
     policy = MATPolicy(space, space, lambda _: 1e-3, num_agents=2, net_arch=[4], critic_layer_norm=True)
     assert all(q.layer_norm for q in policy.critic.q_networks) and not policy.actor.mlp.layer_norm
     assert policy._get_constructor_parameters()["critic_layer_norm"] is True
+
+
+def test_random_layout_scenario_is_reproducible_by_seed_and_held_out_seeds_are_refused():
+    from sb3_mat.envs.registration import scenario_config
+    from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEED_FLOOR, layout_for_seed
+    from sb3_mat.training import train
+
+    config = scenario_config("UavMec-M3-random-v0")
+    assert config.ue_layout == "random" and scenario_config("UavMec-M3-v0").ue_layout == "fixed"
+    a, b = layout_for_seed(config, 7), layout_for_seed(config, 7)
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, layout_for_seed(config, 8))
+    held_out = [layout_for_seed(config, s) for s in HELDOUT_LAYOUT_SEEDS]
+    assert len(HELDOUT_LAYOUT_SEEDS) >= 20 and min(HELDOUT_LAYOUT_SEEDS) >= HELDOUT_SEED_FLOOR
+    for s in (0, 1, 2):  # the first layouts a training run of seed s meets (copy k resets with s + k)
+        assert not any(np.allclose(layout_for_seed(config, s), h) for h in held_out)
+    with pytest.raises(ValueError, match=r"--seed 900000 is invalid.*held-out layouts"):
+        train("UavMec-M3-random-v0", "rl", 1, HELDOUT_SEED_FLOOR)
+    with pytest.raises(ValueError, match=r"M=99 UAVs: allowed M in 1\.\.8"):
+        scenario_config("UavMec-M99-v0")
+
+
+def test_run_layouts_plans_each_layout():
+    from sb3_mat.envs.registration import scenario_config
+    from sb3_mat.evaluation import layout_for_seed, run_layouts
+
+    config = scenario_config("UavMec-M2-random-v0", num_ues=10)
+    seeds = (1_000_000, 1_000_001)
+    made = []
+
+    def greedy_for(layout):
+        made.append(layout)
+        return make_baseline("GREEDY", config, layout, seed=0)
+
+    results = run_layouts(greedy_for, config, seeds, name="GREEDY")
+    assert len(results) == 2 and all(r.fairness_ue.shape == (1, 20) for r in results)
+    for result, layout, s in zip(results, made, seeds, strict=True):
+        np.testing.assert_array_equal(result.ue_positions, layout)  # flown on the layout it was planned for
+        np.testing.assert_array_equal(layout, layout_for_seed(config, s))
+        alone = run_episodes(make_baseline("GREEDY", config, layout, seed=0), config, 1, seed=s)
+        np.testing.assert_array_equal(result.fairness_ue, alone.fairness_ue)
+    with pytest.raises(ValueError, match="needs a random-layout scenario"):
+        run_layouts(greedy_for, MecConfig(num_uavs=2), seeds)

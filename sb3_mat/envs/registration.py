@@ -17,21 +17,34 @@ from gymnasium import spaces
 from sb3_mat.envs import uav_mec_v0
 from sb3_mat.envs.config import MecConfig
 
-ENV_ID = re.compile(r"^UavMec-M(\d+)-v0$")
-REGISTERED_UAV_COUNTS = tuple(range(1, 9))
+ENV_ID = re.compile(r"^UavMec-M(\d+)(-random)?-v0$")
+REGISTERED_UAV_COUNTS = tuple(range(1, 9))  # what the scenario ids name (a MecConfig takes any M)
 
 
-def env_id(num_uavs: int) -> str:
-    """The scenario id of the paper's setting with ``num_uavs`` UAVs."""
-    return f"UavMec-M{num_uavs}-v0"
+def env_id(num_uavs: int, random_layout: bool = False) -> str:
+    """The scenario id of the paper's setting with ``num_uavs`` UAVs (``-random``: a new UE layout every reset)."""
+    return f"UavMec-M{num_uavs}{'-random' if random_layout else ''}-v0"
 
 
 def scenario_config(env_id: str, **overrides: Any) -> MecConfig:
-    """The :class:`MecConfig` an id names, with ``overrides`` applied."""
+    """The :class:`MecConfig` an id names, with ``overrides`` applied.
+
+    ``UavMec-M<M>-v0`` is the paper's scenario with M UAVs (the fixed layout of ``layout_seed`` 0);
+    ``UavMec-M<M>-random-v0`` draws a new UE layout at every reset from the env's seeded RNG.
+    """
     match = ENV_ID.match(env_id)
     if match is None:
-        raise ValueError(f"env id {env_id!r} is unknown: allowed 'UavMec-M<M>-v0', e.g. 'UavMec-M3-v0'")
-    return MecConfig.from_kwargs(**{"num_uavs": int(match.group(1)), **overrides})
+        raise ValueError(
+            f"env id {env_id!r} is unknown: allowed 'UavMec-M<M>-v0' or 'UavMec-M<M>-random-v0', e.g. 'UavMec-M3-v0'"
+        )
+    m = int(match.group(1))
+    if m not in REGISTERED_UAV_COUNTS:
+        raise ValueError(
+            f"env id {env_id!r} names M={m} UAVs: allowed M in {REGISTERED_UAV_COUNTS[0]}..{REGISTERED_UAV_COUNTS[-1]} "
+            "(larger scenarios: build a MecConfig(num_uavs=...) yourself and mind the memory of its critics)"
+        )
+    layout = {"ue_layout": "random"} if match.group(2) else {}
+    return MecConfig.from_kwargs(**{"num_uavs": m, **layout, **overrides})
 
 
 class JointMecEnv(gymnasium.Env):
@@ -65,15 +78,17 @@ class JointMecEnv(gymnasium.Env):
 
 
 def register_scenarios() -> None:
-    """Register ``UavMec-M<M>-v0`` for M in 1..8 (idempotent)."""
+    """Register ``UavMec-M<M>-v0`` and ``UavMec-M<M>-random-v0`` for M in 1..8 (idempotent)."""
     for m in REGISTERED_UAV_COUNTS:
-        if env_id(m) not in gymnasium.registry:
-            gymnasium.register(
-                id=env_id(m),
-                entry_point="sb3_mat.envs.registration:JointMecEnv",
-                kwargs={"num_uavs": m},
-                max_episode_steps=None,
-            )
+        for random_layout in (False, True):
+            name = env_id(m, random_layout)
+            if name not in gymnasium.registry:
+                gymnasium.register(
+                    id=name,
+                    entry_point="sb3_mat.envs.registration:JointMecEnv",
+                    kwargs={"num_uavs": m, "ue_layout": "random" if random_layout else "fixed"},
+                    max_episode_steps=None,
+                )
 
 
 register_scenarios()
