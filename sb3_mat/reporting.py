@@ -105,9 +105,12 @@ def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Pa
     """Each policy's first episode: trajectories and the served-count heat map (Figs 6-7)."""
     fig = _figure(figsize=(4.2 * len(results), 4.4), dpi=110)
     axes = np.atleast_1d(fig.subplots(1, len(results)))
-    for ax, result in zip(axes, results, strict=True):
+    for i, (ax, result) in enumerate(zip(axes, results, strict=True)):
         t = result.energy.shape[1]
-        draw_scene(ax, config, result.ue_positions, result.served[0], result.trajectory[0], t, title=result.name)
+        draw_scene(
+            ax, config, result.ue_positions, result.served[0], result.trajectory[0], t, title=result.name,
+            colorbar=i == len(results) - 1,  # one bar of the times served (0..T on every panel)
+        )  # fmt: skip
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path)
