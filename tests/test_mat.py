@@ -173,10 +173,10 @@ def test_noise_schedules():
 
 
 def test_noise_decays_in_training():
-    model = uav_model(num_envs=2, num_uavs=2, noise_decay=0.99, noise_decay_unit="step")
+    model = uav_model(num_envs=2, num_uavs=2, noise_sigma=1.0, noise_decay=0.99, noise_decay_unit="step")
     model.learn(2 * 2 * 30)  # 30 VecEnv steps
     assert model.exploration_sigma == pytest.approx(0.99**30)
-    model = uav_model(num_envs=2, num_uavs=2, noise_decay=0.9, noise_decay_unit="episode")
+    model = uav_model(num_envs=2, num_uavs=2, noise_sigma=1.0, noise_decay=0.9, noise_decay_unit="episode")
     model.learn(2 * 2 * 40)  # 2 episodes of each copy
     assert model.exploration_sigma == pytest.approx(0.81)
 
@@ -356,3 +356,17 @@ def test_save_is_atomic(tmp_path, monkeypatch):
     monkeypatch.undo()
     model.save(tmp_path / "run.v1")  # another suffix is kept, as SB3 keeps it
     assert MAT.load(tmp_path / "run.v1", env=env).num_agents == 2
+
+
+def test_generic_defaults_are_common_maddpg_practice():
+    """MAT's own defaults suit any env; the paper's settings live in the paper preset."""
+    from sb3_mat.envs import vec_env_from_parallel
+    from sb3_mat.presets import paper_kwargs
+
+    model = MAT("MlpPolicy", vec_env_from_parallel(ReachEnv(), 1, seed=0))
+    assert model.learning_rate == 1e-3 and model.actor_learning_rate == 1e-3
+    assert model.exploration_sigma == 0.1 and model.noise_decay == 1.0
+    assert [w.shape[-1] for w in model.actor.mlp.weights] == [256, 256, 2]
+    paper = MAT("MlpPolicy", make_vec_env(1, num_uavs=2, num_ues=5), **paper_kwargs())
+    assert [w.shape[-1] for w in paper.actor.mlp.weights] == [400, 300, 200, 200, 2]
+    assert (paper.learning_rate, paper.actor_learning_rate, paper.exploration_sigma) == (1e-4, 3e-5, 1.0)

@@ -59,6 +59,12 @@ class MAT(DDPG):
 
     :param policy: ``"MlpPolicy"`` or a :class:`~sb3_mat.policies.MATPolicy` subclass.
     :param env: the VecEnv.
+    The defaults are common MADDPG practice for any env (lr 1e-3, constant N(0, 0.1) noise, [256, 256]
+    networks); the paper's settings are the ``paper`` preset (:func:`sb3_mat.presets.paper_kwargs`).
+    ``total_timesteps`` and ``learning_starts`` count sub-env steps, that is agent steps: one joint step of
+    K copies is K * M timesteps (:func:`sb3_mat.presets.total_timesteps` converts episodes). SB3's
+    ``rollout/ep_rew_mean`` and ``evaluate_policy`` likewise report per-agent episodes.
+
     :param learning_rate: the critics' learning rate (the paper: 1e-4), or a schedule.
     :param actor_learning_rate: the actors' learning rate (the paper: 3e-5); ``None``: as ``learning_rate``.
     :param buffer_size: joint transitions kept (the paper: 1e5).
@@ -115,8 +121,8 @@ class MAT(DDPG):
         self,
         policy: str | type[MATPolicy],
         env: GymEnv | str | None,
-        learning_rate: float | Schedule = 1e-4,
-        actor_learning_rate: float | Schedule | None = 3e-5,
+        learning_rate: float | Schedule = 1e-3,
+        actor_learning_rate: float | Schedule | None = None,
         buffer_size: int = 100_000,
         learning_starts: int = 1_000,
         batch_size: int = 256,
@@ -125,8 +131,8 @@ class MAT(DDPG):
         train_freq: int | tuple[int, str] = 1,
         gradient_steps: int = 1,
         action_noise: ActionNoise | None = None,
-        noise_sigma: float = 1.0,
-        noise_decay: float = 0.9995,
+        noise_sigma: float = 0.1,
+        noise_decay: float = 1.0,
         noise_decay_unit: str = "step",
         noise_min_sigma: float = 0.0,
         prioritized: bool = True,

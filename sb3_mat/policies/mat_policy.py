@@ -18,7 +18,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-DEFAULT_NET_ARCH = [400, 300, 200, 200]
+DEFAULT_NET_ARCH = [256, 256]  # the paper's [400, 300, 200, 200] is in the paper preset
 
 
 class BatchedMLP(nn.Module):
@@ -287,7 +287,8 @@ class MATPolicy(BasePolicy):
     :param action_space: one agent's action space.
     :param lr_schedule: learning-rate schedule (the critic's; MAT sets the actor's).
     :param num_agents: M (MAT fills it in from the env).
-    :param net_arch: hidden widths for both, or ``{"pi": [...], "qf": [...]}``; the paper's [400, 300, 200, 200] by default.
+    :param net_arch: hidden widths for both, or ``{"pi": [...], "qf": [...]}``; [256, 256] by default (the paper's
+        [400, 300, 200, 200] is the ``paper`` preset's).
     :param activation_fn: hidden activation.
     :param share_actor: one parameter-shared actor for all agents.
     :param share_critic: one parameter-shared critic for all agents.
