@@ -101,6 +101,30 @@ def run_episodes(
     return EpisodeMetrics(name, fe, fu, energy, penalties, reward, trajectory, served, env.ue_positions.copy())
 
 
+def team_returns(policy: Any, venv: Any, episodes: int, deterministic: bool = True, seed: int | None = None) -> np.ndarray:
+    """The team return (the sum over a copy's agents of their episode returns) of ``episodes`` episodes, (episodes,).
+
+    For any env behind :func:`sb3_mat.envs.vec_env_from_parallel` (``venv.num_agents`` agents per copy; the
+    copies run in lockstep). SB3's ``evaluate_policy`` counts each agent's episode apart instead.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    m = venv.num_agents
+    if seed is not None:
+        venv.seed(seed)
+    obs = venv.reset()
+    total = np.zeros(venv.num_envs)
+    out: list[float] = []
+    while len(out) < episodes:
+        actions, _ = policy.predict(obs, deterministic=deterministic)
+        obs, rewards, dones, _ = venv.step(actions)
+        total += rewards
+        for copy in np.flatnonzero(np.asarray(dones).reshape(-1, m)[:, 0]):
+            out.append(float(total[copy * m : (copy + 1) * m].sum()))
+            total[copy * m : (copy + 1) * m] = 0.0
+    return np.array(out[:episodes])
+
+
 # Layouts that training never sees: the reset seeds of the held-out UE layouts of a random-layout scenario
 # (each seed draws one layout, then that episode's tasks). Training refuses seeds from HELDOUT_SEED_FLOOR on.
 HELDOUT_LAYOUT_SEEDS: tuple[int, ...] = tuple(range(1_000_000, 1_000_020))
@@ -135,4 +159,5 @@ __all__ = [
     "mean_ci",
     "run_episodes",
     "run_layouts",
+    "team_returns",
 ]

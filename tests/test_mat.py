@@ -370,3 +370,27 @@ def test_generic_defaults_are_common_maddpg_practice():
     paper = MAT("MlpPolicy", make_vec_env(1, num_uavs=2, num_ues=5), **paper_kwargs())
     assert [w.shape[-1] for w in paper.actor.mlp.weights] == [400, 300, 200, 200, 2]
     assert (paper.learning_rate, paper.actor_learning_rate, paper.exploration_sigma) == (1e-4, 3e-5, 1.0)
+
+
+def test_team_return_is_logged_and_evaluated_for_any_env():
+    """On the reach env (shared reward r each step, 10 steps) the team return is 2 agents x the episode's sum of r."""
+    from sb3_mat.envs import vec_env_from_parallel
+    from sb3_mat.evaluation import team_returns
+
+    env = vec_env_from_parallel(ReachEnv(), 2, seed=0)
+    model = MAT("MlpPolicy", env, learning_starts=10, batch_size=8, policy_kwargs={"net_arch": [8]}, seed=0)
+    model.learn(2 * 2 * 20)  # 2 episodes of each copy
+    assert len(model._team_returns) == 4
+    per_agent = [e["r"] for e in model.ep_info_buffer]  # VecMonitor: one entry per agent and episode
+    assert sorted(model._team_returns) == pytest.approx(sorted(2 * r for r in per_agent[::2]))
+    returns = team_returns(model, vec_env_from_parallel(ReachEnv(), 2, seed=5), 3)
+    # by hand, independently: fly the parallel env and sum both agents' rewards
+    par = ReachEnv()
+    obs, _ = par.reset(seed=5)
+    total = 0.0
+    for _ in range(10):
+        stacked = np.stack([obs[a] for a in par.possible_agents])
+        actions, _ = model.predict(stacked, deterministic=True)
+        obs, rewards, *_ = par.step(dict(zip(par.possible_agents, actions, strict=True)))
+        total += sum(rewards.values())
+    assert returns.shape == (3,) and returns[0] == pytest.approx(total, rel=1e-5)

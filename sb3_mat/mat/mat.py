@@ -260,6 +260,7 @@ class MAT(DDPG):
         self._episode_energy = np.zeros(self.n_envs // m)
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._episode_metrics: deque[tuple[float, float, float]] = deque(maxlen=self.stats_window_size)
+        self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
         self.demo_observations: th.Tensor | None = None  # (M, D, obs_dim): o_m of each demonstrated step
         self.demo_actions: th.Tensor | None = None  # (M, D, act_dim): the demonstrator's a_m there
 
@@ -522,6 +523,9 @@ class MAT(DDPG):
             info = infos[copy * m]
             done = dones is not None and bool(dones[copy * m])
             self._copy_episodes += int(done)  # any env: the noise schedule counts episodes by their ends
+            episodes = [infos[copy * m + j].get("episode") for j in range(m)]
+            if done and all(e is not None for e in episodes):  # VecMonitor's per-agent returns of this copy
+                self._team_returns.append(float(sum(e["r"] for e in episodes)))
             if "energy" not in info:  # the paper's metrics, where the env reports them
                 continue
             self._episode_energy[copy] += info["energy"]
@@ -530,6 +534,8 @@ class MAT(DDPG):
                 self._episode_energy[copy] = 0.0
 
     def dump_logs(self) -> None:
+        if self._team_returns:
+            self.logger.record("rollout/team_return", float(np.mean(self._team_returns)))
         if self._episode_metrics:
             metrics = np.array(self._episode_metrics)
             self.logger.record("rollout/fairness_ue", float(metrics[:, 0].mean()))
@@ -614,7 +620,8 @@ class MAT(DDPG):
         super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
 
     def _excluded_save_params(self) -> list[str]:
-        excluded = ["_episode_energy", "_episode_metrics", "demo_observations", "demo_actions", "critics_loaded"]
+        excluded = ["_episode_energy", "_episode_metrics", "_team_returns", "demo_observations", "demo_actions"]
+        excluded.append("critics_loaded")
         return [*super()._excluded_save_params(), *excluded]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
