@@ -523,9 +523,9 @@ class MAT(DDPG):
             info = infos[copy * m]
             done = dones is not None and bool(dones[copy * m])
             self._copy_episodes += int(done)  # any env: the noise schedule counts episodes by their ends
-            episodes = [infos[copy * m + j].get("episode") for j in range(m)]
-            if done and all(e is not None for e in episodes):  # VecMonitor's per-agent returns of this copy
-                self._team_returns.append(float(sum(e["r"] for e in episodes)))
+            agent_returns = [infos[copy * m + j].get("episode", {}).get("r") for j in range(m)]
+            if done and all(r is not None for r in agent_returns):  # VecMonitor's per-agent returns of this copy
+                self._team_returns.append(float(sum(agent_returns)))
             if "energy" not in info:  # the paper's metrics, where the env reports them
                 continue
             self._episode_energy[copy] += info["energy"]
