@@ -39,3 +39,99 @@ def test_train_save_load_round_trip_with_episode_noise(tmp_path):
     assert actions.shape == (6, 5) and (actions >= 0).all() and (actions <= 1).all()  # Box(0, 1) actions
     returns = team_returns(loaded, vec_env_from_parallel(spread(), 1, seed=3), 2)
     assert returns.shape == (2,) and np.isfinite(returns).all()
+
+
+class MinimalMADDPG:
+    """MADDPG as Lowe et al. (2017) write it, one plain PyTorch network per agent and role, updated agent by agent.
+
+    Independent of sb3_mat's code: only the starting weights are copied from a MAT model.
+    """
+
+    def __init__(self, model, gamma, tau, lr):
+        import torch as th
+        from torch import nn
+
+        self.th, self.gamma, self.tau, self.m = th, gamma, tau, model.num_agents
+
+        def sequential(weights, biases, member, first=None, squash=False):
+            layers = []
+            for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
+                w = w[member].detach().clone()
+                if i == 0 and first is not None:
+                    w = th.cat((w, first[member].detach().clone()))  # [state, joint action] in one layer
+                linear = nn.Linear(w.shape[0], w.shape[1])
+                linear.weight.data.copy_(w.T)
+                linear.bias.data.copy_(b[member, 0].detach())
+                layers += [linear, nn.ReLU()]
+            layers = layers[:-1] + ([nn.Tanh()] if squash else [])
+            return nn.Sequential(*layers)
+
+        a, q = model.actor.mlp, model.critic.q_networks[0]
+        self.actors = [sequential(a.weights, a.biases, j, squash=True) for j in range(self.m)]
+        self.critics = [sequential(q.weights, q.biases, j, first=q.side_weight) for j in range(self.m)]
+        self.actor_targets = [sequential(a.weights, a.biases, j, squash=True) for j in range(self.m)]
+        self.critic_targets = [sequential(q.weights, q.biases, j, first=q.side_weight) for j in range(self.m)]
+        self.actor_opts = [th.optim.Adam(n.parameters(), lr=lr) for n in self.actors]
+        self.critic_opts = [th.optim.Adam(n.parameters(), lr=lr) for n in self.critics]
+
+    def update(self, data):
+        th, m = self.th, self.m
+        o = data.observations.shape[-1] // m  # one agent's observation size
+        act = data.actions.shape[-1] // m
+        for i in range(m):  # agent i's critic, on agent i's batch
+            s, a, s2 = data.observations[i], data.actions[i], data.next_observations[i]
+            with th.no_grad():
+                a2 = th.cat([self.actor_targets[j](s2[:, j * o : (j + 1) * o]) for j in range(m)], dim=-1)
+                y = data.rewards[i] + self.gamma * (1 - data.dones[i]) * self.critic_targets[i](th.cat((s2, a2), -1))
+            loss = ((y - self.critics[i](th.cat((s, a), -1))) ** 2).mean()
+            self.critic_opts[i].zero_grad()
+            loss.backward()
+            self.critic_opts[i].step()
+        for i in range(m):  # agent i's actor: its own action from its policy, the others' from the batch
+            s, a = data.observations[i], data.actions[i]
+            own = self.actors[i](s[:, i * o : (i + 1) * o])
+            joint = th.cat((a[:, : i * act], own, a[:, (i + 1) * act :]), dim=-1)
+            loss = -self.critics[i](th.cat((s, joint), -1)).mean()
+            self.actor_opts[i].zero_grad()
+            loss.backward()
+            self.actor_opts[i].step()
+        with th.no_grad():
+            for nets, targets in ((self.actors, self.actor_targets), (self.critics, self.critic_targets)):
+                for net, target in zip(nets, targets, strict=True):
+                    for p, tp in zip(net.parameters(), target.parameters(), strict=True):
+                        tp.mul_(1 - self.tau).add_(self.tau * p)
+
+
+def test_mat_matches_a_minimal_maddpg_update_for_update():
+    """From identical weights and identical batches, MAT (uniform replay, one critic) and the minimal MADDPG above
+    hold the same weights after 20 updates."""
+    import torch as th
+
+    venv = vec_env_from_parallel(spread(cycles=10), 2, seed=0)
+    model = MAT(
+        "MlpPolicy", venv, seed=0, prioritized=False, learning_starts=10_000, batch_size=32, learning_rate=1e-3,
+        gamma=0.95, tau=0.01, policy_kwargs={"net_arch": [32, 32]},
+    )  # fmt: skip
+    model.learn(6 * 10 * 4)  # fill the replay with 4 episodes of each copy; no update yet (learning_starts)
+    reference = MinimalMADDPG(model, gamma=0.95, tau=0.01, lr=1e-3)
+    rng = np.random.default_rng(0)
+    buffer = model.replay_buffer
+    batches = [buffer._get_samples(np.broadcast_to(rng.integers(0, buffer.num_slots, 32), (3, 32))) for _ in range(20)]
+    feed = iter(batches)
+    buffer.sample = lambda batch_size, env=None: next(feed)
+    for batch in batches:
+        model.train(1, 32)
+        reference.update(batch)
+    a, q = model.actor.mlp, model.critic.q_networks[0]
+    for j in range(3):
+        ref_actor = [layer for layer in reference.actors[j] if isinstance(layer, th.nn.Linear)]
+        for i, layer in enumerate(ref_actor):
+            th.testing.assert_close(a.weights[i][j].T, layer.weight, atol=2e-6, rtol=1e-5)
+            th.testing.assert_close(a.biases[i][j, 0], layer.bias, atol=2e-6, rtol=1e-5)
+        first = next(layer for layer in reference.critics[j] if isinstance(layer, th.nn.Linear))
+        th.testing.assert_close(th.cat((q.weights[0][j], q.side_weight[j])).T, first.weight, atol=2e-6, rtol=1e-5)
+        ref_target = next(layer for layer in reference.critic_targets[j] if isinstance(layer, th.nn.Linear))
+        tq = model.critic_target.q_networks[0]
+        th.testing.assert_close(th.cat((tq.weights[0][j], tq.side_weight[j])).T, ref_target.weight, atol=2e-6, rtol=1e-5)
+    moved = (a.weights[0] - model.actor_target.mlp.weights[0]).abs().max()
+    assert moved > 1e-4  # 20 updates did change the weights: the comparison is not of untouched copies
