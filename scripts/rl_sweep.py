@@ -28,119 +28,80 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-# Each variant: (preset, MAT overrides). Overrides replace the preset's keys; "env_kwargs" replaces the scenario's fields.
+# Each variant: (preset, changes). A change replaces a MAT keyword of the preset; "env_kwargs" and "policy_kwargs"
+# update the preset's mappings entry by entry, and an entry set to None removes it. A to H are the probes of
+# docs/experiments.md ("RL alone"), written as ablations of the final rl preset (H).
+_NO_TIME = {"obs_time": None}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "paper": ("paper", {}),
     "fast": ("fast", {}),
-    "fast+coverage": ("fast", {"env_kwargs": {"obs_coverage": True}}),
-    "rl-polar": ("rl", {"env_kwargs": {"obs_coverage": True, "action_encoding": "polar"}}),
-    "rl-no-coverage": ("rl", {"env_kwargs": {"obs_coverage": False, "action_encoding": "cartesian"}}),
-    "rl-tanh": ("rl", {"policy_kwargs": {"net_arch": [256, 256], "share_actor": True, "n_critics": 2}}),
-    "rl-relative": (
+    # A: coverage and Cartesian actions, absolute waypoints, [256, 256] critics, 8 copies
+    "A": (
         "rl",
         {
-            "policy_kwargs": {
-                "net_arch": [256, 256],
-                "share_actor": True,
-                "n_critics": 2,
-                "waypoint_reach": 0.2,
-                "action_encoding": "cartesian",
-                "waypoint_relative": True,
-            }
+            "num_envs": 8,
+            "env_kwargs": _NO_TIME,
+            "policy_kwargs": {"net_arch": [256, 256], "waypoint_relative": None, "critic_layer_norm": None},
         },
     ),
-    "rl-uniform": ("rl", {"prioritized": False, "replay_buffer_kwargs": {"reward_scale": 0.01}}),
-    "rl-gamma0.9": ("rl", {"gamma": 0.9}),
-    "rl-relative-gamma0.8": (
+    # A with tanh Cartesian actors (no waypoints), 4 copies, batch 256
+    "A-tanh": (
         "rl",
         {
+            "batch_size": 256,
+            "env_kwargs": _NO_TIME,
+            "policy_kwargs": {
+                "net_arch": [256, 256],
+                "waypoint_reach": None,
+                "waypoint_relative": None,
+                "critic_layer_norm": None,
+                "action_encoding": None,
+            },
+        },
+    ),
+    "B": ("rl", {"num_envs": 8, "env_kwargs": _NO_TIME, "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None}}),
+    "C": (
+        "rl",
+        {
+            "num_envs": 8,
             "gamma": 0.8,
-            "policy_kwargs": {
-                "net_arch": [256, 256],
-                "share_actor": True,
-                "n_critics": 2,
-                "waypoint_reach": 0.2,
-                "action_encoding": "cartesian",
-                "waypoint_relative": True,
-            },
+            "env_kwargs": _NO_TIME,
+            "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None},
         },
     ),
-    "rl-relative-gamma0.5": (
+    "D": (
         "rl",
         {
+            "num_envs": 8,
             "gamma": 0.5,
-            "policy_kwargs": {
-                "net_arch": [256, 256],
-                "share_actor": True,
-                "n_critics": 2,
-                "waypoint_reach": 0.2,
-                "action_encoding": "cartesian",
-                "waypoint_relative": True,
-            },
+            "env_kwargs": _NO_TIME,
+            "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None},
         },
     ),
-    "rl-q128-k4": (
+    "E": ("rl", {"env_kwargs": _NO_TIME, "policy_kwargs": {"critic_layer_norm": None}}),
+    "F": (
         "rl",
-        {
-            "num_envs": 4,
-            "policy_kwargs": {
-                "net_arch": {"pi": [256, 256], "qf": [128, 128]},
-                "share_actor": True,
-                "n_critics": 2,
-                "waypoint_reach": 0.2,
-                "action_encoding": "cartesian",
-                "waypoint_relative": True,
-            },
-        },
+        {"noise_sigma": 0.5, "noise_min_sigma": 0.1, "env_kwargs": _NO_TIME, "policy_kwargs": {"critic_layer_norm": None}},
     ),
-    "rl-q128-k4-sigma0.5": (
-        "rl",
-        {
-            "num_envs": 4,
-            "noise_sigma": 0.5,
-            "noise_min_sigma": 0.1,
-            "policy_kwargs": {
-                "net_arch": {"pi": [256, 256], "qf": [128, 128]},
-                "share_actor": True,
-                "n_critics": 2,
-                "waypoint_reach": 0.2,
-                "action_encoding": "cartesian",
-                "waypoint_relative": True,
-            },
-        },
-    ),
-    "rl-q128-k4-ln": (
-        "rl",
-        {
-            "num_envs": 4,
-            "policy_kwargs": {
-                "net_arch": {"pi": [256, 256], "qf": [128, 128]},
-                "share_actor": True,
-                "n_critics": 2,
-                "waypoint_reach": 0.2,
-                "action_encoding": "cartesian",
-                "waypoint_relative": True,
-                "critic_layer_norm": True,
-            },
-        },
-    ),
-    "rl-q128-k4-ln-time": (
-        "rl",
-        {
-            "num_envs": 4,
-            "env_kwargs": {"obs_coverage": True, "action_encoding": "cartesian", "obs_time": True},
-            "policy_kwargs": {
-                "net_arch": {"pi": [256, 256], "qf": [128, 128]},
-                "share_actor": True,
-                "n_critics": 2,
-                "waypoint_reach": 0.2,
-                "action_encoding": "cartesian",
-                "waypoint_relative": True,
-                "critic_layer_norm": True,
-            },
-        },
-    ),
-    "rl": ("rl", {}),
+    "G": ("rl", {"env_kwargs": _NO_TIME}),
+    "rl": ("rl", {}),  # H
+    "rl-no-coverage": ("rl", {"env_kwargs": {"obs_coverage": None}}),
+    "rl-uniform": ("rl", {"prioritized": False, "replay_buffer_kwargs": {"reward_scale": 0.01}}),
 }
+
+
+def overrides_of(variant: str) -> tuple[str, dict[str, Any]]:
+    """The preset of ``variant`` and the overrides :func:`sb3_mat.training.train` takes (whole mappings)."""
+    from sb3_mat.presets import preset
+
+    name, changes = VARIANTS[variant]
+    changes = copy.deepcopy(changes)
+    base = preset(name)
+    for key in ("env_kwargs", "policy_kwargs"):
+        if key in changes:
+            merged = {**(base.get(key) or {}), **changes[key]}
+            changes[key] = {k: v for k, v in merged.items() if v is not None}
+    return name, changes
 
 
 def _run(
@@ -154,11 +115,9 @@ def _run(
     from sb3_mat.zoo import load_env_config
 
     th.set_num_threads(1)
-    preset_name, overrides = VARIANTS[variant]
+    preset_name, overrides = overrides_of(variant)
     start = time.perf_counter()
-    run = train(
-        env_id, preset_name, episodes, seed, Path(folder) / variant, eval_every=eval_every, overrides=copy.deepcopy(overrides)
-    )
+    run = train(env_id, preset_name, episodes, seed, Path(folder) / variant, eval_every=eval_every, overrides=overrides)
     wall = time.perf_counter() - start
     config = load_env_config(run, env_id)
     row: dict[str, Any] = {"variant": variant, "seed": seed, "run": str(run), "wall_s": wall}
@@ -229,8 +188,9 @@ def main() -> None:
     parser.add_argument("--list", action="store_true", help="print the variants and exit")
     args = parser.parse_args()
     if args.list:
-        for name, (base, overrides) in VARIANTS.items():
-            print(f"{name}: preset {base} + {overrides}")
+        for name in VARIANTS:
+            base, overrides = overrides_of(name)
+            print(f"{name}: preset {base} with {overrides}")
         return
     unknown = sorted(set(args.variants) - set(VARIANTS))
     if unknown:
