@@ -148,6 +148,13 @@ def train(
     """
     if episodes < 1:
         raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
+    if eval_every < 0 or (eval_every > 0 and eval_episodes < 1):
+        raise ValueError(
+            f"--eval-every {eval_every} --eval-episodes {eval_episodes} is invalid: allowed --eval-every 0 (no "
+            "validation), or >= 1 with --eval-episodes >= 1"
+        )
+    if threads is not None and (isinstance(threads, bool) or threads < 1):
+        raise ValueError(f"--threads {threads} is invalid: allowed an integer >= 1 (or leave it out: torch's default)")
     if not 0 <= seed < HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET:
         raise ValueError(
             f"--seed {seed} is invalid: allowed 0 <= seed < {HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET} "

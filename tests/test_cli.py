@@ -110,7 +110,11 @@ def test_evaluate_several_runs_pooled(trained, tmp_path):
     ("args", "message"),
     [
         (["evaluate", "--folder", "/nonexistent/logs"], "no such folder"),
-        (["evaluate", "--env", "UavMec-M9-v0"], "no run of mat on UavMec-M9-v0"),
+        (["evaluate", "--env", "UavMec-M8-v0"], "no run of mat on UavMec-M8-v0"),
+        (["evaluate", "--env", "UavMec-M9-v0"], r"names M=9 UAVs: allowed M in 1\.\.8"),
+        (["train", "--env", "UavMec-M99-v0"], r"names M=99 UAVs: allowed M in 1\.\.8"),
+        (["train", "--threads", "0"], "--threads 0 is invalid"),
+        (["train", "--eval-episodes", "0"], "--eval-episodes 0 is invalid"),
         (["evaluate", "--env", "CartPole-v1"], "env id 'CartPole-v1' is unknown"),
         (["evaluate", "--algo", "ppo"], "--algo 'ppo' is not supported"),
         (["evaluate", "--env", "UavMec-M2-v0", "--exp-id", "7"], "--exp-id 7"),
