@@ -102,17 +102,19 @@ def plot_metrics(results: list[EpisodeMetrics], path: Path, title: str) -> None:
 
 
 def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Path, title: str) -> None:
-    """Each policy's first episode: trajectories and the served-count heat map (Figs 6-7)."""
-    fig = _figure(figsize=(4.2 * len(results), 4.4), dpi=110)
+    """Each policy's first episode: trajectories and the served-count heat map (Figs 6-7), one colour bar."""
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    fig = _figure(figsize=(4.2 * len(results) + 0.8, 4.4), dpi=110, layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(results)))
-    for i, (ax, result) in enumerate(zip(axes, results, strict=True)):
+    for ax, result in zip(axes, results, strict=True):
         t = result.energy.shape[1]
-        draw_scene(
-            ax, config, result.ue_positions, result.served[0], result.trajectory[0], t, title=result.name,
-            colorbar=i == len(results) - 1,  # one bar of the times served (0..T on every panel)
-        )  # fmt: skip
+        draw_scene(ax, config, result.ue_positions, result.served[0], result.trajectory[0], t, title=result.name)
+    # the UEs' colours run over 0..T on every panel (draw_scene's vmin and vmax)
+    bar = ScalarMappable(Normalize(0, config.num_slots), "viridis")
+    fig.colorbar(bar, ax=list(axes), label="times served", fraction=0.02, pad=0.01)
     fig.suptitle(title)
-    fig.tight_layout()
     fig.savefig(path)
 
 

@@ -1,0 +1,6 @@
+- - algo
+  - mat
+- - env
+  - UavMec-M4-v0
+- - seed
+  - 1
