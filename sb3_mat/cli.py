@@ -157,6 +157,10 @@ def evaluate(
     episodes: Annotated[int, typer.Option(help="seeded evaluation episodes per policy")] = 20,
     seed: Annotated[int, typer.Option(help="the first episode's seed")] = 0,
     out: Annotated[Path, typer.Option(help="folder for the results JSON and the figures")] = Path("results/evaluate"),
+    baseline: Annotated[
+        list[str] | None,
+        typer.Option(help="baselines to compare with (repeat the option; default ROLLOUT, GREEDY, CIRCLE and RANDOM)"),
+    ] = None,
     trusted: Annotated[
         bool, typer.Option(help="load checkpoints with SB3's full load, which unpickles code: only for files you trust")
     ] = False,
@@ -167,7 +171,14 @@ def evaluate(
     if algo != "mat":
         raise CliError(f"--algo {algo!r} is not supported: allowed 'mat'")
     _num_uavs_env(env, 1)
-    summary = evaluate_folder(folder, env, out, episodes, seed, exp_id or [0], load_best=load_best, trusted=trusted)
+    from sb3_mat.experiments import BASELINE_NAMES
+
+    chosen = tuple(baseline) if baseline else BASELINE_NAMES
+    if unknown := sorted(set(chosen) - set(BASELINE_NAMES)):
+        raise CliError(f"--baseline {unknown} is unknown: allowed {list(BASELINE_NAMES)}")
+    summary = evaluate_folder(
+        folder, env, out, episodes, seed, exp_id or [0], load_best=load_best, trusted=trusted, baselines=chosen
+    )
     typer.echo(summary["table"])
     typer.echo(f"wrote {out / ('results_' + env + '.json')} and figures in {out}")
 

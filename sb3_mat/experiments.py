@@ -105,9 +105,11 @@ def evaluate_folder(
     exp_ids: list[int],
     load_best: bool = False,
     trusted: bool = False,
+    baselines: tuple[str, ...] = BASELINE_NAMES,
 ) -> dict[str, Any]:
     """Evaluate runs ``exp_ids`` (0: the latest) of ``env_name`` against the baselines; write JSON, figures, a table."""
-    return evaluate_groups([("MAT", folder, exp_ids)], env_name, out, episodes, seed, load_best=load_best, trusted=trusted)
+    groups = [("MAT", folder, exp_ids)]
+    return evaluate_groups(groups, env_name, out, episodes, seed, load_best=load_best, baselines=baselines, trusted=trusted)
 
 
 def evaluate_groups(

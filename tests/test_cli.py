@@ -117,6 +117,7 @@ def test_evaluate_several_runs_pooled(trained, tmp_path):
         (["train", "--eval-episodes", "0"], "--eval-episodes 0 is invalid"),
         (["evaluate", "--env", "CartPole-v1"], "env id 'CartPole-v1' is unknown"),
         (["evaluate", "--algo", "ppo"], "--algo 'ppo' is not supported"),
+        (["evaluate", "--env", "UavMec-M2-v0", "--baseline", "ORACLE"], r"--baseline \['ORACLE'\] is unknown"),
         (["evaluate", "--env", "UavMec-M2-v0", "--exp-id", "7"], "--exp-id 7"),
         (["train", "--preset", "huge"], "--preset 'huge' is unknown"),
         (["train", "--episodes", "0"], "--episodes 0 is invalid"),
@@ -164,17 +165,28 @@ def test_rollout(tmp_path):
     assert len((tmp_path / "metrics.csv").read_text().splitlines()) == 21
 
 
-def test_slim_checkpoints_script(trained, tmp_path):
-    import subprocess
+def run_script(name, *args):
+    """Run ``scripts/<name>`` in this process, as ``python scripts/<name> args`` would: its exit code."""
+    import runpy
     import sys
     from pathlib import Path
 
+    script = Path(__file__).resolve().parents[1] / "scripts" / name
+    argv, sys.argv = sys.argv, [str(script), *map(str, args)]
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+    except SystemExit as exit_:
+        return exit_.code if isinstance(exit_.code, int) else 1
+    finally:
+        sys.argv = argv
+    return 0
+
+
+def test_slim_checkpoints_script(trained, tmp_path, capsys):
     folder = tmp_path / "mat"
     for run in ("UavMec-M2-v0_1", "UavMec-M2-v0_2"):
         shutil.copytree(trained / "mat" / run, folder / run)
-    script = Path(__file__).resolve().parents[1] / "scripts" / "slim_checkpoints.py"
-    done = subprocess.run([sys.executable, str(script), str(folder)], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    assert run_script("slim_checkpoints.py", folder) == 0
     for run in ("UavMec-M2-v0_1", "UavMec-M2-v0_2"):
         for model in (folder / run / "UavMec-M2-v0.zip", folder / run / "best_model.zip"):
             with zipfile.ZipFile(model) as archive:
@@ -182,21 +194,18 @@ def test_slim_checkpoints_script(trained, tmp_path):
     assert not list(folder.glob("*/*.slim.zip"))
     out = str(tmp_path / "r")
     evaluate = ["evaluate", "--folder", str(tmp_path), "--env", "UavMec-M2-v0", "--episodes", "1", "--out", out]
+    evaluate += ["--baseline", "RANDOM"]  # the models are the point here, not the planners
     for load_best in ([], ["--load-best"]):
         result = runner.invoke(app, [*evaluate, *load_best])
         assert result.exit_code == 0, result.output
-    done = subprocess.run([sys.executable, str(script), str(folder), "--drop-best"], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    assert run_script("slim_checkpoints.py", folder, "--drop-best") == 0
     assert not list(folder.glob("*/best_model.zip")) and len(list(folder.glob("*/UavMec-M2-v0.zip"))) == 2
-    missing = subprocess.run([sys.executable, str(script), str(tmp_path / "nowhere")], capture_output=True, text=True)
-    assert missing.returncode == 2 and "no run folders" in missing.stderr
+    capsys.readouterr()
+    assert run_script("slim_checkpoints.py", tmp_path / "nowhere") == 2
+    assert "no run folders" in capsys.readouterr().err
 
 
 def test_slim_checkpoints_policy_only_keeps_one_model_per_run(trained, tmp_path):
-    import subprocess
-    import sys
-    from pathlib import Path
-
     from sb3_mat import MAT
     from sb3_mat.envs import make_vec_env
 
@@ -206,11 +215,7 @@ def test_slim_checkpoints_policy_only_keeps_one_model_per_run(trained, tmp_path)
     obs = env.reset()
     before = MAT.load(folder / "UavMec-M2-v0_1" / "best_model.zip", env=env).predict(obs)[0]
     size = (folder / "UavMec-M2-v0_1" / "best_model.zip").stat().st_size
-    script = Path(__file__).resolve().parents[1] / "scripts" / "slim_checkpoints.py"
-    done = subprocess.run(
-        [sys.executable, str(script), str(folder), "--policy-only", "--keep", "best"], capture_output=True, text=True
-    )
-    assert done.returncode == 0, done.stderr
+    assert run_script("slim_checkpoints.py", folder, "--policy-only", "--keep", "best") == 0
     assert [p.name for p in (folder / "UavMec-M2-v0_1").glob("*.zip")] == ["best_model.zip"]
     slim = folder / "UavMec-M2-v0_1" / "best_model.zip"
     assert slim.stat().st_size < size / 2
@@ -233,14 +238,9 @@ def test_demonstration_episodes_marks_where_rl_starts(trained, tmp_path):
     assert (tmp_path / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_dagger_rounds_script_rejects_negative_rounds():
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).resolve().parents[1] / "scripts" / "dagger_rounds.py"
-    done = subprocess.run([sys.executable, str(script), "--rounds", "-1"], capture_output=True, text=True)
-    assert done.returncode == 2 and "--rounds -1 is invalid: allowed an integer >= 0" in done.stderr
+def test_dagger_rounds_script_rejects_negative_rounds(capsys):
+    assert run_script("dagger_rounds.py", "--rounds", "-1") == 2
+    assert "--rounds -1 is invalid: allowed an integer >= 0" in capsys.readouterr().err
 
 
 def test_help_does_not_import_torch():
