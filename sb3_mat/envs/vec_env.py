@@ -109,7 +109,6 @@ class MecVecEnv(VecEnvWrapper):
         for i in np.flatnonzero(dones):
             if infos[i].get("terminal_observation") is not None:
                 self._finite(infos[i]["terminal_observation"][None], "terminal observation", first=int(i))
-        for i in np.flatnonzero(dones):
             if self.horizon is None:
                 infos[i]["TimeLimit.truncated"] = bool(truncations[i] and not terminations[i])
             else:

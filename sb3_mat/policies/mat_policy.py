@@ -18,6 +18,8 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
+from sb3_mat.envs.config import ACTION_ENCODINGS
+
 DEFAULT_NET_ARCH = [256, 256]  # the paper's [400, 300, 200, 200] is in the paper preset
 
 
@@ -365,8 +367,8 @@ class MATPolicy(BasePolicy):
                     f"periodic_actions; got an action of size {action_dim} and periodic_actions={periodic_actions!r}"
                 )
             waypoint_reach = float(waypoint_reach)
-        if action_encoding not in ("polar", "cartesian"):
-            raise ValueError(f"action_encoding={action_encoding!r} is invalid: allowed 'polar' or 'cartesian'")
+        if action_encoding not in ACTION_ENCODINGS:
+            raise ValueError(f"action_encoding={action_encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
         if net_arch is None:
             net_arch = DEFAULT_NET_ARCH
         if isinstance(net_arch, dict):
