@@ -6,6 +6,7 @@ import pytest
 from sb3_mat import MAT
 from sb3_mat.envs import vec_env_from_parallel
 from sb3_mat.evaluation import team_returns
+from tests.minimal_maddpg import MinimalMADDPG
 
 simple_spread_v3 = pytest.importorskip("mpe2.simple_spread_v3", reason="mpe2 is a dev dependency")
 
@@ -41,67 +42,6 @@ def test_train_save_load_round_trip_with_episode_noise(tmp_path):
     assert returns.shape == (2,) and np.isfinite(returns).all()
 
 
-class MinimalMADDPG:
-    """MADDPG as Lowe et al. (2017) write it, one plain PyTorch network per agent and role, updated agent by agent.
-
-    Independent of sb3_mat's code: only the starting weights are copied from a MAT model.
-    """
-
-    def __init__(self, model, gamma, tau, lr):
-        import torch as th
-        from torch import nn
-
-        self.th, self.gamma, self.tau, self.m = th, gamma, tau, model.num_agents
-
-        def sequential(weights, biases, member, first=None, squash=False):
-            layers = []
-            for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
-                w = w[member].detach().clone()
-                if i == 0 and first is not None:
-                    w = th.cat((w, first[member].detach().clone()))  # [state, joint action] in one layer
-                linear = nn.Linear(w.shape[0], w.shape[1])
-                linear.weight.data.copy_(w.T)
-                linear.bias.data.copy_(b[member, 0].detach())
-                layers += [linear, nn.ReLU()]
-            layers = layers[:-1] + ([nn.Tanh()] if squash else [])
-            return nn.Sequential(*layers)
-
-        a, q = model.actor.mlp, model.critic.q_networks[0]
-        self.actors = [sequential(a.weights, a.biases, j, squash=True) for j in range(self.m)]
-        self.critics = [sequential(q.weights, q.biases, j, first=q.side_weight) for j in range(self.m)]
-        self.actor_targets = [sequential(a.weights, a.biases, j, squash=True) for j in range(self.m)]
-        self.critic_targets = [sequential(q.weights, q.biases, j, first=q.side_weight) for j in range(self.m)]
-        self.actor_opts = [th.optim.Adam(n.parameters(), lr=lr) for n in self.actors]
-        self.critic_opts = [th.optim.Adam(n.parameters(), lr=lr) for n in self.critics]
-
-    def update(self, data):
-        th, m = self.th, self.m
-        o = data.observations.shape[-1] // m  # one agent's observation size
-        act = data.actions.shape[-1] // m
-        for i in range(m):  # agent i's critic, on agent i's batch
-            s, a, s2 = data.observations[i], data.actions[i], data.next_observations[i]
-            with th.no_grad():
-                a2 = th.cat([self.actor_targets[j](s2[:, j * o : (j + 1) * o]) for j in range(m)], dim=-1)
-                y = data.rewards[i] + self.gamma * (1 - data.dones[i]) * self.critic_targets[i](th.cat((s2, a2), -1))
-            loss = ((y - self.critics[i](th.cat((s, a), -1))) ** 2).mean()
-            self.critic_opts[i].zero_grad()
-            loss.backward()
-            self.critic_opts[i].step()
-        for i in range(m):  # agent i's actor: its own action from its policy, the others' from the batch
-            s, a = data.observations[i], data.actions[i]
-            own = self.actors[i](s[:, i * o : (i + 1) * o])
-            joint = th.cat((a[:, : i * act], own, a[:, (i + 1) * act :]), dim=-1)
-            loss = -self.critics[i](th.cat((s, joint), -1)).mean()
-            self.actor_opts[i].zero_grad()
-            loss.backward()
-            self.actor_opts[i].step()
-        with th.no_grad():
-            for nets, targets in ((self.actors, self.actor_targets), (self.critics, self.critic_targets)):
-                for net, target in zip(nets, targets, strict=True):
-                    for p, tp in zip(net.parameters(), target.parameters(), strict=True):
-                        tp.mul_(1 - self.tau).add_(self.tau * p)
-
-
 def test_mat_matches_a_minimal_maddpg_update_for_update():
     """From identical weights and identical batches, MAT (uniform replay, one critic) and the minimal MADDPG above
     hold the same weights after 20 updates."""
@@ -113,7 +53,7 @@ def test_mat_matches_a_minimal_maddpg_update_for_update():
         gamma=0.95, tau=0.01, policy_kwargs={"net_arch": [32, 32]},
     )  # fmt: skip
     model.learn(6 * 10 * 4)  # fill the replay with 4 episodes of each copy; no update yet (learning_starts)
-    reference = MinimalMADDPG(model, gamma=0.95, tau=0.01, lr=1e-3)
+    reference = MinimalMADDPG.from_mat(model, gamma=0.95, tau=0.01, lr=1e-3)
     rng = np.random.default_rng(0)
     buffer = model.replay_buffer
     batches = [buffer._get_samples(np.broadcast_to(rng.integers(0, buffer.num_slots, 32), (3, 32))) for _ in range(20)]
