@@ -75,3 +75,14 @@ def test_mat_matches_a_minimal_maddpg_update_for_update():
         th.testing.assert_close(th.cat((tq.weights[0][j], tq.side_weight[j])).T, ref_target.weight, atol=2e-6, rtol=1e-5)
     moved = (a.weights[0] - model.actor_target.mlp.weights[0]).abs().max()
     assert moved > 1e-4  # 20 updates did change the weights: the comparison is not of untouched copies
+
+
+def test_raw_supersuit_path_and_replay_settings_are_named_errors_on_mpe():
+    import supersuit as ss
+
+    raw = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(spread()), 2, num_cpus=0, base_class="stable_baselines3")
+    with pytest.raises(ValueError, match=r"build it with sb3_mat\.envs\.vec_env_from_parallel"):
+        MAT("MlpPolicy", raw, num_agents=3, seed=0)
+    venv = vec_env_from_parallel(spread(), 1, seed=0)
+    with pytest.raises(ValueError, match=r"\['alpha'\] are invalid for MultiAgentReplayBuffer .*prioritized=True"):
+        MAT("MlpPolicy", venv, prioritized=False, replay_buffer_kwargs={"alpha": 0.6})
