@@ -86,3 +86,10 @@ def test_raw_supersuit_path_and_replay_settings_are_named_errors_on_mpe():
     venv = vec_env_from_parallel(spread(), 1, seed=0)
     with pytest.raises(ValueError, match=r"\['alpha'\] are invalid for MultiAgentReplayBuffer .*prioritized=True"):
         MAT("MlpPolicy", venv, prioritized=False, replay_buffer_kwargs={"alpha": 0.6})
+
+
+def test_generic_defaults_on_mpe():
+    model = MAT("MlpPolicy", vec_env_from_parallel(spread(), 1, seed=0))
+    assert (model.learning_rate, model.actor_learning_rate, model.exploration_sigma) == (1e-3, 1e-3, 0.1)
+    assert [w.shape[-1] for w in model.actor.mlp.weights] == [256, 256, 5]
+    assert model.num_agents == 3 and model.n_envs == 3  # timesteps count the agents' steps: 3 per joint step
