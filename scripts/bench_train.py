@@ -3,7 +3,7 @@
 At the paper's size (N=50 UEs, M=3 and M=4 UAVs, batch 256, hidden [400, 300, 200, 200]) one
 environment step of training is one update of all M agents: critic and actor updates, soft
 target updates and (MAT) the priority updates of its per-agent sum trees. The reference is a
-straightforward per-agent MADDPG update in plain PyTorch, written here: one ``nn.Sequential``
+straightforward per-agent MADDPG update in plain PyTorch (its MLPs from tests/minimal_maddpg.py): one ``nn.Sequential``
 actor and critic per agent, updated agent after agent, with uniform per-agent batches (it has
 no sum tree, so MAT does strictly more work). Both run on the same threads, side by side in
 one process, their timed blocks alternating; each figure is a median over ``--repeats`` pairs of blocks.
@@ -16,28 +16,20 @@ from __future__ import annotations
 import argparse
 import copy
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import torch as th
 from stable_baselines3.common.logger import Logger
-from torch import nn
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the plain MLP builder lives beside the tests
 from sb3_mat import MAT
 from sb3_mat.envs import make_vec_env
+from tests.minimal_maddpg import mlp
 
 HIDDEN = [400, 300, 200, 200]
-
-
-def mlp(in_dim: int, out_dim: int, squash: bool) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for width in HIDDEN:
-        layers += [nn.Linear(in_dim, width), nn.ReLU()]
-        in_dim = width
-    layers.append(nn.Linear(in_dim, out_dim))
-    if squash:
-        layers.append(nn.Tanh())
-    return nn.Sequential(*layers)
 
 
 class ReferenceMADDPG:
@@ -46,8 +38,8 @@ class ReferenceMADDPG:
     def __init__(self, num_agents: int, obs_dim: int, act_dim: int, data: dict[str, np.ndarray], gamma=0.95, tau=0.01):
         self.m, self.obs_dim, self.act_dim, self.gamma, self.tau = num_agents, obs_dim, act_dim, gamma, tau
         state_dim, joint_act = num_agents * obs_dim, num_agents * act_dim
-        self.actors = [mlp(obs_dim, act_dim, True) for _ in range(num_agents)]
-        self.critics = [mlp(state_dim + joint_act, 1, False) for _ in range(num_agents)]
+        self.actors = [mlp(obs_dim, HIDDEN, act_dim, squash=True) for _ in range(num_agents)]
+        self.critics = [mlp(state_dim + joint_act, HIDDEN, 1, squash=False) for _ in range(num_agents)]
         self.actor_targets = [copy.deepcopy(a) for a in self.actors]
         self.critic_targets = [copy.deepcopy(c) for c in self.critics]
         self.actor_opts = [th.optim.Adam(a.parameters(), lr=3e-5) for a in self.actors]
