@@ -136,6 +136,39 @@ class MultiAgentReplayBuffer(ReplayBuffer):
     def _on_add(self, row: int) -> None:
         """Hook for subclasses: row ``row`` was just written."""
 
+    # The arrays of SB3's ReplayBuffer that hold transitions, one row per VecEnv step.
+    _ROWS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The buffer's contents as plain arrays (the filled rows only), for :meth:`load_state_dict`: ``np.savez``
+        writes them and ``np.load(allow_pickle=False)`` reads them back, so loading runs no code."""
+        filled = self.buffer_size if self.full else self.pos
+        state = {name: getattr(self, name)[:filled] for name in self._ROWS}
+        layout = [self.num_agents, self.num_copies, self.agent_obs_dim, self.agent_action_dim, self.buffer_size]
+        state["layout"] = np.array(layout, dtype=np.int64)
+        state["position"] = np.array([self.pos, int(self.full)], dtype=np.int64)
+        state["reward_scale"] = np.array(self.reward_scale)
+        return state
+
+    def load_state_dict(self, state: Any) -> None:
+        """Restore :meth:`state_dict`'s arrays; a buffer of another shape is a one-line ``ValueError``."""
+        names = ("num_agents", "num_copies", "agent_obs_dim", "agent_action_dim", "buffer_size")
+        saved = dict(zip(names, np.asarray(state["layout"]).tolist(), strict=True))
+        own = {name: getattr(self, name) for name in names}
+        if saved != own:
+            diff = ", ".join(f"{k} {saved[k]} (this buffer: {own[k]})" for k in names if saved[k] != own[k])
+            raise ValueError(f"the replay buffer does not fit this model: it has {diff}")
+        if float(state["reward_scale"]) != self.reward_scale:
+            raise ValueError(
+                f"the replay buffer's rewards are scaled by {float(state['reward_scale'])!r}: this model's reward_scale "
+                f"is {self.reward_scale!r}"
+            )
+        pos, full = (int(v) for v in state["position"])
+        for name in self._ROWS:
+            rows = np.asarray(state[name])
+            getattr(self, name)[: len(rows)] = rows
+        self.pos, self.full = pos, bool(full)
+
     def sample(self, batch_size: int, env: VecNormalize | None = None) -> MultiAgentReplayBufferSamples:  # type: ignore[override]
         """One uniform batch of joint transitions, given to every agent."""
         slots = np.random.randint(0, self.num_slots, size=batch_size)
@@ -274,6 +307,21 @@ class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
         weights /= weights.max(axis=1, keepdims=True)
         self.num_samples += 1
         return self._get_samples(slots, env=env, weights=weights.astype(np.float32))
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        state = super().state_dict()
+        state["trees"] = self.trees.tree
+        state["max_priority"] = self.max_priority
+        state["num_samples"] = np.array(self.num_samples, dtype=np.int64)
+        return state
+
+    def load_state_dict(self, state: Any) -> None:
+        if "trees" not in state:
+            raise ValueError("the replay buffer holds no priorities (a uniform buffer): this model's buffer is prioritized")
+        super().load_state_dict(state)
+        self.trees.tree[...] = state["trees"]
+        self.max_priority = np.array(state["max_priority"], dtype=np.float64)
+        self.num_samples = int(state["num_samples"])
 
     def update_priorities(self, slots: np.ndarray, td_errors: np.ndarray) -> None:
         """Set the priorities of ``slots`` (M, B) from their TD errors ``delta`` (M, B)."""

@@ -116,10 +116,21 @@ def train(
     threads: Annotated[int | None, typer.Option(help="torch threads")] = None,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
     verbose: Annotated[int, typer.Option(help="SB3 verbosity: 0, 1 or 2")] = 0,
+    checkpoint_every: Annotated[
+        int, typer.Option(help="checkpoint with the replay buffer every this many episodes of each env copy (0: never)")
+    ] = 100,
+    resume: Annotated[
+        Path | None,
+        typer.Option(help="continue this interrupted or killed run folder from its last checkpoint (other options: ignored)"),
+    ] = None,
 ) -> None:
     """Train MAT with a preset and write the run in rl-zoo3's layout."""
+    from sb3_mat.training import resume as resume_run
     from sb3_mat.training import train as train_run
 
+    if resume is not None:
+        typer.echo(f"resumed and wrote {resume_run(resume, progress_bar=progress, verbose=verbose, threads=threads)}")
+        return
     if preset not in PRESETS:
         raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
     name = _num_uavs_env(env, num_uavs)
@@ -142,6 +153,7 @@ def train(
         verbose=verbose,
         threads=threads,
         args=args,
+        checkpoint_every=checkpoint_every,
     )
     typer.echo(f"wrote {run}")
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -12,9 +13,9 @@ import numpy as np
 from sb3_mat.baselines import make_baseline
 from sb3_mat.envs import make_vec_env, uav_mec_v0
 from sb3_mat.envs.config import MecConfig
-from sb3_mat.envs.registration import env_id
+from sb3_mat.envs.registration import env_id, scenario_config
 from sb3_mat.evaluation import EpisodeMetrics, run_episodes
-from sb3_mat.loading import UnsafeCheckpoint, load_mat
+from sb3_mat.loading import CorruptCheckpoint, UnsafeCheckpoint, load_mat
 from sb3_mat.mat import MAT
 from sb3_mat.reporting import paper_level_line, plot_metrics, plot_training_curves, plot_trajectories, summary_table
 from sb3_mat.zoo import ALGO, get_model_path, load_env_config, read_yaml, run_env_name
@@ -32,7 +33,7 @@ def load_model(model_path: Path, config: MecConfig, trusted: bool = False) -> MA
     env = make_vec_env(1, seed=0, config=config)
     try:
         model = load_mat(model_path, env, device="cpu", trusted=trusted)
-    except UnsafeCheckpoint:
+    except (UnsafeCheckpoint, CorruptCheckpoint):
         raise
     except ValueError as err:  # SB3 says "Observation spaces do not match" and the like
         raise CheckpointMismatch(f"{model_path} does not match the env {env_id(config.num_uavs)}: {err}") from err
@@ -96,6 +97,26 @@ def physics(config: MecConfig) -> dict[str, Any]:
     return {k: v for k, v in config.to_dict().items() if k not in VIEW_FIELDS}
 
 
+def check_run(run: Path, env_name: str, config: MecConfig) -> list[str]:
+    """Check that ``run`` is what its folder name says; returns the fields where its ``env_config.yml`` differs from
+    the scenario ``env_name`` registers (beyond :data:`VIEW_FIELDS`; empty when it is that scenario).
+
+    A run folder renamed to another env id (``args.yml`` records the id it was trained on) is an error."""
+    args = run / env_name / "args.yml"
+    if args.is_file():
+        trained_on = read_yaml(args).get("env")
+        if trained_on is not None and trained_on != env_name:
+            raise CheckpointMismatch(
+                f"{run} is named for {env_name} but was trained on {trained_on} (its args.yml): was the folder renamed?"
+            )
+    try:
+        registered = physics(scenario_config(env_name))
+    except ValueError:  # not a registered id: nothing to compare with
+        return []
+    own = physics(config)
+    return sorted(k for k in own if own[k] != registered.get(k))
+
+
 def evaluate_folder(
     folder: Path,
     env_name: str,
@@ -138,6 +159,7 @@ def evaluate_groups(
     for label, folder, exp_ids in groups:
         config = None
         group: list[EpisodeMetrics] = []
+        group_modified = False
         curves[label] = []
         for exp_id in exp_ids:
             run, model_path = get_model_path(folder, env_name, exp_id, load_best=load_best)
@@ -147,16 +169,26 @@ def evaluate_groups(
             if base is not None and physics(run_config) != physics(base):
                 raise CheckpointMismatch(f"{run} was trained on another scenario than the other runs (not only its view)")
             config = run_config
+            modified = check_run(run, env_name, run_config)
+            if modified:
+                warnings.warn(
+                    f"{run}: its env_config.yml is not {env_name}'s scenario (it differs in {modified}): its rows are "
+                    "labelled 'modified'",
+                    stacklevel=2,
+                )
             if base is None:
                 base = run_config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
             first_run.setdefault(label, run)
             model = load_model(model_path, config, trusted=trusted)
-            group.append(run_episodes(model, config, episodes, seed=seed, name=f"{label} ({run.name})"))
+            shown_as = f"{run.name}, modified: {', '.join(modified)}" if modified else run.name
+            group_modified = group_modified or bool(modified)
+            group.append(run_episodes(model, config, episodes, seed=seed, name=f"{label} ({shown_as})"))
             curves[label].append(monitor_returns(run))
             starts.add(demonstration_episodes(run))
             runs.append(run)
         results += group
-        pooled_results.append(pooled(group, label) if len(group) > 1 else group[0])
+        pooled_label = f"{label} (modified scenario)" if group_modified else label
+        pooled_results.append(pooled(group, pooled_label) if len(group) > 1 else group[0])
     assert base is not None
     ue_positions = layout_of(base)
     baseline_results = [

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import torch as th
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import FloatSchedule
 
@@ -29,6 +30,10 @@ from sb3_mat.policies.mat_policy import MATPolicy
 
 class UnsafeCheckpoint(ValueError):
     """A checkpoint that holds pickled objects :func:`load_mat` does not rebuild (or is not a MAT zip)."""
+
+
+class CorruptCheckpoint(ValueError):
+    """A checkpoint that loads but holds weights no policy can fly with (NaN or inf)."""
 
 
 def _schedule(key: str) -> Callable[[dict[str, Any], Any], Any]:
@@ -68,7 +73,9 @@ def read_data(path: str | Path) -> dict[str, Any]:
             raw = archive.read("data")
         data = json.loads(raw)
     except (zipfile.BadZipFile, KeyError, ValueError, OSError) as err:
-        raise UnsafeCheckpoint(f"{path} is not an SB3 checkpoint (a zip with a JSON 'data' entry): {err}") from err
+        raise UnsafeCheckpoint(
+            f"{path} is not an SB3 checkpoint (a zip with a JSON 'data' entry; truncated or not a zip?): {err}"
+        ) from None
     if not isinstance(data, dict):
         raise UnsafeCheckpoint(f"{path} is not an SB3 checkpoint: its 'data' entry is not a mapping")
     return data
@@ -79,6 +86,16 @@ def load_mat(path: str | Path, env: Any, device: str = "cpu", trusted: bool = Fa
 
     ``trusted=True`` is SB3's full ``MAT.load``, which unpickles the file's objects: only for files you trust.
     """
+    model = _load(path, env, device, trusted)
+    for name, tensor in model.policy.state_dict().items():
+        if tensor.is_floating_point() and not bool(th.isfinite(tensor).all()):
+            raise CorruptCheckpoint(
+                f"{path}: its weights {name!r} hold NaN or inf (saved from a run that diverged?): allowed finite weights"
+            )
+    return model
+
+
+def _load(path: str | Path, env: Any, device: str, trusted: bool) -> MAT:
     if trusted:
         return MAT.load(path, env=env, device=device)
     data = read_data(path)
@@ -98,4 +115,4 @@ def load_mat(path: str | Path, env: Any, device: str = "cpu", trusted: bool = Fa
     return MAT.load(path, env=env, device=device, custom_objects=custom)
 
 
-__all__ = ["REBUILT", "UnsafeCheckpoint", "load_mat", "read_data"]
+__all__ = ["REBUILT", "CorruptCheckpoint", "UnsafeCheckpoint", "load_mat", "read_data"]

@@ -13,14 +13,32 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 from sb3_mat.baselines import BASELINES, make_baseline
+from sb3_mat.checkpoints import (
+    CHECKPOINTS,
+    RunCheckpointCallback,
+    latest_checkpoint,
+    load_random_state,
+    remove_checkpoints,
+    restore_run_files,
+)
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import scenario_config
 from sb3_mat.evaluation import HELDOUT_SEED_FLOOR, run_episodes
 from sb3_mat.experiments import layout_of
+from sb3_mat.loading import load_mat
 from sb3_mat.mat import MAT
 from sb3_mat.presets import DEFAULT_PRESET, preset, total_timesteps
-from sb3_mat.zoo import new_run_folder, save_env_config, write_status, write_yaml
+from sb3_mat.zoo import (
+    load_env_config,
+    new_run_folder,
+    read_status,
+    read_yaml,
+    run_env_name,
+    save_env_config,
+    write_status,
+    write_yaml,
+)
 
 DEMONSTRATION_KEYS = (
     "planner", "clean_episodes", "noisy_episodes", "noise", "pretrain_steps",
@@ -130,6 +148,7 @@ def train(
     threads: int | None = None,
     overrides: dict[str, Any] | None = None,
     args: dict[str, Any] | None = None,
+    checkpoint_every: int = 100,
 ) -> Path:
     """Train MAT and write the run folder; returns it.
 
@@ -145,16 +164,13 @@ def train(
     :param threads: torch threads (None: torch's default).
     :param overrides: MAT keyword arguments that replace the preset's.
     :param args: the command's arguments, saved in ``args.yml``.
+    :param checkpoint_every: write a checkpoint with the replay buffer every this many episodes of each env copy
+        of the RL phase (0: never), for :func:`resume` (:mod:`sb3_mat.checkpoints`); removed once the run finishes.
     """
     if episodes < 1:
         raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
-    if eval_every < 0 or (eval_every > 0 and eval_episodes < 1):
-        raise ValueError(
-            f"--eval-every {eval_every} --eval-episodes {eval_episodes} is invalid: allowed --eval-every 0 (no "
-            "validation), or >= 1 with --eval-episodes >= 1"
-        )
-    if threads is not None and (isinstance(threads, bool) or threads < 1):
-        raise ValueError(f"--threads {threads} is invalid: allowed an integer >= 1 (or leave it out: torch's default)")
+    _check_every(eval_every, eval_episodes, checkpoint_every)
+    _check_threads(threads)
     if not 0 <= seed < HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET:
         raise ValueError(
             f"--seed {seed} is invalid: allowed 0 <= seed < {HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET} "
@@ -185,39 +201,153 @@ def train(
     if demonstrations is not None:
         recorded["demonstrations"] = demonstrations
     write_yaml(run / env_id / "config.yml", recorded)
-    write_yaml(run / env_id / "args.yml", {**(args or {}), "env": env_id, "algo": "mat", "seed": seed})
+    schedule = {"eval_every": eval_every, "eval_episodes": eval_episodes, "checkpoint_every": checkpoint_every}
+    write_yaml(run / env_id / "args.yml", {**(args or {}), **schedule, "env": env_id, "algo": "mat", "seed": seed})
     save_env_config(run, env_id, config)
 
-    callbacks: list[BaseCallback] = []
-    if eval_every > 0:
-        eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=config)
-        callbacks.append(
-            EvalFromStartCallback(
-                eval_env,
-                n_eval_episodes=eval_episodes * config.num_uavs,  # SB3 counts the episodes of each sub-env (agent)
-                eval_freq=eval_every * config.num_slots,  # in VecEnv steps
-                log_path=str(run),
-                best_model_save_path=str(run),
-                deterministic=True,
-                verbose=verbose,
-            )
-        )
+    callbacks, _ = _callbacks(run, env_id, config, seed, schedule, n_timesteps, verbose, from_start=True)
     write_status(run, env_id, "running", 0, n_timesteps)
-    status = "interrupted"
-    try:  # as rl-zoo3: an interrupted run keeps what it learnt, in either phase
+
+    def before_learning() -> None:
         if demonstrations is not None:
             outcome = learn_from_demonstrations(model, config, demonstrations, seed=seed, progress_bar=progress_bar)
             write_yaml(run / env_id / "demonstrations.yml", outcome)
-        model.learn(n_timesteps, callback=callbacks, progress_bar=progress_bar, tb_log_name="MAT")
-        status = "finished"
-    except KeyboardInterrupt:
-        pass
-    except FloatingPointError:  # the NaN guard: keep the last good files (best_model.zip), save nothing non-finite
-        write_status(run, env_id, "failed", model.num_timesteps, n_timesteps)
-        raise
-    model.save(run / f"{env_id}.zip")
-    write_status(run, env_id, status, model.num_timesteps, n_timesteps)
+
+    _learn(model, run, env_id, n_timesteps, callbacks, progress_bar, before_learning)
     return run
 
 
-__all__ = ["EvalFromStartCallback", "learn_from_demonstrations", "train"]
+def resume(run: str | Path, progress_bar: bool = False, verbose: int = 0, threads: int | None = None) -> Path:
+    """Continue an interrupted or killed run of :func:`train` from its last checkpoint, in the same folder.
+
+    The model (with its optimizers and counters), the replay buffer with its priorities, torch's and numpy's
+    random states, the evaluations record, the best model and the monitor CSV are restored to the checkpoint;
+    the envs are reseeded (:mod:`sb3_mat.checkpoints` says why the result is not bit-identical). A finished run,
+    or one without a checkpoint, is a one-line error."""
+    run = Path(run)
+    if not run.is_dir():
+        raise FileNotFoundError(f"--resume {run}: no such run folder")
+    env_id = run_env_name(run)
+    status = read_status(run)
+    if status.get("status") == "finished":
+        raise ValueError(f"--resume {run}: the run is finished ({status.get('timesteps')} timesteps): nothing to resume")
+    _check_threads(threads)
+    folder, record = latest_checkpoint(run)
+    recorded = read_yaml(run / env_id / "config.yml")
+    args = read_yaml(run / env_id / "args.yml")
+    config = load_env_config(run, env_id)
+    n_timesteps, num_envs, seed = int(recorded["n_timesteps"]), int(recorded["num_envs"]), int(args["seed"])
+    schedule = {key: int(args[key]) for key in ("eval_every", "eval_episodes", "checkpoint_every")}
+    if threads is not None:
+        th.set_num_threads(threads)
+    timesteps = int(record["timesteps"])
+    env = make_vec_env(num_envs, seed=seed + timesteps, config=config)
+    model = load_mat(folder / "model.zip", env)
+    if model.num_timesteps != timesteps:
+        raise ValueError(f"{folder}: its model is at timestep {model.num_timesteps}, latest.yml says {timesteps}")
+    model.load_replay_buffer(folder / "replay_buffer.npz")
+    model.verbose = verbose
+    callbacks, evaluation = _callbacks(run, env_id, config, seed, schedule, n_timesteps, verbose, from_start=False)
+    restore_run_files(run, folder, record, evaluation)
+    _append_monitor(env, run / "0.monitor.csv")
+    for callback in callbacks:  # keep their schedules where the run left them
+        callback.n_calls = timesteps // model.n_envs
+    load_random_state(folder / "rng.npz")
+    write_status(run, env_id, "running", timesteps, n_timesteps, checkpoint=timesteps)
+    _learn(model, run, env_id, n_timesteps, callbacks, progress_bar, resumed=True)
+    return run
+
+
+def _learn(
+    model: MAT,
+    run: Path,
+    env_id: str,
+    n_timesteps: int,
+    callbacks: list[BaseCallback],
+    progress_bar: bool,
+    before_learning: Callable[[], None] | None = None,
+    resumed: bool = False,
+) -> None:
+    """The RL phase, and what the run folder says of it: as rl-zoo3, an interrupted run keeps what it learnt, in
+    either phase (the final zip, status ``interrupted``); the finite guard's error keeps the last good files."""
+    status = "interrupted"
+    try:
+        if before_learning is not None:
+            before_learning()
+        remaining = n_timesteps - model.num_timesteps if resumed else n_timesteps
+        model.learn(
+            remaining, callback=callbacks, progress_bar=progress_bar, tb_log_name="MAT", reset_num_timesteps=not resumed
+        )
+        status = "finished"
+    except KeyboardInterrupt:
+        pass
+    except FloatingPointError:  # save nothing non-finite
+        write_status(run, env_id, "failed", model.num_timesteps, n_timesteps, checkpoint=_checkpoint_of(run))
+        raise
+    model.save(run / f"{env_id}.zip")
+    if status == "finished":
+        remove_checkpoints(run)
+    write_status(run, env_id, status, model.num_timesteps, n_timesteps, checkpoint=_checkpoint_of(run))
+
+
+def _checkpoint_of(run: Path) -> int | None:
+    pointer = run / CHECKPOINTS / "latest.yml"
+    return int(read_yaml(pointer)["timesteps"]) if pointer.is_file() else None
+
+
+def _callbacks(
+    run: Path,
+    env_id: str,
+    config: MecConfig,
+    seed: int,
+    schedule: dict[str, int],
+    n_timesteps: int,
+    verbose: int,
+    from_start: bool,
+) -> tuple[list[BaseCallback], EvalCallback | None]:
+    """The run's validation (``best_model.zip``) and checkpoint callbacks."""
+    callbacks: list[BaseCallback] = []
+    evaluation: EvalCallback | None = None
+    if schedule["eval_every"] > 0:
+        eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=config)
+        kind = EvalFromStartCallback if from_start else EvalCallback
+        evaluation = kind(
+            eval_env,
+            n_eval_episodes=schedule["eval_episodes"] * config.num_uavs,  # SB3 counts the episodes of each sub-env
+            eval_freq=schedule["eval_every"] * config.num_slots,  # in VecEnv steps
+            log_path=str(run),
+            best_model_save_path=str(run),
+            deterministic=True,
+            verbose=verbose,
+        )
+        callbacks.append(evaluation)
+    if schedule["checkpoint_every"] > 0:
+        every = schedule["checkpoint_every"] * config.num_slots
+        callbacks.append(RunCheckpointCallback(every, run, env_id, n_timesteps, eval_callback=evaluation))
+    return callbacks, evaluation
+
+
+def _append_monitor(env: Any, path: Path) -> None:
+    """Point the VecMonitor's CSV at the run's ``0.monitor.csv``, appending (a resumed run continues it)."""
+    from stable_baselines3.common.monitor import ResultsWriter
+
+    env.results_writer = ResultsWriter(str(path), header={"t_start": env.t_start}, extra_keys=env.info_keywords,
+                                       override_existing=False)  # fmt: skip
+
+
+def _check_every(eval_every: int, eval_episodes: int, checkpoint_every: int) -> None:
+    if eval_every < 0 or (eval_every > 0 and eval_episodes < 1):
+        raise ValueError(
+            f"--eval-every {eval_every} --eval-episodes {eval_episodes} is invalid: allowed --eval-every 0 (no "
+            "validation), or >= 1 with --eval-episodes >= 1"
+        )
+    if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every < 0:
+        raise ValueError(f"--checkpoint-every {checkpoint_every} is invalid: allowed an integer >= 0 (0: no checkpoints)")
+
+
+def _check_threads(threads: int | None) -> None:
+    if threads is not None and (isinstance(threads, bool) or threads < 1):
+        raise ValueError(f"--threads {threads} is invalid: allowed an integer >= 1 (or leave it out: torch's default)")
+
+
+__all__ = ["EvalFromStartCallback", "learn_from_demonstrations", "resume", "train"]

@@ -7,7 +7,10 @@ A run of algorithm ``mat`` on scenario ``UavMec-M3-v0`` lives in ``<folder>/mat/
 * ``0.monitor.csv``: the per-agent episode returns (SB3's ``VecMonitor``);
 * ``UavMec-M3-v0/config.yml``: the hyperparameters, ``UavMec-M3-v0/args.yml``: the command's
   arguments, ``UavMec-M3-v0/env_config.yml``: the :class:`MecConfig` that rebuilds the env,
-  ``UavMec-M3-v0/status.yml``: ``running``, ``finished`` or ``interrupted``, and the timestep reached;
+  ``UavMec-M3-v0/status.yml``: ``running``, ``finished``, ``interrupted`` or ``failed``, the timestep reached and
+  that of the last checkpoint;
+* ``checkpoints/``: the last periodic checkpoint (model with optimizers, replay buffer, random states) that
+  ``sb3-mat train --resume`` continues from;
 * ``tb/``: TensorBoard logs.
 """
 
@@ -22,6 +25,7 @@ from typing import Any
 import yaml
 
 from sb3_mat.envs.config import MecConfig
+from sb3_mat.files import atomic_path
 
 ALGO = "mat"
 
@@ -54,16 +58,25 @@ def new_run_folder(folder: str | Path, env_name: str) -> Path:
 STATUSES = ("running", "finished", "interrupted", "failed")
 
 
-def write_status(run: Path, env_name: str, status: str, timesteps: int, n_timesteps: int) -> None:
+def write_status(
+    run: Path, env_name: str, status: str, timesteps: int, n_timesteps: int, checkpoint: int | None = None
+) -> None:
     """Record in ``<run>/<env>/status.yml`` whether the run is ``running``, ``finished``, ``interrupted`` or ``failed``
-    (stopped by the finite guard), and at
-    which timestep (written atomically: a reader never sees half a file)."""
+    (stopped by the finite guard), the timestep it reached of ``n_timesteps``, and the timestep of its last
+    checkpoint (``checkpoints/``, what ``sb3-mat train --resume`` continues from), written atomically."""
     if status not in STATUSES:
         raise ValueError(f"status={status!r} is invalid: allowed one of {STATUSES}")
-    path = run / env_name / "status.yml"
-    tmp = path.with_name(".status.yml.tmp")
-    write_yaml(tmp, {"status": status, "timesteps": int(timesteps), "n_timesteps": int(n_timesteps)})
-    os.replace(tmp, path)
+    record = {"status": status, "timesteps": int(timesteps), "n_timesteps": int(n_timesteps)}
+    if checkpoint is not None:
+        record["checkpoint"] = int(checkpoint)
+    with atomic_path(run / env_name / "status.yml") as tmp:
+        write_yaml(tmp, record)
+
+
+def read_status(run: Path) -> dict[str, Any]:
+    """A run's ``status.yml`` as a mapping (``{"status": "finished"}`` for runs made before it existed)."""
+    path = run / run_env_name(run) / "status.yml"
+    return read_yaml(path) if path.is_file() else {"status": "finished"}
 
 
 def run_status(run: Path) -> str:
@@ -118,8 +131,21 @@ def write_yaml(path: Path, data: dict[str, Any]) -> None:
 
 
 def read_yaml(path: Path) -> dict[str, Any]:
-    with open(path) as f:
-        return dict(yaml.safe_load(f))
+    """A yml file of this layout as a mapping: rl-zoo3's list of (key, value) pairs, or a mapping; anything else
+    (empty, a scalar, not YAML) is a one-line ``ValueError`` that names the file."""
+    try:
+        with open(path) as f:
+            loaded = yaml.safe_load(f)
+    except yaml.YAMLError as err:
+        where = getattr(err, "problem_mark", None)
+        at = f" (line {where.line + 1})" if where is not None else ""
+        raise ValueError(f"{path} is not valid YAML{at}: allowed a mapping or a list of [key, value] pairs") from None
+    if isinstance(loaded, dict):
+        return loaded
+    if isinstance(loaded, list) and all(isinstance(p, (list, tuple)) and len(p) == 2 for p in loaded):
+        return {key: value for key, value in loaded}
+    kind = "empty" if loaded is None else f"a {type(loaded).__name__}"
+    raise ValueError(f"{path} is {kind}: allowed a mapping or a list of [key, value] pairs")
 
 
 def _plain(value: Any) -> Any:
@@ -158,6 +184,7 @@ __all__ = [
     "get_model_path",
     "load_env_config",
     "new_run_folder",
+    "read_status",
     "read_yaml",
     "run_env_name",
     "run_status",

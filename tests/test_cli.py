@@ -146,9 +146,12 @@ def test_checkpoint_that_does_not_match(trained, tmp_path):
     (run / "UavMec-M2-v0").rename(run / "UavMec-M3-v0")
     env_config = run / "UavMec-M3-v0" / "env_config.yml"
     env_config.write_text(env_config.read_text().replace("- - num_uavs\n  - 2", "- - num_uavs\n  - 3"))
-    result = runner.invoke(
-        app, ["evaluate", "-f", str(folder), "--env", "UavMec-M3-v0", "--episodes", "1", "--out", str(tmp_path / "o")]
-    )
+    command = ["evaluate", "-f", str(folder), "--env", "UavMec-M3-v0", "--episodes", "1", "--out", str(tmp_path / "o")]
+    result = runner.invoke(app, command)
+    assert result.exit_code == 2 and "was trained on UavMec-M2-v0 (its args.yml): was the folder renamed?" in result.output
+    args = run / "UavMec-M3-v0" / "args.yml"
+    args.write_text(args.read_text().replace("UavMec-M2-v0", "UavMec-M3-v0"))  # covering the rename up as well
+    result = runner.invoke(app, command)
     assert result.exit_code == 2
     assert "does not match" in result.output and "Traceback" not in result.output
 

@@ -219,6 +219,9 @@ def test_default_starts_valid(m):
         ({"uav_0": [0, 0], "uav_1": [0, 0], "uav_2": [np.nan, 0], "uav_3": [0, 0]}, "uav_2.*NaN"),
         ({"uav_0": [0, 0], "uav_1": [0, 0], "uav_2": [0, 0], "uav_3": [np.inf, 0]}, "uav_3.*inf"),
         ({"uav_0": "up", "uav_1": [0, 0], "uav_2": [0, 0], "uav_3": [0, 0]}, "uav_0 is not numeric"),
+        ({"uav_0": ["1", "0"], "uav_1": [0, 0], "uav_2": [0, 0], "uav_3": [0, 0]}, "uav_0 is not numeric.*dtype <U1"),
+        ({"uav_0": [0, 0], "uav_1": [True, False], "uav_2": [0, 0], "uav_3": [0, 0]}, "uav_1 is not numeric.*dtype bool"),
+        ({"uav_0": [0, 0], "uav_1": [0, 0], "uav_2": [1 + 2j, 0], "uav_3": [0, 0]}, "uav_2 is not numeric.*complex128"),
     ],
 )
 @pytest.mark.parametrize("backend", uav_mec_v0.BACKENDS)
@@ -235,6 +238,12 @@ def test_bad_reset_options():
         env.reset(options={"ue_positions": np.zeros((4, 2))})
     with pytest.raises(ValueError, match=r"ue_positions.*inside"):
         env.reset(options={"ue_positions": np.full((3, 2), 101.0)})
+    with pytest.raises(ValueError, match=r"reset options key 'ue_postions' is unknown: did you mean 'ue_positions'\?"):
+        env.reset(options={"ue_postions": np.zeros((3, 2))})
+    with pytest.warns(UserWarning, match=r"reset options \['speed'\] are not used"):  # a key of some other caller
+        env.reset(options={"speed": 1})
+    with pytest.raises(TypeError, match=r"reset options=.*allowed None or a dict"):
+        env.reset(options=[("ue_positions", None)])
 
 
 def test_bad_render_mode_and_backend():

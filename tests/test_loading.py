@@ -97,3 +97,59 @@ def test_cli_evaluate_refuses_a_crafted_file(saved, tmp_path):
     result = CliRunner().invoke(app, ["evaluate", "-f", str(tmp_path / "logs"), "--env", "UavMec-M2-v0", "--episodes", "1"])
     assert result.exit_code == 2 and "does not rebuild" in result.output and "Traceback" not in result.output
     assert not marker.exists()
+
+
+def test_a_truncated_checkpoint_is_one_clear_error(saved, tmp_path):
+    env, _, path = saved
+    raw = path.read_bytes()
+    (tmp_path / "cut.zip").write_bytes(raw[: len(raw) // 2])  # a save killed half way (before saves were atomic)
+    with pytest.raises(UnsafeCheckpoint, match=r"cut.zip is not an SB3 checkpoint.*truncated or not a zip") as err:
+        load_mat(tmp_path / "cut.zip", env)
+    assert "\n" not in str(err.value)
+
+
+def test_nan_weights_are_refused_on_load(saved, tmp_path):
+    import torch as th
+
+    from sb3_mat.loading import CorruptCheckpoint
+
+    env, _model, _ = saved
+    broken = MAT("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, seed=0)
+    with th.no_grad():
+        broken.policy.actor.state_dict()[next(iter(broken.policy.actor.state_dict()))].fill_(float("nan"))
+    broken.save(tmp_path / "nan.zip")
+    for trusted in (False, True):
+        with pytest.raises(CorruptCheckpoint, match=r"nan.zip: its weights 'actor\..*' hold NaN or inf"):
+            load_mat(tmp_path / "nan.zip", env, trusted=trusted)
+
+
+def test_replay_buffer_round_trip_without_pickle(saved, tmp_path):
+    env, model, _ = saved
+    model.save_replay_buffer(tmp_path / "buffer")  # the .npz suffix is added
+    assert (tmp_path / "buffer.npz").is_file()
+    with np.load(tmp_path / "buffer.npz", allow_pickle=False) as arrays:  # plain arrays: nothing to unpickle
+        assert arrays["observations"].shape[0] == model.replay_buffer.pos
+    other = MAT("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, learning_starts=10, batch_size=8, seed=1)
+    other.load_replay_buffer(tmp_path / "buffer.npz")
+    a, b = model.replay_buffer, other.replay_buffer
+    assert (b.pos, b.full) == (a.pos, a.full)
+    for name in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts"):
+        np.testing.assert_array_equal(getattr(b, name), getattr(a, name))
+    np.testing.assert_array_equal(b.trees.tree, a.trees.tree)  # the priorities too
+    np.testing.assert_array_equal(b.max_priority, a.max_priority)
+
+
+def test_replay_buffer_of_another_model_is_refused(saved, tmp_path):
+    _env, model, _ = saved
+    model.save_replay_buffer(tmp_path / "buffer.npz")
+    three = MAT("MlpPolicy", make_vec_env(1, seed=0, num_uavs=3, num_ues=5), policy_kwargs={"net_arch": [8]})
+    with pytest.raises(ValueError, match=r"buffer.npz: the replay buffer does not fit this model: it has num_agents 2 \(this"):
+        three.load_replay_buffer(tmp_path / "buffer.npz")
+    model.save_replay_buffer(tmp_path / "buffer.pkl")  # SB3's pickle
+    with pytest.raises(ValueError, match=r"buffer.pkl is a pickle, which runs code when loaded: allowed an .npz"):
+        three.load_replay_buffer(tmp_path / "buffer.pkl")
+    with pytest.raises(ValueError, match=r"holds a replay buffer of \(agents, observation size, copies\) \(2,"):
+        three.load_replay_buffer(tmp_path / "buffer.pkl", trusted=True)
+    (tmp_path / "junk.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match=r"junk.npz is not a replay buffer saved by MAT.save_replay_buffer"):
+        three.load_replay_buffer(tmp_path / "junk.npz")

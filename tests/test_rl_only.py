@@ -118,11 +118,20 @@ def test_runs_say_whether_they_finished_and_the_lookup_skips_the_rest(runs, tmp_
 
 
 def test_the_finite_guard_names_the_first_non_finite_quantity(tmp_path):
-    """A reward overflow (1e-300-bit tasks: the mean UE energy underflows to 0) stops at the first step, by name."""
-    env = make_vec_env(1, seed=0, num_uavs=2, num_ues=5, task_kbits=(1e-300, 1e-300))
+    """A reward overflow stops at the first step, by name. (MecConfig's bounds now keep the UAV env finite, so
+    the overflow comes from an env whose reward blows up: the adapter guards any PettingZoo env.)"""
+    from sb3_mat.envs import vec_env_from_parallel
+    from tests.reach_env import ReachEnv
+
+    class Overflowing(ReachEnv):
+        def step(self, actions):
+            obs, rewards, terminations, truncations, infos = super().step(actions)
+            return obs, {a: (np.inf if a == "a_1" else r) for a, r in rewards.items()}, terminations, truncations, infos
+
+    env = vec_env_from_parallel(Overflowing(), 2, seed=0)
     env.reset()
-    with pytest.raises(FloatingPointError, match=r"non-finite reward = inf from agent 0 of env copy 0"):
-        env.step(np.zeros((2, 2), np.float32))
+    with pytest.raises(FloatingPointError, match=r"non-finite reward = inf from agent 1 of env copy 0"):
+        env.step(np.zeros((4, 2), np.float32))
 
 
 def test_a_non_finite_critic_loss_stops_training_before_the_weights_change():

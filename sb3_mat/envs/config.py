@@ -16,6 +16,31 @@ import numpy as np
 # The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
 PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
 UE_LAYOUTS = ("fixed", "random")
+# The range each field may take: wide around the paper's values (several orders of magnitude for the
+# physical constants), and narrow enough that both backends stay finite and agree on every quantity they
+# compute (tests/test_config_bounds.py draws configs across these ranges). (low, high), both included.
+BOUNDS: dict[str, tuple[float, float]] = {
+    "num_uavs": (1, 64),
+    "num_ues": (1, 10_000),
+    "num_slots": (1, 10_000),
+    "side_length": (1.0, 1e5),
+    "max_flight": (1e-3, 1e5),
+    "coverage_radius": (1e-3, 1e5),
+    "min_separation": (0.0, 1e4),
+    "altitude": (1.0, 1e4),
+    "bandwidth": (1e3, 1e10),
+    "tx_power": (1e-6, 1e3),
+    "noise_dbm": (-200.0, 30.0),
+    "energy_coeff": (1e-35, 1e-20),
+    "energy_exponent": (1.0, 5.0),
+    "g0": (1e-12, 1.0),
+    "G0": (1e-3, 1e3),
+    "slot_duration": (1e-3, 1e3),
+    "task_kbits": (1e-3, 1e5),
+    "cycles_per_bit": (1.0, 1e5),
+    "ue_cpu_hz": (1e6, 1e12),
+    "penalty": (0.0, 1e6),
+}
 ACTION_ENCODINGS = ("polar", "cartesian")  # as system_model.ACTION_ENCODINGS
 
 
@@ -114,34 +139,28 @@ class MecConfig:
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                _fail(name, value, "an integer >= 1")
-        positive = (
-            "side_length", "max_flight", "coverage_radius", "altitude", "bandwidth", "tx_power",
-            "energy_coeff", "g0", "G0", "slot_duration", "ue_cpu_hz",
-        )  # fmt: skip
-        for name in positive:
+            lo, hi = BOUNDS[name]
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
+                _fail(name, value, f"an integer in [{lo}, {hi}]")
+        for name in (
+            "side_length", "max_flight", "coverage_radius", "min_separation", "altitude", "bandwidth", "tx_power",
+            "noise_dbm", "energy_coeff", "energy_exponent", "g0", "G0", "slot_duration", "ue_cpu_hz", "penalty",
+        ):  # fmt: skip
             value = getattr(self, name)
-            if not _is_real(value) or not math.isfinite(value) or value <= 0:
-                _fail(name, value, "a finite number > 0")
-        for name in ("min_separation", "penalty"):
-            value = getattr(self, name)
-            if not _is_real(value) or not math.isfinite(value) or value < 0:
-                _fail(name, value, "a finite number >= 0")
-        if not _is_real(self.noise_dbm) or not math.isfinite(self.noise_dbm):
-            _fail("noise_dbm", self.noise_dbm, "a finite number (dBm)")
-        if not _is_real(self.energy_exponent) or not math.isfinite(self.energy_exponent) or self.energy_exponent < 1:
-            _fail("energy_exponent", self.energy_exponent, "a finite number >= 1")
+            lo, hi = BOUNDS[name]
+            if not _is_real(value) or not math.isfinite(value) or not lo <= value <= hi:
+                _fail(name, value, f"a number in [{lo:g}, {hi:g}]")
         for name in ("task_kbits", "cycles_per_bit"):
             value = getattr(self, name)
+            lo, hi = BOUNDS[name]
             ok = (
                 isinstance(value, Sequence)
                 and len(value) == 2
                 and all(_is_real(v) and math.isfinite(v) for v in value)
-                and 0 < value[0] <= value[1]
+                and lo <= value[0] <= value[1] <= hi
             )
             if not ok:
-                _fail(name, value, "a pair (low, high) of finite numbers with 0 < low <= high")
+                _fail(name, value, f"a pair (low, high) with {lo:g} <= low <= high <= {hi:g}")
             object.__setattr__(self, name, (float(value[0]), float(value[1])))
         if self.ue_layout not in UE_LAYOUTS:
             _fail("ue_layout", self.ue_layout, f"one of {UE_LAYOUTS}")
@@ -236,4 +255,4 @@ def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
-__all__ = ["ACTION_ENCODINGS", "PAPER_UAV_STARTS", "UE_LAYOUTS", "MecConfig", "default_uav_starts"]
+__all__ = ["ACTION_ENCODINGS", "BOUNDS", "PAPER_UAV_STARTS", "UE_LAYOUTS", "MecConfig", "default_uav_starts"]

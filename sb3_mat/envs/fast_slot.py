@@ -134,7 +134,7 @@ def _decide(positions, draws, ue_positions, params, tasks, z):
             r_nm = math.sqrt(dx * dx + dy * dy)
             if r_nm <= r_max:
                 rate = bandwidth * math.log2(1.0 + rho * power / (h2 + r_nm * r_nm))
-                t_tr = d_n / rate
+                t_tr = d_n / rate if rate > 0.0 else np.inf  # an SNR below float precision: no rate (numpy: inf)
                 if t_tr < t_max:
                     e_tr = power * t_tr
                     if e_tr < best:  # strict: ties keep the lower index, local first

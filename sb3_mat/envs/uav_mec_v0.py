@@ -87,7 +87,9 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 
 from __future__ import annotations
 
+import difflib
 import math
+import warnings
 from typing import Any, ClassVar
 
 import gymnasium
@@ -103,6 +105,7 @@ BACKENDS = ("numba", "numpy")
 COVERAGE_RINGS = (0.5, 1.0, 2.0, 3.0)  # probe rings of obs_coverage, in units of d^max
 COVERAGE_DIRECTIONS = 8
 _DRAW_BLOCK = 64
+RESET_OPTIONS = ("ue_positions",)  # the keys reset(options=...) takes
 
 
 class InfeasibleTaskError(RuntimeError):
@@ -183,6 +186,10 @@ class raw_env(ParallelEnv):
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
         c = self.config
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"reset options={options!r} is invalid: allowed None or a dict")
+        if unknown := sorted(set(options or {}) - set(RESET_OPTIONS), key=str):
+            self._unknown_options(unknown)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         if options and options.get("ue_positions") is not None:
@@ -374,9 +381,14 @@ class raw_env(ParallelEnv):
         """The live agents' actions as one float32/float64 array (M, 2); a clear error for anything else."""
         agents = self.agents
         try:
-            a = np.array([actions[agent] for agent in agents])
-            ok = len(actions) == len(agents) and a.shape == (len(agents), 2)
-            if a.dtype != np.float32 and a.dtype != np.float64:  # the fused kernel is compiled for these two
+            values = [actions[agent] for agent in agents]
+            a = np.array(values)
+            ok = len(actions) == len(agents) and a.shape == (len(agents), 2) and a.dtype.kind in "fiu"
+            # bools mixed with numbers stack as numbers: look at each agent's own array
+            ok = ok and all(
+                (isinstance(v, np.ndarray) and v.dtype.kind == "f") or np.asarray(v).dtype.kind in "fiu" for v in values
+            )
+            if ok and a.dtype != np.float32 and a.dtype != np.float64:  # the fused kernel is compiled for these two
                 a = a.astype(np.float64)
         except (KeyError, ValueError, TypeError):
             ok = False
@@ -400,6 +412,12 @@ class raw_env(ParallelEnv):
         if missing:
             raise ValueError(f"uav_mec_v0: no action for agent(s) {missing}: every live agent acts every slot")
         for agent in self.agents:
+            kind = np.asarray(actions[agent]).dtype
+            if kind.kind not in "fiu":
+                raise ValueError(
+                    f"uav_mec_v0: action of {agent} is not numeric: {actions[agent]!r} has dtype {kind}; allowed real numbers "
+                    "(float or int) in [-1, 1]"
+                )
             try:
                 value = np.asarray(actions[agent], dtype=np.float64)
             except (ValueError, TypeError) as err:
@@ -409,6 +427,18 @@ class raw_env(ParallelEnv):
             if not np.isfinite(value).all():
                 raise ValueError(f"uav_mec_v0: action of {agent} is {value.tolist()}: NaN and inf are not allowed")
         raise AssertionError("unreachable: actions passed every check")  # pragma: no cover
+
+    @staticmethod
+    def _unknown_options(unknown: list) -> None:
+        """A key close to one this env takes is a misspelling: an error. Any other key is some caller's own (PettingZoo's
+        API test passes ``{"options": 1}``): a warning."""
+        for key in unknown:
+            close = difflib.get_close_matches(str(key), RESET_OPTIONS, n=1, cutoff=0.7)
+            if close:
+                raise ValueError(
+                    f"reset options key {key!r} is unknown: did you mean {close[0]!r}? allowed keys {list(RESET_OPTIONS)}"
+                )
+        warnings.warn(f"reset options {unknown} are not used by uav_mec_v0: it takes {list(RESET_OPTIONS)}", stacklevel=3)
 
     def _check_ue_positions(self, value: Any) -> np.ndarray:
         c = self.config

@@ -5,7 +5,7 @@ from __future__ import annotations
 import inspect
 import os
 import pathlib
-import tempfile
+import zipfile
 from collections import deque
 from typing import Any, ClassVar, TypeVar
 
@@ -20,6 +20,7 @@ from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_
 from tqdm.auto import tqdm
 
 from sb3_mat.buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.files import atomic_path
 from sb3_mat.noise import DecayingNormalNoise
 from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic, actions_to_moves
 
@@ -580,21 +581,60 @@ class MAT(DDPG):
                 final = pathlib.Path(path)
                 if final.suffix == "":  # as SB3's save_to_zip_file names it
                     final = pathlib.Path(f"{final}.zip")
-                final.parent.mkdir(parents=True, exist_ok=True)
-                fd, tmp = tempfile.mkstemp(prefix=f".{final.stem}.", suffix=".zip.tmp", dir=final.parent)
-                os.close(fd)
-                try:
-                    with open(tmp, "wb") as f:  # a file object: SB3 writes to it as it is, adding no suffix
-                        super().save(f, exclude=exclude, include=include)
-                    os.replace(tmp, final)
-                finally:
-                    if os.path.exists(tmp):
-                        os.unlink(tmp)
+                with atomic_path(final) as tmp, open(tmp, "wb") as f:  # a file object: SB3 adds no suffix to it
+                    super().save(f, exclude=exclude, include=include)
             else:
                 super().save(path, exclude=exclude, include=include)
         finally:
             self.save_optimizers = True
             self.save_critics = True
+
+    def save_replay_buffer(self, path: Any) -> None:
+        """Save the replay buffer. To a ``.npz`` path (the default suffix): its arrays (:meth:`MultiAgentReplayBuffer.
+        state_dict`), written atomically, which :meth:`load_replay_buffer` reads without unpickling anything. To a
+        ``.pkl`` path or a file object: SB3's pickle."""
+        if not isinstance(path, (str, os.PathLike)) or pathlib.Path(path).suffix == ".pkl":
+            super().save_replay_buffer(path)
+            return
+        final = pathlib.Path(path)
+        if final.suffix != ".npz":
+            final = final.with_name(final.name + ".npz")
+        with atomic_path(final) as tmp, open(tmp, "wb") as f:
+            np.savez(f, **self.replay_buffer.state_dict())  # type: ignore[arg-type]
+
+    def load_replay_buffer(self, path: Any, truncate_last_traj: bool = True, trusted: bool = False) -> None:
+        """Load a replay buffer saved by :meth:`save_replay_buffer`. An ``.npz`` is read as plain arrays, nothing
+        unpickled. A pickle (``.pkl``, SB3's format) runs code on loading: it is refused unless ``trusted=True``.
+        A buffer of another number of agents, copies, or observation or action size is a one-line error."""
+        if isinstance(path, (str, os.PathLike)) and pathlib.Path(path).suffix not in (".npz", ".pkl"):
+            npz = pathlib.Path(f"{path}.npz")  # where save_replay_buffer(path) wrote it
+            path = npz if npz.is_file() or not pathlib.Path(f"{path}.pkl").is_file() else path
+        if isinstance(path, (str, os.PathLike)) and pathlib.Path(path).suffix == ".npz":
+            try:
+                with np.load(path, allow_pickle=False) as saved:
+                    state = {key: saved[key] for key in saved.files}
+            except (OSError, ValueError, zipfile.BadZipFile) as err:
+                raise ValueError(f"{path} is not a replay buffer saved by MAT.save_replay_buffer (an .npz): {err}") from None
+            try:
+                self.replay_buffer.load_state_dict(state)
+            except KeyError as err:
+                raise ValueError(f"{path} is not a replay buffer saved by MAT.save_replay_buffer: it has no {err}") from None
+            except ValueError as err:
+                raise ValueError(f"{path}: {err}") from None
+            return
+        if not trusted:
+            raise ValueError(
+                f"{path} is a pickle, which runs code when loaded: allowed an .npz from MAT.save_replay_buffer, or "
+                "trusted=True for a pickle you trust"
+            )
+        super().load_replay_buffer(path, truncate_last_traj=truncate_last_traj)
+        buffer = self.replay_buffer
+        shape = tuple(getattr(buffer, name, None) for name in ("num_agents", "agent_obs_dim", "num_copies"))
+        expected = (self.num_agents, int(np.prod(self.observation_space.shape)), self.n_envs // self.num_agents)  # type: ignore[arg-type]
+        if shape != expected:
+            raise ValueError(
+                f"{path} holds a replay buffer of (agents, observation size, copies) {shape}: this model has {expected}"
+            )
 
     def get_parameters(self) -> dict[str, dict]:
         params = super().get_parameters()

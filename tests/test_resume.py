@@ -1,0 +1,126 @@
+"""Runs that survive: periodic checkpoints with the replay buffer, resume, and the run folder's own checks."""
+
+import numpy as np
+import pytest
+
+from sb3_mat import MAT
+from sb3_mat.checkpoints import RunCheckpointCallback, latest_checkpoint
+from sb3_mat.envs import make_vec_env
+from sb3_mat.envs.config import MecConfig
+from sb3_mat.experiments import CheckpointMismatch, check_run, evaluate_groups
+from sb3_mat.training import resume, train
+from sb3_mat.zoo import load_env_config, read_yaml, save_env_config, write_yaml
+
+ENV = "UavMec-M2-v0"
+TINY = {"num_envs": 1, "learning_starts": 40, "batch_size": 16, "buffer_size": 2000, "policy_kwargs": {"net_arch": [8]}}
+EPISODES = 8  # 8 episodes of T = 20 slots, M = 2: 320 timesteps, 160 VecEnv steps
+
+
+class Killed(Exception):
+    """Stands in for a SIGKILL: nothing after it runs (no final save, no status update)."""
+
+
+@pytest.fixture
+def killed_run(tmp_path, monkeypatch):
+    """A run killed right after its second checkpoint (at episode 4 of 8; checkpoints every 2 episodes)."""
+    original = RunCheckpointCallback.save
+
+    def save_then_die(self):
+        folder = original(self)
+        if self.num_timesteps >= 4 * 20 * 2:
+            raise Killed
+        return folder
+
+    monkeypatch.setattr(RunCheckpointCallback, "save", save_then_die)
+    with pytest.raises(Killed):
+        train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=1, eval_episodes=1, checkpoint_every=2, overrides=TINY)
+    monkeypatch.setattr(RunCheckpointCallback, "save", original)
+    return tmp_path / "mat" / f"{ENV}_1"
+
+
+def test_a_killed_run_keeps_one_complete_checkpoint(killed_run):
+    status = read_yaml(killed_run / ENV / "status.yml")
+    assert status == {"status": "running", "timesteps": 160, "n_timesteps": 320, "checkpoint": 160}
+    folder, record = latest_checkpoint(killed_run)
+    assert folder.name == "step_160" and record["timesteps"] == 160
+    assert [p.name for p in (killed_run / "checkpoints").glob("step_*")] == ["step_160"]  # the older one is gone
+    env = make_vec_env(1, seed=0, config=load_env_config(killed_run, ENV))
+    model = MAT.load(folder / "model.zip", env=env)
+    model.load_replay_buffer(folder / "replay_buffer.npz")
+    assert model.num_timesteps == 160 and model.replay_buffer.pos == 80  # one buffer row per VecEnv step
+    assert model.actor.optimizer.state  # the optimizers' moments are in the checkpoint
+    assert record["evaluations"] == 5  # t = 0 and after episodes 1, 2, 3 and 4
+
+
+def test_resume_finishes_the_run_where_it_left_off(killed_run):
+    resume(killed_run)
+    status = read_yaml(killed_run / ENV / "status.yml")
+    assert status["status"] == "finished" and status["timesteps"] == 320
+    assert not (killed_run / "checkpoints").exists()  # a finished run drops its checkpoints (the buffer is large)
+    rows = (killed_run / "0.monitor.csv").read_text().splitlines()
+    assert rows[0].startswith("#") and rows[1].startswith("r,l,t")
+    assert len(rows) - 2 == EPISODES * 2  # one row per agent per episode: none lost, none counted twice
+    with np.load(killed_run / "evaluations.npz") as record:
+        assert record["timesteps"].tolist() == [0, *range(40, 321, 40)]  # the schedule of an unbroken run
+    model = MAT.load(killed_run / f"{ENV}.zip")
+    assert model.num_timesteps == 320
+    with pytest.raises(ValueError, match=r"the run is finished \(320 timesteps\): nothing to resume"):
+        resume(killed_run)
+
+
+def test_resume_needs_a_checkpoint(tmp_path, monkeypatch):
+    def interrupt(self, *args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(MAT, "learn", interrupt)
+    run = train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=0, checkpoint_every=0, overrides=TINY)
+    assert read_yaml(run / ENV / "status.yml")["status"] == "interrupted"
+    with pytest.raises(FileNotFoundError, match=r"has no checkpoint to resume from .*--checkpoint-every > 0"):
+        resume(run)
+    with pytest.raises(FileNotFoundError, match="no such run folder"):
+        resume(tmp_path / "nowhere")
+
+
+def test_cli_resume_and_bad_checkpoint_every(tmp_path):
+    from typer.testing import CliRunner
+
+    from sb3_mat.cli import app
+
+    runner = CliRunner()
+    result = runner.invoke(app, ["train", "--checkpoint-every", "-1", "-f", str(tmp_path)])
+    assert result.exit_code == 2 and "--checkpoint-every -1 is invalid: allowed an integer >= 0" in result.output
+    result = runner.invoke(app, ["train", "--resume", str(tmp_path / "mat" / "UavMec-M3-v0_7")])
+    assert result.exit_code == 2 and "no such run folder" in result.output and "Traceback" not in result.output
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [("", "is empty"), ("3\n", "is a int"), ("[[a, 1]\n", r"is not valid YAML \(line 2\)"), ("- [a]\n", "is a list")],
+)
+def test_bad_yml_files_are_one_line_errors(tmp_path, content, message):
+    run = tmp_path / "mat" / f"{ENV}_1"
+    (run / ENV).mkdir(parents=True)
+    (run / ENV / "env_config.yml").write_text(content)
+    with pytest.raises(ValueError, match=rf"env_config.yml {message}.*allowed a mapping or a list of \[key, value\] pairs"):
+        load_env_config(run, ENV)
+
+
+def test_a_renamed_or_edited_run_is_named(tmp_path):
+    run = tmp_path / "mat" / f"{ENV}_1"
+    (run / ENV).mkdir(parents=True)
+    write_yaml(run / ENV / "args.yml", {"env": "UavMec-M3-v0", "seed": 0})
+    with pytest.raises(CheckpointMismatch, match=r"named for UavMec-M2-v0 but was trained on UavMec-M3-v0.*renamed"):
+        check_run(run, ENV, MecConfig(num_uavs=2))
+    write_yaml(run / ENV / "args.yml", {"env": ENV, "seed": 0})
+    paper = MecConfig(num_uavs=2)
+    assert check_run(run, ENV, paper) == []
+    assert check_run(run, ENV, paper.replace(obs_coverage=True)) == []  # a view, not another scenario
+    assert check_run(run, ENV, paper.replace(tx_power=0.2, num_ues=40)) == ["num_ues", "tx_power"]
+
+
+def test_an_edited_env_config_is_labelled_in_the_table(tmp_path):
+    run = train(ENV, "fast", 2, 0, tmp_path, eval_every=0, checkpoint_every=0, overrides=TINY)
+    save_env_config(run, ENV, load_env_config(run, ENV).replace(tx_power=0.2))  # edited after training
+    with pytest.warns(UserWarning, match=r"not UavMec-M2-v0's scenario \(it differs in \['tx_power'\]\)"):
+        summary = evaluate_groups([("MAT", tmp_path, [0])], ENV, tmp_path / "out", 1, 0, baselines=("RANDOM",))
+    assert summary["results"][0]["policy"] == "MAT (UavMec-M2-v0_1, modified: tx_power)"
