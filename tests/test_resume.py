@@ -124,3 +124,20 @@ def test_an_edited_env_config_is_labelled_in_the_table(tmp_path):
     with pytest.warns(UserWarning, match=r"not UavMec-M2-v0's scenario \(it differs in \['tx_power'\]\)"):
         summary = evaluate_groups([("MAT", tmp_path, [0])], ENV, tmp_path / "out", 1, 0, baselines=("RANDOM",))
     assert summary["results"][0]["policy"] == "MAT (UavMec-M2-v0_1, modified: tx_power)"
+
+
+def test_an_interrupt_during_the_demonstrations_leaves_a_loadable_model(tmp_path, monkeypatch):
+    import sb3_mat.training as training
+    from sb3_mat.loading import load_mat
+    from sb3_mat.zoo import get_model_path
+
+    def interrupted(*args, **kwargs):  # Ctrl-C while the planner's demonstrations are collected
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(training, "learn_from_demonstrations", interrupted)
+    run = train(ENV, "demo", 2, 0, tmp_path, eval_every=0, overrides=TINY)
+    assert read_yaml(run / ENV / "status.yml") == {"status": "interrupted", "timesteps": 0, "n_timesteps": 80}
+    env = make_vec_env(1, seed=0, config=load_env_config(run, ENV))
+    assert load_mat(run / f"{ENV}.zip", env).predict(env.reset())[0].shape == (2, 2)
+    with pytest.raises(FileNotFoundError, match=r"no finished run .*UavMec-M2-v0_1 \(interrupted\).*--exp-id"):
+        get_model_path(tmp_path, ENV)
