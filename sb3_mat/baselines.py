@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from scipy import special
 
+from sb3_mat.agents import AgentLayout
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 
@@ -35,7 +36,7 @@ class _Baseline:
                 f"{self.name}.predict expects the VecEnv's per-agent observations: shape {obs.shape} is not "
                 f"(K * {m}, obs_dim) (row i is agent i % M of env copy i // M)"
             )
-        return obs.reshape(obs.shape[0] // m, m, -1)
+        return AgentLayout.of(obs.shape[0], m).by_copy(obs)
 
     def positions(self, obs: np.ndarray) -> np.ndarray:
         """UAV positions (K, M, 2) in metres from obs (K, M, obs_dim)."""

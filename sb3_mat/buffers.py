@@ -20,6 +20,8 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
+from sb3_mat.agents import AgentLayout
+
 
 class MultiAgentReplayBufferSamples(NamedTuple):
     """A batch per agent. ``M`` agents, ``B`` samples each, ``D`` = M * obs_dim, ``A`` = M * act_dim.
@@ -75,13 +77,10 @@ class MultiAgentReplayBuffer(ReplayBuffer):
             or not isinstance(action_space, spaces.Box)
         ):
             raise ValueError(f"observation_space={observation_space} is not supported: allowed a flat Box")
-        if num_agents < 1 or n_envs % num_agents != 0:
-            raise ValueError(
-                f"n_envs={n_envs} is not a multiple of num_agents={num_agents}: sub-env i is agent i % M of copy i // M"
-            )
+        self.layout = AgentLayout.of(n_envs, num_agents, what="the replay buffer's n_envs has")
         self.num_agents = num_agents
         self.reward_scale = reward_scale
-        self.num_copies = n_envs // num_agents
+        self.num_copies = self.layout.num_copies
         self.agent_obs_dim = int(observation_space.shape[0])
         self.agent_action_dim = int(np.prod(action_space.shape))
         joint_obs = spaces.Box(
@@ -118,15 +117,15 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         infos: list[dict[str, Any]],
     ) -> None:
         """Store one VecEnv step (arrays over the ``K * M`` sub-envs) as ``K`` joint transitions."""
-        k, m = self.num_copies, self.num_agents
-        self.observations[self.pos] = np.asarray(obs).reshape(k, -1)
-        self.next_observations[self.pos] = np.asarray(next_obs).reshape(k, -1)
-        self.actions[self.pos] = np.asarray(action).reshape(k, -1)
-        self.rewards[self.pos] = np.asarray(reward).reshape(k, m) * self.reward_scale
+        layout, k = self.layout, self.num_copies
+        self.observations[self.pos] = layout.by_copy(np.asarray(obs)).reshape(k, -1)  # the joint state of each copy
+        self.next_observations[self.pos] = layout.by_copy(np.asarray(next_obs)).reshape(k, -1)
+        self.actions[self.pos] = layout.by_copy(np.asarray(action)).reshape(k, -1)
+        self.rewards[self.pos] = layout.by_copy(np.asarray(reward)) * self.reward_scale
         # All agents of a copy end together; agent 0's flags stand for the copy.
-        self.dones[self.pos] = np.asarray(done).reshape(k, m)[:, 0]
+        self.dones[self.pos] = layout.by_copy(np.asarray(done))[:, 0]
         if self.handle_timeout_termination:
-            self.timeouts[self.pos] = [infos[c * m].get("TimeLimit.truncated", False) for c in range(k)]
+            self.timeouts[self.pos] = [infos[i].get("TimeLimit.truncated", False) for i in layout.first_agents()]
         self._on_add(self.pos)
         self.pos += 1
         if self.pos == self.buffer_size:

@@ -129,6 +129,7 @@ def team_returns(policy: Any, venv: Any, episodes: int, deterministic: bool = Tr
 # (each seed draws one layout, then that episode's tasks). Training refuses seeds from HELDOUT_SEED_FLOOR on.
 HELDOUT_LAYOUT_SEEDS: tuple[int, ...] = tuple(range(1_000_000, 1_000_020))
 HELDOUT_SEED_FLOOR = 900_000
+VALIDATION_SEED_OFFSET = 10_000  # reset seeds of a training run's validation episodes: its seed + this
 
 
 def layout_for_seed(config: MecConfig, seed: int) -> np.ndarray:
@@ -154,6 +155,7 @@ def run_layouts(
 __all__ = [
     "HELDOUT_LAYOUT_SEEDS",
     "HELDOUT_SEED_FLOOR",
+    "VALIDATION_SEED_OFFSET",
     "EpisodeMetrics",
     "layout_for_seed",
     "mean_ci",

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 
 from sb3_mat.baselines import make_baseline
-from sb3_mat.envs import make_vec_env, uav_mec_v0
+from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
-from sb3_mat.envs.registration import env_id, scenario_config
+from sb3_mat.envs.registration import env_id, layout_of, scenario_config
 from sb3_mat.evaluation import EpisodeMetrics, run_episodes
 from sb3_mat.loading import CorruptCheckpoint, UnsafeCheckpoint, load_mat
 from sb3_mat.mat import MAT
@@ -42,13 +42,6 @@ def load_model(model_path: Path, config: MecConfig, trusted: bool = False) -> MA
     if model.num_agents != config.num_uavs:
         raise CheckpointMismatch(f"{model_path} was trained for {model.num_agents} UAVs, the env has {config.num_uavs}")
     return model
-
-
-def layout_of(config: MecConfig) -> np.ndarray:
-    """The UE positions of the scenario's (fixed) layout."""
-    env = uav_mec_v0.parallel_env(config=config)
-    env.reset(seed=0)
-    return env.ue_positions.copy()
 
 
 def evaluate_policies(

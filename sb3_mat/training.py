@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import copy
-import inspect
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -12,7 +10,7 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from sb3_mat.baselines import BASELINES, make_baseline
+from sb3_mat.callbacks import PaperMetricsCallback
 from sb3_mat.checkpoints import (
     CHECKPOINTS,
     RunCheckpointCallback,
@@ -24,8 +22,8 @@ from sb3_mat.checkpoints import (
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import scenario_config
-from sb3_mat.evaluation import HELDOUT_SEED_FLOOR, run_episodes
-from sb3_mat.experiments import layout_of
+from sb3_mat.evaluation import HELDOUT_SEED_FLOOR, VALIDATION_SEED_OFFSET
+from sb3_mat.imitation import MATfD, learn_from_demonstrations
 from sb3_mat.loading import load_mat
 from sb3_mat.mat import MAT
 from sb3_mat.presets import DEFAULT_PRESET, preset, total_timesteps
@@ -40,13 +38,6 @@ from sb3_mat.zoo import (
     write_yaml,
 )
 
-DEMONSTRATION_KEYS = (
-    "planner", "clean_episodes", "noisy_episodes", "noise", "pretrain_steps",
-    "pretrain_learning_rate", "dagger_rounds", "dagger_episodes", "dagger_steps", "select_episodes",
-)  # fmt: skip
-OPTIONAL_DEMONSTRATION_KEYS = ("planner_kwargs",)  # keyword arguments of the planner (default none)
-VALIDATION_SEED_OFFSET = 10_000  # reset seeds of the validation episodes: seed + this
-
 
 class EvalFromStartCallback(EvalCallback):
     """SB3's EvalCallback that also evaluates before the first step, so that ``best_model`` can be the
@@ -54,85 +45,6 @@ class EvalFromStartCallback(EvalCallback):
 
     def _on_training_start(self) -> None:
         self._on_step()  # n_calls is 0: EvalCallback's "every eval_freq calls" test passes
-
-
-def learn_from_demonstrations(
-    model: MAT,
-    config: MecConfig,
-    spec: dict[str, Any],
-    seed: int = 0,
-    progress_bar: bool = False,
-    callback: Callable[[str, MAT], None] | None = None,
-) -> dict[str, Any]:
-    """Fill ``model`` with a planner's demonstrations and pretrain it (the ``demonstrations`` of a preset).
-
-    ``spec`` holds ``planner`` (a baseline name of :mod:`sb3_mat.baselines`; optional ``planner_kwargs``
-    for its constructor), ``clean_episodes`` and
-    ``noisy_episodes`` (per env copy, flown by the planner without and with ``noise``), ``pretrain_steps``
-    (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
-    episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
-    ``dagger_steps`` more pretraining updates. With ``select_episodes`` > 0, the deterministic policy
-    flies that many validation episodes after each stage (reset seeds from ``seed + 10_000``, as the
-    evaluations of :func:`train`) and the stage with the highest mean return is kept at the end, as
-    EvalCallback keeps ``best_model`` (cloning does not improve monotonically; 0: keep the last
-    stage). Returns the demonstration losses (the mean of the last 100 updates after each stage), the
-    validation returns and f^e at T, the stage kept, and the episodes flown. ``callback(stage, model)``,
-    if given, runs after each stage (``"pretrain"``, ``"dagger_1"``, ...).
-    """
-    unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS) - set(OPTIONAL_DEMONSTRATION_KEYS))
-    missing = sorted(set(DEMONSTRATION_KEYS) - set(spec))
-    if unknown or missing:
-        raise ValueError(
-            f"demonstrations {spec} is invalid: unknown keys {unknown}, missing keys {missing}; "
-            f"allowed {DEMONSTRATION_KEYS} and optionally {OPTIONAL_DEMONSTRATION_KEYS}"
-        )
-    select = spec["select_episodes"]
-    if isinstance(select, bool) or not isinstance(select, int) or select < 0:
-        raise ValueError(f"demonstrations select_episodes={select!r} is invalid: allowed an integer >= 0")
-    planner_kwargs = spec.get("planner_kwargs") or {}
-    if not isinstance(planner_kwargs, dict):
-        raise ValueError(
-            f"demonstrations planner_kwargs={planner_kwargs!r} is invalid: allowed a mapping of keyword arguments"
-        )
-    name = spec["planner"]
-    if name in BASELINES:  # an unknown name is make_baseline's error
-        allowed = set(inspect.signature(BASELINES[name]).parameters) - {"config", "ue_positions", "seed"}
-        if unknown := sorted(set(planner_kwargs) - allowed):
-            raise ValueError(
-                f"demonstrations planner_kwargs={planner_kwargs!r} is invalid for {name}: it takes no "
-                f"{unknown}; allowed {sorted(allowed)}"
-            )
-    planner = make_baseline(name, config, layout_of(config), seed=seed, **planner_kwargs)
-    copies = model.n_envs // model.num_agents
-    rate = spec["pretrain_learning_rate"]
-    losses: dict[str, float] = {}
-    validation: dict[str, dict[str, float]] = {}
-    best: tuple[float, str, dict[str, Any]] | None = None
-
-    def end_of(stage: str, updates: list[float]) -> None:
-        nonlocal best
-        losses[stage] = float(np.mean(updates[-100:]))
-        if select > 0:
-            metrics = run_episodes(model, config, select, seed=seed + VALIDATION_SEED_OFFSET, name="MAT")
-            score = float(metrics.reward.sum(axis=1).mean())
-            validation[stage] = {"return": score, "fairness_ue": float(metrics.fairness_ue[:, -1].mean())}
-            if best is None or score > best[0]:
-                best = (score, stage, copy.deepcopy(model.policy.state_dict()))
-        if callback is not None:
-            callback(stage, model)
-
-    model.add_demonstrations(planner, spec["clean_episodes"], noise=0.0, seed=seed + 1000)
-    model.add_demonstrations(planner, spec["noisy_episodes"], noise=spec["noise"], seed=seed + 1001)
-    end_of("pretrain", model.pretrain(spec["pretrain_steps"], rate, progress_bar=progress_bar))
-    for r in range(spec["dagger_rounds"]):
-        model.add_demonstrations(planner, spec["dagger_episodes"], noise=spec["noise"], seed=seed + 1002 + r, executor=model)
-        end_of(f"dagger_{r + 1}", model.pretrain(spec["dagger_steps"], rate, progress_bar=progress_bar))
-    kept = list(losses)[-1]
-    if best is not None:
-        _, kept, state = best
-        model.policy.load_state_dict(state)
-    episodes = copies * (spec["clean_episodes"] + spec["noisy_episodes"] + spec["dagger_rounds"] * spec["dagger_episodes"])
-    return {"demo_losses": losses, "validation": validation, "kept": kept, "demonstration_episodes": episodes}
 
 
 def train(
@@ -193,7 +105,8 @@ def train(
 
     run = new_run_folder(folder, env_id)
     env = make_vec_env(num_envs, seed=seed, monitor_file=str(run / "0"), config=config)
-    model = MAT("MlpPolicy", env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyperparams)
+    algorithm = MATfD if demonstrations is not None or "demo_coef" in hyperparams else MAT
+    model = algorithm("MlpPolicy", env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyperparams)
     n_timesteps = total_timesteps(episodes, config.num_uavs, config.num_slots)
     recorded = {**hyperparams, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
     if env_kwargs:
@@ -305,8 +218,8 @@ def _callbacks(
     verbose: int,
     from_start: bool,
 ) -> tuple[list[BaseCallback], EvalCallback | None]:
-    """The run's validation (``best_model.zip``) and checkpoint callbacks."""
-    callbacks: list[BaseCallback] = []
+    """The run's callbacks: the paper's metrics in the logs, validation (``best_model.zip``) and checkpoints."""
+    callbacks: list[BaseCallback] = [PaperMetricsCallback()]
     evaluation: EvalCallback | None = None
     if schedule["eval_every"] > 0:
         eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=config)
@@ -350,4 +263,4 @@ def _check_threads(threads: int | None) -> None:
         raise ValueError(f"--threads {threads} is invalid: allowed an integer >= 1 (or leave it out: torch's default)")
 
 
-__all__ = ["EvalFromStartCallback", "learn_from_demonstrations", "resume", "train"]
+__all__ = ["EvalFromStartCallback", "learn_from_demonstrations", "resume", "train"]  # the recipe, re-exported

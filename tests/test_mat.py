@@ -240,7 +240,9 @@ def test_learns_cooperative_reach(prioritized):
 def test_uav_run_logs_metrics(tmp_path):
     model = uav_model(num_envs=2, num_uavs=3)
     model.set_logger(configure(str(tmp_path), ["csv"]))
-    model.learn(2 * 3 * 45, log_interval=1)
+    from sb3_mat.callbacks import PaperMetricsCallback
+
+    model.learn(2 * 3 * 45, log_interval=1, callback=PaperMetricsCallback())
     import csv
 
     with open(tmp_path / "progress.csv") as f:
@@ -394,3 +396,19 @@ def test_team_return_is_logged_and_evaluated_for_any_env():
         obs, rewards, *_ = par.step(dict(zip(par.possible_agents, actions, strict=True)))
         total += sum(rewards.values())
     assert returns.shape == (3,) and returns[0] == pytest.approx(total, rel=1e-5)
+
+
+def test_save_without_optimizers_is_smaller_and_predicts_the_same(tmp_path):
+    model = uav_model(num_envs=2, num_uavs=2)
+    model.set_logger(Logger(None, []))
+    model.learn(50)  # Adam keeps two moments per weight once it has stepped
+    model.save(tmp_path / "full.zip")
+    model.save(tmp_path / "slim.zip", optimizers=False)
+    assert (tmp_path / "slim.zip").stat().st_size < 0.75 * (tmp_path / "full.zip").stat().st_size
+    loaded = MAT.load(tmp_path / "slim.zip", env=model.env)
+    obs = model.env.reset()
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+    loaded.set_logger(Logger(None, []))
+    loaded.learn(50)  # trains on with fresh optimizer states
+    loaded.save(tmp_path / "again.zip")  # and saves whole again
+    assert (tmp_path / "again.zip").stat().st_size > (tmp_path / "slim.zip").stat().st_size

@@ -5,6 +5,7 @@ import pytest
 
 from sb3_mat import MAT
 from sb3_mat.envs import make_vec_env, scenario_config
+from sb3_mat.imitation import MATfD
 from sb3_mat.presets import DEFAULT_PRESET, PAPER_EPISODES, paper_kwargs, preset, total_timesteps
 
 
@@ -24,8 +25,8 @@ def test_presets_build_models():
     for name in ("paper", "fast", "demo", "robust", "waypoint", "energy"):
         kw = preset(name)
         kw.pop("num_envs")
-        kw.pop("demonstrations", None)
-        model = MAT("MlpPolicy", env, **kw)
+        algorithm = MATfD if kw.pop("demonstrations", None) is not None else MAT
+        model = algorithm("MlpPolicy", env, **kw)
         assert model.policy.actor.mlp.weights[0].shape[0] == 2
     with pytest.raises(ValueError, match="preset='huge'"):
         preset("huge")

@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mat.envs.geometry import ACTION_ENCODINGS
+
 # The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
 PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
 UE_LAYOUTS = ("fixed", "random")
@@ -41,7 +43,6 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "ue_cpu_hz": (1e6, 1e12),
     "penalty": (0.0, 1e6),
 }
-ACTION_ENCODINGS = ("polar", "cartesian")  # as system_model.ACTION_ENCODINGS
 
 
 def default_uav_starts(num_uavs: int, side_length: float) -> tuple[tuple[float, float], ...]:

@@ -26,6 +26,13 @@ def env_id(num_uavs: int, random_layout: bool = False) -> str:
     return f"UavMec-M{num_uavs}{'-random' if random_layout else ''}-v0"
 
 
+def layout_of(config: MecConfig) -> np.ndarray:
+    """The UE positions (N, 2) of a scenario's layout (its fixed layout; for ``"random"``, that of reset seed 0)."""
+    env = uav_mec_v0.parallel_env(config=config)
+    env.reset(seed=0)
+    return env.ue_positions.copy()
+
+
 def scenario_config(env_id: str, **overrides: Any) -> MecConfig:
     """The :class:`MecConfig` an id names, with ``overrides`` applied.
 
@@ -93,4 +100,4 @@ def register_scenarios() -> None:
 
 register_scenarios()
 
-__all__ = ["ENV_ID", "JointMecEnv", "env_id", "register_scenarios", "scenario_config"]
+__all__ = ["ENV_ID", "JointMecEnv", "env_id", "layout_of", "register_scenarios", "scenario_config"]

@@ -13,6 +13,15 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mat.envs.geometry import (  # the action geometry's home; re-exported here for the system model's users
+    ACTION_ENCODINGS,
+    action_to_motion,
+    decode_actions,
+    encode_moves,
+    moves_to_polar,
+    polar_to_moves,
+)
+
 LOCAL = 0  # z_n = 0: the UE executes its task itself; z_n = m + 1: offloaded to uav_m
 
 
@@ -24,63 +33,6 @@ def noise_power_w(noise_dbm: float) -> float:
 def snr_coefficient(g0: float, G0: float, noise_dbm: float) -> float:
     """rho = g_0 G_0 / sigma^2, in 1/W (times m^2 through the path loss)."""
     return g0 * G0 / noise_power_w(noise_dbm)
-
-
-def action_to_motion(actions: np.ndarray, max_flight: float) -> tuple[np.ndarray, np.ndarray]:
-    """Map actions in ``[-1, 1]^2`` (shape (M, 2), already clipped) to (alpha, d).
-
-    ``alpha = pi (a_0 + 1)`` in [0, 2 pi] rad and ``d = d^max (a_1 + 1) / 2`` in [0, d^max] m.
-    """
-    alpha = np.pi * (actions[:, 0] + 1.0)
-    distance = max_flight * (actions[:, 1] + 1.0) * 0.5
-    return alpha, distance
-
-
-ACTION_ENCODINGS = ("polar", "cartesian")
-
-
-def moves_to_polar(moves: np.ndarray) -> np.ndarray:
-    """Moves ``(dx, dy) / d^max`` (shape (..., 2)) -> the polar actions that fly them (..., 2).
-
-    A move longer than 1 is shortened to length 1 (d^max) along its own direction. The heading
-    ``a_0 = alpha / pi - 1`` lies in [-1, 1) (east is -1) and ``a_1 = 2 |move| - 1``; a move of
-    length 0 gets the heading east.
-    """
-    moves = np.asarray(moves, dtype=np.float64)
-    length = np.minimum(np.hypot(moves[..., 0], moves[..., 1]), 1.0)
-    alpha = np.mod(np.arctan2(moves[..., 1], moves[..., 0]), 2.0 * np.pi)
-    heading = np.where(alpha >= 2.0 * np.pi, 0.0, alpha) / np.pi - 1.0
-    return np.stack((heading, 2.0 * length - 1.0), axis=-1)
-
-
-def polar_to_moves(actions: np.ndarray) -> np.ndarray:
-    """Polar actions (..., 2) in [-1, 1]^2 -> their moves ``d / d^max (cos alpha, sin alpha)`` (..., 2)."""
-    actions = np.asarray(actions, dtype=np.float64)
-    alpha = np.pi * (actions[..., 0] + 1.0)
-    distance = (actions[..., 1] + 1.0) * 0.5
-    return np.stack((distance * np.cos(alpha), distance * np.sin(alpha)), axis=-1)
-
-
-def encode_moves(moves: np.ndarray, encoding: str) -> np.ndarray:
-    """Moves ``(dx, dy) / d^max`` (..., 2), at most 1 long, as actions of ``encoding`` (docs/MODEL.md "Action and motion")."""
-    if encoding == "polar":
-        return moves_to_polar(moves)
-    if encoding == "cartesian":
-        return np.asarray(moves, dtype=np.float64)
-    raise ValueError(f"action_encoding={encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
-
-
-def decode_actions(actions: np.ndarray, encoding: str) -> np.ndarray:
-    """Actions of ``encoding`` (..., 2), already clipped to [-1, 1]^2 -> the polar actions the env flies.
-
-    ``"polar"``: unchanged. ``"cartesian"``: the action is the move ``(dx, dy) / d^max``, shortened to
-    length 1 where it is longer (the corners of the square fly d^max diagonally).
-    """
-    if encoding == "polar":
-        return np.asarray(actions, dtype=np.float64)
-    if encoding == "cartesian":
-        return moves_to_polar(actions)
-    raise ValueError(f"action_encoding={encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
 
 
 def coverage_points(positions: np.ndarray, max_flight: float, rings: tuple[float, ...], directions: int) -> np.ndarray:

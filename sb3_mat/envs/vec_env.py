@@ -31,6 +31,7 @@ from pettingzoo import ParallelEnv
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvStepReturn
 
+from sb3_mat.agents import AgentLayout
 from sb3_mat.envs import uav_mec_v0
 from sb3_mat.envs.config import MecConfig
 
@@ -52,8 +53,9 @@ class MecVecEnv(VecEnvWrapper):
     ) -> None:
         if horizon is not None and horizon not in HORIZONS:
             raise ValueError(f"horizon={horizon!r} is invalid: allowed None (as the env says) or one of {HORIZONS}")
+        self.agent_layout = AgentLayout.of(venv.num_envs, num_agents)  # what MAT, its buffer and policy regroup by
         self.num_agents = num_agents
-        self.num_copies = venv.num_envs // num_agents
+        self.num_copies = self.agent_layout.num_copies
         self.config = config
         self._copies = [markov.par_env for markov in venv.venv.vec_envs]  # type: ignore[attr-defined]
         super().__init__(venv)
@@ -67,7 +69,7 @@ class MecVecEnv(VecEnvWrapper):
         if seed is None:
             seed = int(np.random.SeedSequence().generate_state(1)[0])
         self._pending_seed = int(seed)
-        return [self._pending_seed + i // self.num_agents for i in range(self.num_envs)]
+        return [self._pending_seed + self.agent_layout.copy(i) for i in range(self.num_envs)]
 
     def _finite(self, values: np.ndarray, what: str, first: int = 0) -> np.ndarray:
         """``values`` (one row per sub-env), or a clear error naming the first non-finite one (NaN guard)."""
@@ -77,8 +79,9 @@ class MecVecEnv(VecEnvWrapper):
             i = int(bad[0]) + first
             where = f" feature {int(bad[1])}" if arr.ndim > 1 else ""
             raise FloatingPointError(
-                f"non-finite {what}{where} = {arr.reshape(len(arr), -1)[bad[0], bad[1]]} from agent {i % self.num_agents} "
-                f"of env copy {i // self.num_agents}: check the env's config (a reward or observation overflowed)"
+                f"non-finite {what}{where} = {arr.reshape(len(arr), -1)[bad[0], bad[1]]} from agent "
+                f"{self.agent_layout.agent(i)} of env copy {self.agent_layout.copy(i)}: check the env's config (a reward or "
+                "observation overflowed)"
             )
         return values
 
@@ -116,7 +119,7 @@ class MecVecEnv(VecEnvWrapper):
         return observations, rewards, dones, infos
 
     def _copy_of(self, indices: Any) -> list[Any]:
-        return [self._copies[i // self.num_agents] for i in self._get_indices(indices)]
+        return [self._copies[self.agent_layout.copy(i)] for i in self._get_indices(indices)]
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
         """An attribute of the env copy behind each sub-env (the M sub-envs of a copy share it)."""

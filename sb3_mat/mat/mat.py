@@ -17,15 +17,14 @@ from stable_baselines3.common.noise import ActionNoise, VectorizedActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_learning_rate
-from tqdm.auto import tqdm
 
+from sb3_mat.agents import AgentLayout
 from sb3_mat.buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
 from sb3_mat.files import atomic_path
 from sb3_mat.noise import DecayingNormalNoise
-from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic, actions_to_moves
+from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic
 
 SelfMAT = TypeVar("SelfMAT", bound="MAT")
-DEMO_LOSSES = ("polar", "action", "move")
 # the replay buffer's arguments that MAT fills in itself, not replay_buffer_kwargs
 _BUFFER_ARGUMENTS = {
     "self",
@@ -49,7 +48,7 @@ class MAT(DDPG):
     (Algorithm 1); MADDPG: Lowe et al., 2017, https://arxiv.org/abs/1706.02275.
 
     It trains on a VecEnv of ``K * M`` sub-envs where sub-env ``i`` is agent ``i % M`` of env copy
-    ``i // M`` (:func:`sb3_mat.envs.make_vec_env`). Each VecEnv step becomes ``K`` joint
+    ``i // M`` (:class:`sb3_mat.agents.AgentLayout`, ``model.agent_layout``). Each VecEnv step becomes ``K`` joint
     transitions. Agent ``m`` has a decentralized actor ``pi_m(o_m)`` and a centralized critic
     ``Q_m(s, a)`` on the joint state (all observations) and joint action, with target networks.
     Timesteps count sub-env steps, as SB3 counts them for any VecEnv: one VecEnv step is
@@ -90,15 +89,6 @@ class MAT(DDPG):
     :param target_noise_clip: its clip.
     :param action_reg: weight of ``mean(u^2)`` added to the actor loss, ``u`` the actor's output before
         tanh: it keeps the actor out of tanh's flat tails, where its gradient vanishes (0: off, as the paper).
-    :param demo_coef: weight of the behaviour-cloning term on demonstrations (:meth:`add_demonstrations`) in
-        the actor loss; when positive, the Q term is divided by its mean ``|Q|`` (as TD3+BC, Fujimoto and Gu
-        2021) so that the weight is scale-free (0: off, as the paper).
-    :param demo_batch_size: demonstration samples per agent per update (None: ``batch_size``).
-    :param demo_loss: ``"polar"``: :func:`polar_move_error`, the error in uav_mec_v0's encoding (heading
-        ``pi (a_0 + 1)`` compared wrapped, so that -1 and +1, both east, agree; weighted by the target
-        distance ``(a_1 + 1) / 2``); ``"action"``: squared distance between the actions; ``"move"``: squared
-        distance between the moves, in units of d^max (for waypoint actors, ``policy_kwargs`` ``waypoint_reach``:
-        their moves are linear in the point they output, so this loss has no seam and no stall).
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
@@ -144,9 +134,6 @@ class MAT(DDPG):
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
         action_reg: float = 0.0,
-        demo_coef: float = 0.0,
-        demo_batch_size: int | None = None,
-        demo_loss: str = "polar",
         num_agents: int | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -190,9 +177,6 @@ class MAT(DDPG):
         self.target_noise_clip = target_noise_clip
         self.stats_window_size = stats_window_size
         self.action_reg = action_reg
-        self.demo_coef = demo_coef
-        self.demo_batch_size = demo_batch_size
-        self.demo_loss = demo_loss
         self.save_optimizers = True
         self.save_critics = True
         self.critics_loaded = True
@@ -209,7 +193,7 @@ class MAT(DDPG):
                     "num_agents is required: the env has no num_agents attribute. Build the VecEnv with "
                     "sb3_mat.envs.vec_env_from_parallel(parallel_env, num_envs) (any PettingZoo env: it seeds the "
                     "copies, keeps time limits apart from true ends and tells MAT the agents), or "
-                    "sb3_mat.envs.make_vec_env for the UAV env"
+                    "sb3_mat.envs.make_vec_env for this package's own scenarios"
                 )
         self.num_agents = num_agents  # type: ignore[assignment]  # None until load() restores it
         if _init_setup_model:
@@ -219,19 +203,9 @@ class MAT(DDPG):
         m = self.num_agents
         if isinstance(m, bool) or not isinstance(m, int) or m < 1:
             raise ValueError(f"num_agents={m!r} is invalid: allowed an integer >= 1")
-        if self.n_envs % m != 0:
-            raise ValueError(
-                f"the env has {self.n_envs} sub-envs, not a multiple of num_agents={m} "
-                "(sub-env i is agent i % M of copy i // M)"
-            )
+        self.agent_layout = AgentLayout.of(self.n_envs, m)
         if self.policy_delay < 1:
             raise ValueError(f"policy_delay={self.policy_delay!r} is invalid: allowed an integer >= 1")
-        if not (np.isfinite(self.demo_coef) and self.demo_coef >= 0):
-            raise ValueError(f"demo_coef={self.demo_coef!r} is invalid: allowed a finite number >= 0")
-        if self.demo_loss not in DEMO_LOSSES:
-            raise ValueError(f"demo_loss={self.demo_loss!r} is invalid: allowed one of {DEMO_LOSSES}")
-        if self.demo_batch_size is not None and (isinstance(self.demo_batch_size, bool) or self.demo_batch_size < 1):
-            raise ValueError(f"demo_batch_size={self.demo_batch_size!r} is invalid: allowed None or an integer >= 1")
         if self.replay_buffer_class is None:
             self.replay_buffer_class = PrioritizedMultiAgentReplayBuffer if self.prioritized else MultiAgentReplayBuffer
         if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
@@ -258,215 +232,100 @@ class MAT(DDPG):
             self.action_noise = DecayingNormalNoise(
                 action_dim, self.noise_sigma, self.noise_decay, self.noise_decay_unit, self.noise_min_sigma
             )
-        self._episode_energy = np.zeros(self.n_envs // m)
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
-        self._episode_metrics: deque[tuple[float, float, float]] = deque(maxlen=self.stats_window_size)
         self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
-        self.demo_observations: th.Tensor | None = None  # (M, D, obs_dim): o_m of each demonstrated step
-        self.demo_actions: th.Tensor | None = None  # (M, D, act_dim): the demonstrator's a_m there
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        self._update(gradient_steps, batch_size, pretraining=False)
-
-    def _update(
-        self, gradient_steps: int, batch_size: int, pretraining: bool, actor_learning_rate: float | None = None
-    ) -> list[float]:
-        """``gradient_steps`` updates of the critics and actors; returns the demonstration losses.
-
-        When ``pretraining``, the actors learn from the demonstrations alone (behaviour cloning), every
-        update (``policy_delay`` does not apply), while the critics learn from the replay as usual.
-        """
+        """``gradient_steps`` updates, as SB3's TD3: the critics every update, the actors and the targets every
+        ``policy_delay`` updates. :meth:`actor_loss` is the hook a subclass overrides to change the actor's objective."""
         self.policy.set_training_mode(True)
+        self._update_learning_rates()
+        logs: dict[str, list[th.Tensor]] = {"critic_loss": [], "q_mean": [], "actor_loss": []}
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            data: MultiAgentReplayBufferSamples = self.replay_buffer.sample(batch_size)  # type: ignore[assignment]
+            self._critic_step(data, logs)
+            if self._n_updates % self.policy_delay == 0:
+                self._actor_step(self.actor_loss(data), logs)
+                self._update_targets()
+        self._record(logs)
+
+    def _update_learning_rates(self, actor_learning_rate: float | None = None) -> None:
         update_learning_rate(self.critic.optimizer, self.lr_schedule(self._current_progress_remaining))
         if actor_learning_rate is None:
             actor_learning_rate = self.actor_lr_schedule(self._current_progress_remaining)
         update_learning_rate(self.actor.optimizer, actor_learning_rate)
+
+    def _critic_step(self, data: MultiAgentReplayBufferSamples, logs: dict[str, list[th.Tensor]]) -> None:
+        """One critic update on ``data`` (eq. 30: the importance-weighted squared TD error, averaged over each
+        agent's batch, summed over agents), then the new priorities. A non-finite loss stops before any change."""
+        target_q = self._td_target(data)
+        current_q = self.critic(data.observations, data.actions)
+        weights = data.weights if data.weights is not None else 1.0
+        per_agent = [(weights * (target_q - q) ** 2).mean(dim=(1, 2)) for q in current_q]
+        critic_loss = th.stack(per_agent).sum()
+        if not th.isfinite(critic_loss):
+            agent = int(th.nonzero(~th.isfinite(th.stack(per_agent)))[0, 0])
+            raise FloatingPointError(
+                f"non-finite critic loss of agent {agent} at update {self._n_updates} (rewards up to "
+                f"{data.rewards.abs().max().item():.3g} in this batch): training stopped before the weights were changed"
+            )
+        self.critic.optimizer.zero_grad()
+        critic_loss.backward()
+        self.critic.optimizer.step()
+        logs["critic_loss"].append(per_agent[0].detach())
+        logs["q_mean"].append(current_q[0].detach().mean())
+        if isinstance(self.replay_buffer, PrioritizedMultiAgentReplayBuffer):
+            assert data.indices is not None
+            td_error = (target_q - current_q[0]).detach().squeeze(-1)  # delta_m
+            self.replay_buffer.update_priorities(data.indices, td_error.cpu().numpy())
+
+    def actor_loss(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
+        """The actors' losses (M,) on ``data``: MADDPG's ``-Q_m(s, a_1, .., pi_m(o_m), .., a_M)``, plus ``action_reg``
+        times the mean squared output before tanh. The hook to override for another actor objective."""
+        q, pre_squash = self._actor_q(data)
+        loss = -q.mean(dim=(1, 2))
+        if self.action_reg > 0:
+            loss = loss + self.action_reg * (pre_squash**2).mean(dim=(1, 2))
+        return loss
+
+    def _actor_q(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
+        """``Q_m`` (M, B, 1) of each agent's own actor action (the batch's actions elsewhere), and the actor
+        outputs before tanh (M, B, act)."""
+        joint, pre_squash = self._actor_joint_action(data)
+        return self.critic.q1_forward(data.observations, joint), pre_squash
+
+    def _actor_step(self, loss: th.Tensor, logs: dict[str, list[th.Tensor]]) -> None:
+        """One actor update on the per-agent losses (M,); the critics' weights get no gradient from it."""
         critic_params = list(self.critic.parameters())
-        critic_losses, actor_losses, q_means, demo_losses = [], [], [], []
-        for _ in range(gradient_steps):
-            self._n_updates += 1
-            data: MultiAgentReplayBufferSamples = self.replay_buffer.sample(batch_size)  # type: ignore[assignment]
-            target_q = self._td_target(data)
-            current_q = self.critic(data.observations, data.actions)
-            weights = data.weights if data.weights is not None else 1.0
-            # eq. 30: importance-weighted squared TD error, averaged over each agent's batch, summed over agents
-            per_agent = [(weights * (target_q - q) ** 2).mean(dim=(1, 2)) for q in current_q]
-            critic_loss = th.stack(per_agent).sum()
-            if not th.isfinite(critic_loss):
-                agent = int(th.nonzero(~th.isfinite(th.stack(per_agent)))[0, 0])
-                raise FloatingPointError(
-                    f"non-finite critic loss of agent {agent} at update {self._n_updates} (rewards up to "
-                    f"{data.rewards.abs().max().item():.3g} in this batch): training stopped before the weights were changed"
-                )
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
-            critic_losses.append(per_agent[0].detach())
-            q_means.append(current_q[0].detach().mean())
-            if isinstance(self.replay_buffer, PrioritizedMultiAgentReplayBuffer):
-                assert data.indices is not None
-                td_error = (target_q - current_q[0]).detach().squeeze(-1)  # delta_m
-                self.replay_buffer.update_priorities(data.indices, td_error.cpu().numpy())
+        for p in critic_params:
+            p.requires_grad_(False)
+        self.actor.optimizer.zero_grad()
+        loss.sum().backward()
+        self.actor.optimizer.step()
+        for p in critic_params:
+            p.requires_grad_(True)
+        logs["actor_loss"].append(loss.detach())
 
-            if pretraining or self._n_updates % self.policy_delay == 0:
-                for p in critic_params:  # no critic weight gradients in the actor step
-                    p.requires_grad_(False)
-                per_agent_actor, demo_loss = self._actor_loss(data, pretraining)
-                self.actor.optimizer.zero_grad()
-                per_agent_actor.sum().backward()
-                self.actor.optimizer.step()
-                for p in critic_params:
-                    p.requires_grad_(True)
-                actor_losses.append(per_agent_actor.detach())
-                if demo_loss is not None:
-                    demo_losses.append(demo_loss.detach().mean())
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+    def _update_targets(self) -> None:
+        polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+        polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
-        demo_history = [float(x) for x in demo_losses]
-        if pretraining:
-            return demo_history
+    def _record(self, logs: dict[str, list[th.Tensor]]) -> None:
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        critic_mean = th.stack(critic_losses).mean(dim=0).tolist()
+        critic_mean = th.stack(logs["critic_loss"]).mean(dim=0).tolist()
         self.logger.record("train/critic_loss", float(np.mean(critic_mean)))
-        self.logger.record("train/q_mean", th.stack(q_means).mean().item())
-        if actor_losses:
-            actor_mean = th.stack(actor_losses).mean(dim=0).tolist()
+        self.logger.record("train/q_mean", th.stack(logs["q_mean"]).mean().item())
+        if logs["actor_loss"]:
+            actor_mean = th.stack(logs["actor_loss"]).mean(dim=0).tolist()
             self.logger.record("train/actor_loss", float(np.mean(actor_mean)))
             for i, value in enumerate(actor_mean):
                 self.logger.record(f"train/actor_loss_{i}", value)
-        if demo_history:
-            self.logger.record("train/demo_loss", float(np.mean(demo_history)))
         for i, value in enumerate(critic_mean):
             self.logger.record(f"train/critic_loss_{i}", value)
         sigma = self.exploration_sigma
         if sigma is not None:
             self.logger.record("train/noise_sigma", sigma)
-        return demo_history
-
-    def _actor_loss(self, data: MultiAgentReplayBufferSamples, pretraining: bool) -> tuple[th.Tensor, th.Tensor | None]:
-        """The actors' losses (M,) and the demonstration loss (M,) or None.
-
-        MADDPG's ``-Q_m(s, a_1, .., pi_m(o_m), .., a_M)``, scaled by ``1 / mean |Q_m|`` when demonstrations
-        are weighted in, plus ``demo_coef`` times the demonstration loss; only the latter while pretraining.
-        """
-        use_demos = self.demo_observations is not None and (pretraining or self.demo_coef > 0)
-        demo_loss = self._demo_loss() if use_demos else None
-        if pretraining:
-            assert demo_loss is not None
-            return demo_loss, demo_loss
-        joint, pre_squash = self._actor_joint_action(data)
-        q = self.critic.q1_forward(data.observations, joint)  # (M, B, 1)
-        loss = -q.mean(dim=(1, 2))
-        if demo_loss is not None:
-            loss = loss / q.detach().abs().mean(dim=(1, 2)).clamp_min(1e-6) + self.demo_coef * demo_loss
-        if self.action_reg > 0:
-            loss = loss + self.action_reg * (pre_squash**2).mean(dim=(1, 2))
-        return loss, demo_loss
-
-    def _demo_loss(self) -> th.Tensor:
-        """Behaviour cloning on a random batch of the demonstrations: per agent (M,)."""
-        assert self.demo_observations is not None and self.demo_actions is not None
-        size = self.demo_observations.shape[1]
-        batch = self.demo_batch_size or self.batch_size
-        idx = th.randint(0, size, (batch,), device=self.device)
-        target = self.demo_actions[:, idx]
-        if self.demo_loss == "move":
-            error = self.actor.moves(self.demo_observations[:, idx]) - actions_to_moves(target)
-            return (error * error).sum(dim=-1).mean(dim=1)
-        predicted = self.actor(self.demo_observations[:, idx])
-        if self.demo_loss == "polar":
-            return polar_move_error(predicted, target).mean(dim=1)
-        return ((predicted - target) ** 2).sum(dim=-1).mean(dim=1)
-
-    def add_demonstrations(
-        self, policy: Any, episodes: int, noise: float = 0.0, seed: int | None = None, executor: Any = None
-    ) -> int:
-        """Fly ``policy`` for ``episodes`` episodes of every env copy and keep what it did.
-
-        Each step the demonstrator's action ``a`` (its ``predict`` on the VecEnv's per-agent observations,
-        as a baseline of :mod:`sb3_mat.baselines` takes them) is flown with ``N(0, noise)`` added and clipped
-        (DART, Laskey et al. 2017: the demonstrator is seen recovering from the states its imitator will
-        drift into). With an ``executor`` (``self`` for DAgger, Ross et al. 2011) the executor's action is
-        flown instead and the demonstrator only labels the states visited. The flown transitions go to the
-        replay buffer; each agent's observation and the demonstrator's clean action go to the
-        demonstrations that :meth:`pretrain` and ``demo_coef`` use.
-        The env is reset first and at the end (``learn`` starts afresh). Returns the joint steps stored.
-
-        :param policy: anything with SB3's ``predict(observation, state, episode_start, deterministic)``.
-        :param episodes: episodes of each env copy (>= 1).
-        :param noise: std of the execution noise on each action component (>= 0).
-        :param seed: seed of the env resets and the noise.
-        :param executor: None (fly the demonstrator) or a policy with ``predict`` whose actions are flown.
-        """
-        if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
-            raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
-        if not (np.isfinite(noise) and noise >= 0):
-            raise ValueError(f"noise={noise!r} is invalid: allowed a finite number >= 0")
-        env = self.env
-        assert env is not None, "add_demonstrations needs an env: pass one to MAT or set_env first"
-        m = self.num_agents
-        copies = env.num_envs // m
-        rng = np.random.default_rng(seed)
-        if seed is not None:
-            env.seed(seed)
-        obs = np.asarray(env.reset())
-        state, episode_start = None, np.ones(env.num_envs, dtype=bool)
-        seen, labels, finished = [], [], 0
-        while finished < episodes:
-            action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
-            action = np.asarray(action, dtype=np.float32).reshape(env.num_envs, -1)
-            flown = action if executor is None else np.asarray(executor.predict(obs, deterministic=True)[0], np.float32)
-            flown = np.clip(flown + noise * rng.standard_normal(action.shape), -1.0, 1.0).astype(np.float32)
-            stepped, rewards, dones, infos = env.step(flown)
-            next_obs = np.asarray(stepped)
-            stored = next_obs.copy()
-            for i in np.flatnonzero(dones):
-                if infos[i].get("terminal_observation") is not None:
-                    stored[i] = infos[i]["terminal_observation"]
-            self.replay_buffer.add(obs, stored, flown, rewards, dones, infos)
-            seen.append(obs.reshape(copies, m, -1))
-            labels.append(action.reshape(copies, m, -1))
-            finished += int(dones.reshape(copies, m)[:, 0].all())  # the copies run in lockstep (T slots each)
-            episode_start, obs = dones, next_obs
-        self._last_obs = None  # type: ignore[assignment]  # learn() resets the env
-        new_obs = th.as_tensor(np.concatenate(seen).transpose(1, 0, 2), device=self.device)
-        new_actions = th.as_tensor(np.concatenate(labels).transpose(1, 0, 2), device=self.device)
-        if self.demo_observations is None or self.demo_actions is None:
-            self.demo_observations, self.demo_actions = new_obs, new_actions
-        else:
-            self.demo_observations = th.cat((self.demo_observations, new_obs), dim=1)
-            self.demo_actions = th.cat((self.demo_actions, new_actions), dim=1)
-        env.reset()
-        return int(new_obs.shape[1])
-
-    def pretrain(self, gradient_steps: int, learning_rate: float | None = None, progress_bar: bool = False) -> list[float]:
-        """Updates before :meth:`learn`: behaviour cloning of the demonstrations for the actors, TD for the critics.
-
-        Needs :meth:`add_demonstrations` first (its transitions fill the replay). Returns the
-        demonstration loss of every update (the mean over agents).
-
-        :param gradient_steps: the updates.
-        :param learning_rate: the actors' learning rate meanwhile (None: ``actor_learning_rate``); cloning
-            wants a larger one than fine-tuning with RL afterwards.
-        :param progress_bar: show a tqdm bar with the loss.
-        """
-        if learning_rate is not None and not (np.isfinite(learning_rate) and learning_rate > 0):
-            raise ValueError(f"learning_rate={learning_rate!r} is invalid: allowed None or a finite number > 0")
-        if self.demo_observations is None:
-            raise ValueError("pretrain needs demonstrations: call add_demonstrations first")
-        if isinstance(gradient_steps, bool) or not isinstance(gradient_steps, (int, np.integer)) or gradient_steps < 1:
-            raise ValueError(f"gradient_steps={gradient_steps!r} is invalid: allowed an integer >= 1")
-        losses: list[float] = []
-        with tqdm(total=gradient_steps, desc="pretraining", unit="update", disable=not progress_bar) as bar:
-            for start in range(0, gradient_steps, 100):
-                steps = min(100, gradient_steps - start)
-                chunk = self._update(steps, self.batch_size, pretraining=True, actor_learning_rate=learning_rate)
-                losses += chunk
-                bar.update(steps)
-                if chunk:
-                    bar.set_postfix(demo_loss=f"{np.mean(chunk):.4f}")
-        return losses
 
     def _td_target(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
         """``y_m = r_m + gamma (1 - done) min_c Q'_{m,c}(s', pi'_1(o'_1), ..., pi'_M(o'_M))``, shape (M, B, 1)."""
@@ -512,36 +371,26 @@ class MAT(DDPG):
         """After each VecEnv step: advance the exploration-noise schedule (as DQN does its epsilon)."""
         super()._on_step()
         steps = self.num_timesteps // self.n_envs  # steps of each env copy
-        episodes = self._copy_episodes / (self.n_envs // self.num_agents)  # episodes of each env copy
+        episodes = self._copy_episodes / self.agent_layout.num_copies  # episodes of each env copy
         for noise in self._decaying_noises():
             noise.update(steps, episodes)
 
     def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
-        """SB3's episode statistics, plus the paper's metrics per finished episode of each env copy."""
+        """SB3's episode statistics, plus the episodes of each env copy (for the noise schedule) and their team
+        returns (the sum of the copy's agents' returns, from VecMonitor)."""
         super()._update_info_buffer(infos, dones)
-        m = self.num_agents
-        for copy in range(len(infos) // m):
-            info = infos[copy * m]
-            done = dones is not None and bool(dones[copy * m])
-            self._copy_episodes += int(done)  # any env: the noise schedule counts episodes by their ends
-            agent_returns = [infos[copy * m + j].get("episode", {}).get("r") for j in range(m)]
-            if done and all(r is not None for r in agent_returns):  # VecMonitor's per-agent returns of this copy
-                self._team_returns.append(float(sum(agent_returns)))
-            if "energy" not in info:  # the paper's metrics, where the env reports them
+        layout = self.agent_layout
+        for first in layout.first_agents():  # each copy's agent 0: all agents of a copy end together
+            if dones is None or not bool(dones[first]):
                 continue
-            self._episode_energy[copy] += info["energy"]
-            if done:
-                self._episode_metrics.append((info["fairness_ue"], info["fairness_load"], self._episode_energy[copy]))
-                self._episode_energy[copy] = 0.0
+            self._copy_episodes += 1
+            agent_returns = [infos[first + j].get("episode", {}).get("r") for j in range(layout.num_agents)]
+            if all(r is not None for r in agent_returns):
+                self._team_returns.append(float(sum(agent_returns)))
 
     def dump_logs(self) -> None:
         if self._team_returns:
             self.logger.record("rollout/team_return", float(np.mean(self._team_returns)))
-        if self._episode_metrics:
-            metrics = np.array(self._episode_metrics)
-            self.logger.record("rollout/fairness_ue", float(metrics[:, 0].mean()))
-            self.logger.record("rollout/fairness_load", float(metrics[:, 1].mean()))
-            self.logger.record("rollout/ue_energy", float(metrics[:, 2].mean()))
         super().dump_logs()
 
     def learn(
@@ -630,7 +479,7 @@ class MAT(DDPG):
         super().load_replay_buffer(path, truncate_last_traj=truncate_last_traj)
         buffer = self.replay_buffer
         shape = tuple(getattr(buffer, name, None) for name in ("num_agents", "agent_obs_dim", "num_copies"))
-        expected = (self.num_agents, int(np.prod(self.observation_space.shape)), self.n_envs // self.num_agents)  # type: ignore[arg-type]
+        expected = (self.num_agents, int(np.prod(self.observation_space.shape)), self.agent_layout.num_copies)  # type: ignore[arg-type]
         if shape != expected:
             raise ValueError(
                 f"{path} holds a replay buffer of (agents, observation size, copies) {shape}: this model has {expected}"
@@ -660,26 +509,10 @@ class MAT(DDPG):
         super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
 
     def _excluded_save_params(self) -> list[str]:
-        excluded = ["_episode_energy", "_episode_metrics", "_team_returns", "demo_observations", "demo_actions"]
-        excluded.append("critics_loaded")
+        excluded = ["_team_returns", "critics_loaded", "agent_layout"]  # the layout is rebuilt from the env
         return [*super()._excluded_save_params(), *excluded]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         if not self.save_optimizers:
             return ["policy"], []
         return ["policy", "actor.optimizer", "critic.optimizer"], []
-
-
-def polar_move_error(actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
-    """The squared error of ``actions`` (..., 2) against ``targets`` in uav_mec_v0's polar encoding, shape (...).
-
-    The heading ``alpha = pi (a_0 + 1)`` is periodic: its error is the difference of ``a_0`` wrapped into
-    [-1, 1) (half-turns), so ``a_0 = -1`` and ``+1``, both east, are the same heading, and the gradient
-    takes the shorter way round. It is weighted by the target's distance ``d* = (a*_1 + 1) / 2`` (the
-    heading of a hover does not matter); the distance error is that of ``a_1``. A plain squared error
-    of the moves instead would stall with the heading opposite to the target (a stationary point) and
-    pull the distance toward 0 while the heading is off.
-    """
-    heading = th.remainder(actions[..., 0] - targets[..., 0] + 1.0, 2.0) - 1.0
-    target_distance = (targets[..., 1] + 1.0) * 0.5
-    return (target_distance * heading) ** 2 + (actions[..., 1] - targets[..., 1]) ** 2

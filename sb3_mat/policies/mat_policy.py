@@ -18,7 +18,8 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
-from sb3_mat.envs.config import ACTION_ENCODINGS
+from sb3_mat.agents import AgentLayout
+from sb3_mat.envs.geometry import ACTION_ENCODINGS, encode_moves_t, moves_to_polar_t, polar_to_moves_t, waypoint_moves_t
 
 DEFAULT_NET_ARCH = [256, 256]  # the paper's [400, 300, 200, 200] is in the paper preset
 
@@ -181,7 +182,7 @@ class MultiAgentActor(nn.Module):
         are 0 in the second (they saturate nowhere), as are a waypoint actor's."""
         if self.waypoint_reach is not None:
             moves, out = self._waypoint_moves(obs)
-            actions = moves if self.action_encoding == "cartesian" else moves_to_actions(moves)
+            actions = encode_moves_t(moves, self.action_encoding)
             return actions, th.zeros_like(out)
         if not self.periodic:
             return self.mlp.forward_pre_squash(self._inputs(obs))
@@ -196,9 +197,7 @@ class MultiAgentActor(nn.Module):
         position = obs[..., :2]
         if self.waypoint_relative:  # the output shifts the own position in logit space: 0 hovers
             out = out + th.logit(position.clamp(1e-4, 1.0 - 1e-4))
-        delta = th.sigmoid(out) - position  # to the point, in units of L
-        length = th.sqrt((delta * delta).sum(dim=-1, keepdim=True) + 1e-12)
-        return delta / th.clamp(length, min=self.waypoint_reach), out  # the whole way, or d^max toward it
+        return waypoint_moves_t(th.sigmoid(out), position, self.waypoint_reach), out
 
     def moves(self, obs: th.Tensor) -> th.Tensor:
         """The moves (M, B, 2) the actions make, in units of d^max (uav_mec_v0's ``d (cos alpha, sin alpha)``).
@@ -206,24 +205,12 @@ class MultiAgentActor(nn.Module):
         A waypoint actor's are computed without its headings, so a loss on them has no seam or pole."""
         if self.waypoint_reach is not None:
             return self._waypoint_moves(obs)[0]
-        return actions_to_moves(self(obs))
+        return polar_to_moves_t(self(obs))
 
 
-def actions_to_moves(actions: th.Tensor) -> th.Tensor:
-    """uav_mec_v0's actions (..., 2) -> the moves ``d / d^max (cos alpha, sin alpha)`` (..., 2), with
-    ``alpha = pi (a_0 + 1)`` and ``d / d^max = (a_1 + 1) / 2``."""
-    alpha = th.pi * (actions[..., 0] + 1.0)
-    distance = (actions[..., 1] + 1.0) * 0.5
-    return th.stack((distance * th.cos(alpha), distance * th.sin(alpha)), dim=-1)
-
-
-def moves_to_actions(moves: th.Tensor) -> th.Tensor:
-    """The inverse of :func:`actions_to_moves` for moves (..., 2) at most 1 long: the heading wrapped into
-    [-1, 1) (east is -1); a move of length 0 gets the heading east, and no gradient through its heading."""
-    length = th.sqrt((moves * moves).sum(dim=-1) + 1e-12)
-    east = moves[..., 0] + (length < 1e-5).to(moves.dtype)  # a hover's heading: atan2(~0, ~1), finite gradient
-    heading = th.remainder(th.atan2(moves[..., 1], east) / th.pi, 2.0) - 1.0
-    return th.stack((heading, th.clamp(2.0 * length - 1.0, -1.0, 1.0)), dim=-1)
+# the env's torch geometry under the names this module had (sb3_mat.envs.geometry is their home)
+actions_to_moves = polar_to_moves_t
+moves_to_actions = moves_to_polar_t
 
 
 class MultiAgentCritic(nn.Module):
@@ -445,13 +432,8 @@ class MATPolicy(BasePolicy):
 
     def agent_major(self, obs: th.Tensor) -> th.Tensor:
         """Per-sub-env rows (K * M, d), copy-major as the VecEnv gives them -> (M, K, d)."""
-        m = self.num_agents
-        if obs.shape[0] % m != 0:
-            raise ValueError(
-                f"MAT expects the VecEnv's per-agent observations: {obs.shape[0]} rows is not a multiple of "
-                f"num_agents={m} (row i is agent i % M of env copy i // M)"
-            )
-        return obs.reshape(obs.shape[0] // m, m, -1).transpose(0, 1)
+        what = "MAT expects the VecEnv's per-agent observations: the batch has"
+        return AgentLayout.of(obs.shape[0], self.num_agents, what=what).agent_major(obs)
 
     def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic)
@@ -460,7 +442,7 @@ class MATPolicy(BasePolicy):
         """Decentralized execution: each agent's actor sees only its own observation. (K * M, obs) -> (K * M, act)."""
         assert isinstance(observation, th.Tensor)
         actions = self.actor(self.agent_major(observation))  # (M, K, act)
-        return actions.transpose(0, 1).reshape(-1, self.action_dim)
+        return actions.transpose(0, 1).reshape(-1, self.action_dim)  # back to per-sub-env rows
 
     def set_training_mode(self, mode: bool) -> None:
         self.actor.train(mode)
