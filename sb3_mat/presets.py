@@ -11,7 +11,13 @@ chosen and what each change measured).
 from __future__ import annotations
 
 import copy
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from sb3_mat.envs.config import MecConfig
+    from sb3_mat.mat import MAT
 
 PAPER_EPISODES = 3000  # e^max
 
@@ -102,7 +108,7 @@ ROBUST["demonstrations"]["planner_kwargs"] = {"position_noise": 1.5}
 # the teacher plans for errors of 0.5 m and 8 rounds are enough.
 WAYPOINT: dict[str, Any] = copy.deepcopy(ROBUST)
 WAYPOINT["demo_loss"] = "move"
-WAYPOINT["policy_kwargs"]["waypoint_reach"] = 0.2
+WAYPOINT["waypoint"] = True  # the head's reach d^max / L and encoding come from the scenario (Preset.mat_kwargs)
 WAYPOINT["demonstrations"]["dagger_rounds"] = 8
 WAYPOINT["demonstrations"]["planner_kwargs"] = {"position_noise": 0.5}
 # ``waypoint`` with a teacher whose objective weights the UE energy more, (f^e)^3 f^u / E^4, over a finer
@@ -133,40 +139,141 @@ RL: dict[str, Any] = {
         "share_actor": True,
         "n_critics": 2,
         "critic_layer_norm": True,
-        "waypoint_reach": 0.2,
         "waypoint_relative": True,
-        "action_encoding": "cartesian",
     },
+    "waypoint": True,
 }
 RL_EPISODES = 2000  # training episodes over the 4 copies
 
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
-PRESETS: dict[str, dict[str, Any]] = {
-    "paper": PAPER,
-    "fast": FAST,
-    "demo": DEMO,
-    "robust": ROBUST,
-    "waypoint": WAYPOINT,
-    "energy": ENERGY,
-    "rl": RL,
+# The fields of a preset's flat form that are not MAT keywords.
+PRESET_FIELDS = ("num_envs", "env_kwargs", "demonstrations", "waypoint")
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A training recipe, typed: what :func:`sb3_mat.training.train` builds a run from.
+
+    :param name: the preset's name.
+    :param num_envs: env copies (:func:`~sb3_mat.envs.make_vec_env`).
+    :param mat: keyword arguments of the algorithm (``policy_kwargs`` included).
+    :param env_kwargs: the scenario's view (``MecConfig`` fields: observation blocks, action encoding).
+    :param demonstrations: the recipe of :func:`sb3_mat.imitation.learn_from_demonstrations`, or None (RL alone).
+    :param waypoint: the actors are waypoint actors whose geometry (reach d^max / L, action encoding) is the
+        scenario's (:func:`sb3_mat.envs.geometry.waypoint_kwargs`), filled in by :meth:`mat_kwargs`.
+    """
+
+    name: str
+    num_envs: int
+    mat: Mapping[str, Any]
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    demonstrations: Mapping[str, Any] | None = None
+    waypoint: bool = False
+
+    def __post_init__(self) -> None:
+        if isinstance(self.num_envs, bool) or not isinstance(self.num_envs, int) or self.num_envs < 1:
+            raise ValueError(f"preset {self.name!r}: num_envs={self.num_envs!r} is invalid: allowed an integer >= 1")
+        for key in ("mat", "env_kwargs"):
+            if not isinstance(getattr(self, key), Mapping):
+                raise ValueError(f"preset {self.name!r}: {key}={getattr(self, key)!r} is invalid: allowed a mapping")
+        if self.demonstrations is not None and not isinstance(self.demonstrations, Mapping):
+            raise ValueError(f"preset {self.name!r}: demonstrations={self.demonstrations!r} is invalid: allowed a mapping")
+        if not isinstance(self.waypoint, bool):
+            raise ValueError(f"preset {self.name!r}: waypoint={self.waypoint!r} is invalid: allowed True or False")
+
+    @classmethod
+    def from_dict(cls, name: str, flat: Mapping[str, Any]) -> Preset:
+        """From the flat form: MAT keywords plus :data:`PRESET_FIELDS` (``num_envs`` required)."""
+        flat = copy.deepcopy(dict(flat))
+        if "num_envs" not in flat:
+            raise ValueError(f"preset {name!r} has no num_envs: allowed a mapping with num_envs and MAT's keywords")
+        return cls(
+            name=name,
+            num_envs=flat.pop("num_envs"),
+            env_kwargs=flat.pop("env_kwargs", None) or {},
+            demonstrations=flat.pop("demonstrations", None),
+            waypoint=flat.pop("waypoint", False),
+            mat=flat,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The flat form (a deep copy): MAT keywords plus the preset fields that are set."""
+        flat: dict[str, Any] = {**copy.deepcopy(dict(self.mat)), "num_envs": self.num_envs}
+        if self.env_kwargs:
+            flat["env_kwargs"] = copy.deepcopy(dict(self.env_kwargs))
+        if self.demonstrations is not None:
+            flat["demonstrations"] = copy.deepcopy(dict(self.demonstrations))
+        if self.waypoint:
+            flat["waypoint"] = True
+        return flat
+
+    def with_overrides(self, overrides: Mapping[str, Any] | None) -> Preset:
+        """A copy with ``overrides`` (flat: a key replaces the preset's, a whole mapping at a time)."""
+        return Preset.from_dict(self.name, {**self.to_dict(), **copy.deepcopy(dict(overrides or {}))})
+
+    @property
+    def algorithm(self) -> type[MAT]:
+        """:class:`~sb3_mat.imitation.MATfD` for a preset with demonstrations or a cloning term, else MAT."""
+        if self.demonstrations is not None or "demo_coef" in self.mat:
+            from sb3_mat.imitation import MATfD
+
+            return MATfD
+        from sb3_mat.mat import MAT
+
+        return MAT
+
+    def mat_kwargs(self, config: MecConfig) -> dict[str, Any]:
+        """The algorithm's keyword arguments for a scenario: a waypoint head gets the scenario's geometry, unless
+        ``policy_kwargs`` set it explicitly (then it must fit)."""
+        kwargs = copy.deepcopy(dict(self.mat))
+        policy = kwargs.setdefault("policy_kwargs", {})
+        if self.waypoint:
+            from sb3_mat.envs.geometry import waypoint_kwargs
+
+            for key, value in waypoint_kwargs(config).items():
+                policy.setdefault(key, value)
+        reach = policy.get("waypoint_reach")
+        if reach is not None and abs(reach - config.max_flight / config.side_length) > 1e-9:
+            raise ValueError(
+                f"policy_kwargs waypoint_reach={reach!r} does not fit the scenario: allowed d^max / L = "
+                f"{config.max_flight / config.side_length:g}"
+            )
+        return kwargs
+
+
+PRESETS: dict[str, Preset] = {
+    name: Preset.from_dict(name, flat)
+    for name, flat in {
+        "paper": PAPER,
+        "fast": FAST,
+        "demo": DEMO,
+        "robust": ROBUST,
+        "waypoint": WAYPOINT,
+        "energy": ENERGY,
+        "rl": RL,
+    }.items()
 }
 DEFAULT_PRESET = "waypoint"
 
 
-def preset(name: str) -> dict[str, Any]:
-    """A deep copy of preset ``name``: ``num_envs`` for :func:`~sb3_mat.envs.make_vec_env`, ``demonstrations`` (if
-    any) for :func:`~sb3_mat.training.learn_from_demonstrations`, the rest for ``MAT``."""
+def get_preset(name: str) -> Preset:
+    """The typed preset ``name``."""
     if name not in PRESETS:
         raise ValueError(f"preset={name!r} is unknown: allowed one of {sorted(PRESETS)}")
-    return copy.deepcopy(PRESETS[name])
+    return PRESETS[name]
+
+
+def preset(name: str) -> dict[str, Any]:
+    """Preset ``name`` in its flat form, a deep copy: ``num_envs`` for :func:`~sb3_mat.envs.make_vec_env`,
+    ``env_kwargs`` for the scenario, ``demonstrations`` (if any) for :func:`~sb3_mat.imitation.learn_from_demonstrations`,
+    ``waypoint`` (if set) for :meth:`Preset.mat_kwargs`, the rest for ``MAT``."""
+    return get_preset(name).to_dict()
 
 
 def paper_kwargs() -> dict[str, Any]:
     """MAT's keyword arguments of the paper preset (without ``num_envs``)."""
-    kwargs = preset("paper")
-    kwargs.pop("num_envs")
-    return kwargs
+    return copy.deepcopy(dict(get_preset("paper").mat))
 
 
 def total_timesteps(episodes: int, num_uavs: int, num_slots: int = 20) -> int:
@@ -183,10 +290,13 @@ __all__ = [
     "PAPER",
     "PAPER_EPISODES",
     "PRESETS",
+    "PRESET_FIELDS",
     "RL",
     "RL_EPISODES",
     "ROBUST",
     "WAYPOINT",
+    "Preset",
+    "get_preset",
     "paper_kwargs",
     "preset",
     "total_timesteps",

@@ -6,7 +6,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
@@ -23,10 +22,10 @@ from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import scenario_config
 from sb3_mat.evaluation import HELDOUT_SEED_FLOOR, VALIDATION_SEED_OFFSET
-from sb3_mat.imitation import MATfD, learn_from_demonstrations
+from sb3_mat.imitation import learn_from_demonstrations
 from sb3_mat.loading import load_mat
 from sb3_mat.mat import MAT
-from sb3_mat.presets import DEFAULT_PRESET, preset, total_timesteps
+from sb3_mat.presets import DEFAULT_PRESET, get_preset, total_timesteps
 from sb3_mat.zoo import (
     load_env_config,
     new_run_folder,
@@ -88,25 +87,19 @@ def train(
             f"--seed {seed} is invalid: allowed 0 <= seed < {HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET} "
             f"(reset seeds from {HELDOUT_SEED_FLOOR} on are the held-out layouts, never trained on)"
         )
-    hyperparams = preset(preset_name)
-    hyperparams.update(overrides or {})
-    env_kwargs = hyperparams.pop("env_kwargs", None) or {}
+    spec = get_preset(preset_name).with_overrides(overrides)
+    env_kwargs, num_envs, demonstrations = dict(spec.env_kwargs), spec.num_envs, spec.demonstrations
     config = scenario_config(env_id, **env_kwargs)
-    num_envs = int(hyperparams.pop("num_envs"))
-    demonstrations = hyperparams.pop("demonstrations", None)
-    reach = (hyperparams.get("policy_kwargs") or {}).get("waypoint_reach")
-    if reach is not None and not np.isclose(reach, config.max_flight / config.side_length):
-        raise ValueError(
-            f"policy_kwargs waypoint_reach={reach!r} does not fit {env_id}: allowed d^max / L = "
-            f"{config.max_flight / config.side_length:g}"
-        )
+    try:
+        hyperparams = spec.mat_kwargs(config)
+    except ValueError as err:
+        raise ValueError(f"{err} ({env_id})") from None
     if threads is not None:
         th.set_num_threads(threads)
 
     run = new_run_folder(folder, env_id)
     env = make_vec_env(num_envs, seed=seed, monitor_file=str(run / "0"), config=config)
-    algorithm = MATfD if demonstrations is not None or "demo_coef" in hyperparams else MAT
-    model = algorithm("MlpPolicy", env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyperparams)
+    model = spec.algorithm("MlpPolicy", env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyperparams)
     n_timesteps = total_timesteps(episodes, config.num_uavs, config.num_slots)
     recorded = {**hyperparams, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
     if env_kwargs:

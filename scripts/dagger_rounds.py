@@ -18,14 +18,14 @@ import torch as th
 from sb3_mat import MAT
 from sb3_mat.envs import MecConfig, make_vec_env
 from sb3_mat.evaluation import run_episodes
-from sb3_mat.presets import DEFAULT_PRESET, PRESETS, preset
-from sb3_mat.training import learn_from_demonstrations
+from sb3_mat.imitation import learn_from_demonstrations
+from sb3_mat.presets import DEFAULT_PRESET, PRESETS, get_preset
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--num-uavs", type=int, default=3, choices=range(1, 17), metavar="M", help="M (1..16)")
-    with_demos = sorted(name for name, p in PRESETS.items() if "demonstrations" in p)
+    with_demos = sorted(name for name, p in PRESETS.items() if p.demonstrations is not None)
     parser.add_argument(
         "--preset", default=DEFAULT_PRESET, choices=with_demos, help=f"a preset with demonstrations ({DEFAULT_PRESET})"
     )
@@ -36,9 +36,10 @@ def main() -> None:
         parser.error(f"--rounds {args.rounds} is invalid: allowed an integer >= 0")
     th.set_num_threads(1)
     config = MecConfig(num_uavs=args.num_uavs)
-    hyperparams = preset(args.preset)
-    copies, spec = hyperparams.pop("num_envs"), hyperparams.pop("demonstrations")
-    model = MAT("MlpPolicy", make_vec_env(copies, seed=args.seed, config=config), seed=args.seed, **hyperparams)
+    recipe = get_preset(args.preset)
+    spec = dict(recipe.demonstrations or {})
+    env = make_vec_env(recipe.num_envs, seed=args.seed, config=config)
+    model = recipe.algorithm("MlpPolicy", env, seed=args.seed, **recipe.mat_kwargs(config))
 
     def report(stage: str, model: MAT) -> None:
         r = run_episodes(model, config, 2, seed=0, name="MAT")

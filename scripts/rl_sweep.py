@@ -49,14 +49,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
         "rl",
         {
             "batch_size": 256,
+            "waypoint": False,
             "env_kwargs": _NO_TIME,
-            "policy_kwargs": {
-                "net_arch": [256, 256],
-                "waypoint_reach": None,
-                "waypoint_relative": None,
-                "critic_layer_norm": None,
-                "action_encoding": None,
-            },
+            "policy_kwargs": {"net_arch": [256, 256], "waypoint_relative": None, "critic_layer_norm": None},
         },
     ),
     "B": ("rl", {"num_envs": 8, "env_kwargs": _NO_TIME, "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None}}),

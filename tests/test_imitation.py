@@ -176,6 +176,8 @@ def test_move_loss_by_hand():
 def test_train_rejects_a_waypoint_reach_that_does_not_fit(tmp_path):
     from sb3_mat.training import train
 
-    with pytest.raises(ValueError, match=r"waypoint_reach=0.3 does not fit UavMec-M2-v0: allowed d\^max / L = 0.2"):
+    with pytest.raises(
+        ValueError, match=r"waypoint_reach=0.3 does not fit the scenario: allowed d\^max / L = 0.2 \(UavMec-M2-v0\)"
+    ):
         train("UavMec-M2-v0", "waypoint", episodes=1, folder=tmp_path, overrides={"policy_kwargs": {"waypoint_reach": 0.3}})
     assert not any(tmp_path.iterdir())  # nothing written

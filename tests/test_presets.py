@@ -3,10 +3,9 @@
 import gymnasium
 import pytest
 
-from sb3_mat import MAT
-from sb3_mat.envs import make_vec_env, scenario_config
+from sb3_mat.envs import MecConfig, make_vec_env, scenario_config
 from sb3_mat.imitation import MATfD
-from sb3_mat.presets import DEFAULT_PRESET, PAPER_EPISODES, paper_kwargs, preset, total_timesteps
+from sb3_mat.presets import DEFAULT_PRESET, PAPER_EPISODES, Preset, get_preset, paper_kwargs, preset, total_timesteps
 
 
 def test_paper_preset_matches_the_paper():
@@ -23,10 +22,9 @@ def test_paper_preset_matches_the_paper():
 def test_presets_build_models():
     env = make_vec_env(1, num_uavs=2, num_ues=5)
     for name in ("paper", "fast", "demo", "robust", "waypoint", "energy"):
-        kw = preset(name)
-        kw.pop("num_envs")
-        algorithm = MATfD if kw.pop("demonstrations", None) is not None else MAT
-        model = algorithm("MlpPolicy", env, **kw)
+        spec = get_preset(name)
+        model = spec.algorithm("MlpPolicy", env, **spec.mat_kwargs(MecConfig(num_uavs=2, num_ues=5)))
+        assert isinstance(model, MATfD) == (spec.demonstrations is not None)
         assert model.policy.actor.mlp.weights[0].shape[0] == 2
     with pytest.raises(ValueError, match="preset='huge'"):
         preset("huge")
@@ -52,14 +50,18 @@ def test_robust_preset_is_demo_with_a_noise_aware_teacher():
 def test_waypoint_presets_are_robust_with_waypoint_actors():
     robust, waypoint, energy = preset("robust"), preset("waypoint"), preset("energy")
     assert DEFAULT_PRESET == "waypoint"
-    assert waypoint["policy_kwargs"] == {**robust["policy_kwargs"], "waypoint_reach": 0.2}  # d^max / L = 20 / 100
+    assert waypoint["policy_kwargs"] == robust["policy_kwargs"] and waypoint["waypoint"]  # the head's geometry: the env's
+    policy = get_preset("waypoint").mat_kwargs(MecConfig(num_uavs=3))["policy_kwargs"]
+    assert (policy["waypoint_reach"], policy["action_encoding"]) == (0.2, "polar")  # d^max / L = 20 / 100
+    wide = get_preset("waypoint").mat_kwargs(MecConfig(num_uavs=3, side_length=200.0))["policy_kwargs"]
+    assert wide["waypoint_reach"] == 0.1  # 20 m of 200 m: taken from the scenario, not written in the preset
     assert waypoint["demo_loss"] == "move" and waypoint["demonstrations"]["dagger_rounds"] == 8
     assert waypoint["demonstrations"]["planner_kwargs"] == {"position_noise": 0.5}
     teacher = energy["demonstrations"].pop("planner_kwargs")
     assert teacher == {"position_noise": 0.5, "fairness_weight": 3.0, "energy_weight": 4.0, "rings": 6, "directions": 36}
     waypoint["demonstrations"].pop("planner_kwargs")
     assert energy == waypoint
-    own = ("demo_loss", "policy_kwargs", "demonstrations")
+    own = ("demo_loss", "policy_kwargs", "demonstrations", "waypoint")
     rest = {k: v for k, v in robust.items() if k not in own}
     assert {k: v for k, v in preset("waypoint").items() if k not in own} == rest  # the rest as robust
 
@@ -79,11 +81,27 @@ def test_rl_preset_has_no_demonstrations_and_the_learner_options():
     rl = preset("rl")
     assert "demonstrations" not in rl and rl.get("demo_coef", 0.0) == 0.0
     assert rl["env_kwargs"] == {"obs_coverage": True, "obs_time": True, "action_encoding": "cartesian"}
-    policy = rl["policy_kwargs"]
+    spec = get_preset("rl")
+    config = scenario_config("UavMec-M3-v0", **spec.env_kwargs)
+    policy = spec.mat_kwargs(config)["policy_kwargs"]
     assert policy["action_encoding"] == "cartesian" and policy["waypoint_reach"] == 0.2 and policy["waypoint_relative"]
     assert policy["share_actor"] and policy["n_critics"] == 2 and policy["critic_layer_norm"]
     assert (rl["noise_decay_unit"], rl["noise_min_sigma"]) == ("episode", 0.05)
-    env_kwargs = rl.pop("env_kwargs")
-    env = make_vec_env(rl.pop("num_envs"), seed=0, config=scenario_config("UavMec-M3-v0", **env_kwargs))
-    model = MAT("MlpPolicy", env, **rl)
+    env = make_vec_env(spec.num_envs, seed=0, config=config)
+    model = spec.algorithm("MlpPolicy", env, **spec.mat_kwargs(config))
     assert model.exploration_sigma == 0.3 and model.policy.actor.shared
+
+
+def test_a_preset_is_typed_and_its_overrides_are_checked():
+    rl = get_preset("rl")
+    assert isinstance(rl, Preset) and rl.num_envs == 4 and rl.waypoint and rl.demonstrations is None
+    assert Preset.from_dict("rl", rl.to_dict()) == rl  # the flat form round-trips
+    changed = rl.with_overrides({"num_envs": 2, "batch_size": 64, "waypoint": False})
+    assert (changed.num_envs, changed.mat["batch_size"], changed.waypoint) == (2, 64, False)
+    assert rl.num_envs == 4 and rl.mat["batch_size"] == 128  # the registry's preset is untouched
+    with pytest.raises(ValueError, match=r"preset 'rl': num_envs=0 is invalid: allowed an integer >= 1"):
+        rl.with_overrides({"num_envs": 0})
+    with pytest.raises(ValueError, match=r"preset 'x' has no num_envs"):
+        Preset.from_dict("x", {"batch_size": 3})
+    with pytest.raises(ValueError, match=r"waypoint_reach=0.3 does not fit the scenario: allowed d\^max / L = 0.2"):
+        rl.with_overrides({"policy_kwargs": {"waypoint_reach": 0.3}}).mat_kwargs(MecConfig(num_uavs=3))
