@@ -193,7 +193,9 @@ def evaluate_groups(
     per_run = [r for r in results if not any(r is p for p in pooled_results)]  # the runs of groups with several runs
     rows, table = summary_table([*per_run, *shown], base.num_uavs)
     tag = env_name
-    plot_metrics(shown, out / f"metrics_{tag}.png", f"{tag}: mean and 95% interval over {episodes} episodes per policy")
+    pooled_note = " (MAT's pooled over its runs)" if per_run else ""
+    title = f"{tag}: mean and 95% interval over {episodes} episodes per policy and run{pooled_note}"
+    plot_metrics(shown, out / f"metrics_{tag}.png", title)
     plot_trajectories(shown, base, out / f"trajectories_{tag}.png", f"{tag}: trajectories and times served (first episode)")
     demo_starts = {s for s in starts if s is not None}
     rl_start = demo_starts.pop() if len(demo_starts) == 1 else None  # one line only where all runs agree

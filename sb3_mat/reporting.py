@@ -120,7 +120,7 @@ def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Pa
 
 def plot_training_curves(
     curves: dict[str, list[np.ndarray]], path: Path, title: str, window: int = 50, rl_start: int | None = None
-) -> None:
+) -> Any:
     """Episode return (per agent) versus training episode, one line per seed, smoothed (Figs 4-5).
 
     ``rl_start``, if given, is the episode where RL took over from learning from demonstrations
@@ -128,22 +128,30 @@ def plot_training_curves(
     """
     fig = _figure(figsize=(6.5, 4), dpi=110)
     ax = fig.subplots()
+    shown = 0
     for label, runs in curves.items():
         for i, returns in enumerate(runs):
             if len(returns) == 0:
                 continue
-            k = min(window, len(returns))
+            k = min(window, max(1, len(returns) // 5))  # a short run still draws a line, smoothed less
             smooth = np.convolve(returns, np.ones(k) / k, mode="valid")
-            ax.plot(np.arange(k, len(returns) + 1), smooth, lw=1.2, label=f"{label} seed {i}")
+            ax.plot(np.arange(k, len(returns) + 1), smooth, lw=1.2, marker="." if len(smooth) < 20 else None,
+                    label=f"{label} seed {i}")  # fmt: skip
+            shown += 1
     if rl_start is not None:
-        ax.axvline(rl_start, color="0.4", ls="--", lw=1, label="demonstrations end, RL starts")
+        # The episodes before the line were flown by the planner (and, in DAgger rounds, by the cloned model):
+        # the return drops where the model's own noisy RL episodes take over.
+        ax.axvline(rl_start, color="0.4", ls="--", lw=1, label="demonstrations end (planner-flown before), RL starts")
+    if shown == 0:
+        ax.text(0.5, 0.5, "no finished training episode in the runs' monitor files", ha="center", transform=ax.transAxes)
     ax.set_xlabel("training episode")
-    ax.set_ylabel(f"episode return per agent (mean of {window})")
+    ax.set_ylabel(f"episode return per agent (running mean of up to {window})")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title(title)
     fig.tight_layout()
     fig.savefig(path)
+    return fig
 
 
 def summary_table(results: list[EpisodeMetrics], num_uavs: int) -> tuple[list[dict[str, Any]], str]:

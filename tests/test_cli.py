@@ -237,8 +237,20 @@ def test_demonstration_episodes_marks_where_rl_starts(trained, tmp_path):
     (run / "UavMec-M3-v0").mkdir(parents=True)
     write_yaml(run / "UavMec-M3-v0" / "demonstrations.yml", {"demonstration_episodes": 680, "kept": "dagger_13"})
     assert demonstration_episodes(run) == 680
-    plot_training_curves({"MAT": [np.linspace(0, 1, 900)]}, tmp_path / "curve.png", "t", rl_start=680)
+    fig = plot_training_curves({"MAT": [np.linspace(0, 1, 900)]}, tmp_path / "curve.png", "t", rl_start=680)
     assert (tmp_path / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert list(fig.axes[0].lines[-1].get_xdata()) == [680, 680]  # the dashed line where RL starts
+    assert "planner-flown before" in fig.axes[0].get_legend().get_texts()[-1].get_text()
+
+
+def test_a_short_run_still_draws_its_training_curve(tmp_path):
+    from sb3_mat.reporting import plot_training_curves
+
+    fig = plot_training_curves({"MAT": [np.arange(6.0)]}, tmp_path / "short.png", "t")  # 6 episodes, window 50
+    x, y = fig.axes[0].lines[0].get_xydata().T
+    assert len(x) == 6 and y.tolist() == list(range(6))  # every episode drawn (no smoothing on so few)
+    empty = plot_training_curves({"MAT": [np.zeros(0)]}, tmp_path / "empty.png", "t")
+    assert "no finished training episode" in empty.axes[0].texts[0].get_text()
 
 
 def test_dagger_rounds_script_rejects_negative_rounds(capsys):

@@ -323,7 +323,8 @@ def test_bad_settings():
         MAT("MlpPolicy", env, replay_buffer_class=ReplayBuffer)
     with pytest.raises(ValueError, match="multiple of num_agents=3"):
         MAT("MlpPolicy", env, num_agents=3)
-    assert issubclass(MAT("MlpPolicy", env, prioritized=False).replay_buffer.__class__, MultiAgentReplayBuffer)
+    assert type(MAT("MlpPolicy", env, prioritized=False).replay_buffer) is MultiAgentReplayBuffer  # uniform, not PER
+    assert type(MAT("MlpPolicy", env).replay_buffer) is PrioritizedMultiAgentReplayBuffer
 
 
 def test_action_reg_keeps_actor_out_of_tanh_tails():

@@ -69,14 +69,21 @@ def test_bad_arguments():
         make_vec_env(1, num_uavs=-2)
 
 
-def test_sb3_ddpg_learns_with_seed():
-    def train():
-        venv = make_vec_env(2, num_uavs=2, num_ues=10)
-        model = DDPG("MlpPolicy", venv, seed=0, learning_starts=50, policy_kwargs={"net_arch": [16]}, verbose=0)
-        model.learn(200)
-        return model.policy.actor.mu[0].weight.detach().numpy().copy()
+def test_sb3_ddpg_trains_on_the_vec_env_reproducibly_by_seed():
+    """Plain SB3 DDPG runs on the adapter's VecEnv (one sub-env per agent), updates its actor, and two runs of one
+    seed end with the same weights while another seed's differ (the adapter seeds every copy)."""
 
-    np.testing.assert_array_equal(train(), train())
+    def train(seed):
+        venv = make_vec_env(2, num_uavs=2, num_ues=10)
+        model = DDPG("MlpPolicy", venv, seed=seed, learning_starts=50, policy_kwargs={"net_arch": [16]}, verbose=0)
+        start = model.policy.actor.mu[0].weight.detach().numpy().copy()
+        model.learn(200)
+        end = model.policy.actor.mu[0].weight.detach().numpy().copy()
+        assert model._n_updates > 0 and not np.array_equal(start, end)  # it trained
+        return end
+
+    np.testing.assert_array_equal(train(0), train(0))
+    assert not np.array_equal(train(0), train(1))
 
 
 def test_any_env_time_limits_are_read_from_its_truncations():
