@@ -183,9 +183,9 @@ class Preset:
             raise ValueError(f"preset {self.name!r}: waypoint={self.waypoint!r} is invalid: allowed True or False")
 
     @classmethod
-    def from_dict(cls, name: str, flat: Mapping[str, Any]) -> Preset:
+    def from_dict(cls, name: str, mapping: Mapping[str, Any]) -> Preset:
         """From the flat form: MAT keywords plus :data:`PRESET_FIELDS` (``num_envs`` required)."""
-        flat = copy.deepcopy(dict(flat))
+        flat: dict[str, Any] = copy.deepcopy(dict(mapping))
         if "num_envs" not in flat:
             raise ValueError(f"preset {name!r} has no num_envs: allowed a mapping with num_envs and MAT's keywords")
         return cls(

@@ -22,7 +22,7 @@ from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import scenario_config
 from sb3_mat.evaluation import HELDOUT_SEED_FLOOR, VALIDATION_SEED_OFFSET
-from sb3_mat.imitation import learn_from_demonstrations
+from sb3_mat.imitation import MATfD, learn_from_demonstrations
 from sb3_mat.loading import load_mat
 from sb3_mat.mat import MAT
 from sb3_mat.presets import DEFAULT_PRESET, get_preset, total_timesteps
@@ -116,7 +116,8 @@ def train(
 
     def before_learning() -> None:
         if demonstrations is not None:
-            outcome = learn_from_demonstrations(model, config, demonstrations, seed=seed, progress_bar=progress_bar)
+            assert isinstance(model, MATfD)  # Preset.algorithm for a preset with demonstrations
+            outcome = learn_from_demonstrations(model, config, dict(demonstrations), seed=seed, progress_bar=progress_bar)
             write_yaml(run / env_id / "demonstrations.yml", outcome)
 
     _learn(model, run, env_id, n_timesteps, callbacks, progress_bar, before_learning)

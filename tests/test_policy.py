@@ -15,7 +15,7 @@ TINY = {"net_arch": [32, 32]}
 def clone_heading(periodic, start, target, steps=400):
     """Fit one actor's bias to ``target`` from an output of ``start`` by the polar cloning loss; the
     heading reached."""
-    from sb3_mat.policies.mat_policy import MultiAgentActor
+    from sb3_mat.policies.networks import MultiAgentActor
 
     actor = MultiAgentActor(1, 1, 2, [], th.nn.ReLU, False, (0,) if periodic else ())
     with th.no_grad():
@@ -64,7 +64,8 @@ def test_periodic_actions_wrap_and_round_trip(tmp_path):
 
 def test_actions_to_moves_is_the_env_motion_and_inverts():
     from sb3_mat.envs import system_model as sm
-    from sb3_mat.policies.mat_policy import actions_to_moves, moves_to_actions
+    from sb3_mat.envs.geometry import moves_to_polar_t as moves_to_actions
+    from sb3_mat.envs.geometry import polar_to_moves_t as actions_to_moves
 
     actions = np.random.default_rng(0).uniform(-1, 1, (500, 2)).astype(np.float32)
     alpha, distance = sm.action_to_motion(actions, 20.0)  # the env's own decoding, d^max 20 m

@@ -87,9 +87,7 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 
 from __future__ import annotations
 
-import difflib
 import math
-import warnings
 from typing import Any, ClassVar
 
 import gymnasium
@@ -98,6 +96,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
+from sb3_mat.envs import checks
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 
@@ -189,11 +188,11 @@ class raw_env(ParallelEnv):
         if options is not None and not isinstance(options, dict):
             raise TypeError(f"reset options={options!r} is invalid: allowed None or a dict")
         if unknown := sorted(set(options or {}) - set(RESET_OPTIONS), key=str):
-            self._unknown_options(unknown)
+            checks.unknown_options(unknown, RESET_OPTIONS)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         if options and options.get("ue_positions") is not None:
-            self.ue_positions = self._check_ue_positions(options["ue_positions"])
+            self.ue_positions = checks.ue_positions(options["ue_positions"], c.num_ues, c.side_length)
         elif c.ue_layout == "random":
             self.ue_positions = self._rng.uniform(0.0, c.side_length, (c.num_ues, 2))
         else:
@@ -379,22 +378,7 @@ class raw_env(ParallelEnv):
 
     def _stack_actions(self, actions: dict[str, Any]) -> np.ndarray:
         """The live agents' actions as one float32/float64 array (M, 2); a clear error for anything else."""
-        agents = self.agents
-        try:
-            values = [actions[agent] for agent in agents]
-            a = np.array(values)
-            ok = len(actions) == len(agents) and a.shape == (len(agents), 2) and a.dtype.kind in "fiu"
-            # bools mixed with numbers stack as numbers: look at each agent's own array
-            ok = ok and all(
-                (isinstance(v, np.ndarray) and v.dtype.kind == "f") or np.asarray(v).dtype.kind in "fiu" for v in values
-            )
-            if ok and a.dtype != np.float32 and a.dtype != np.float64:  # the fused kernel is compiled for these two
-                a = a.astype(np.float64)
-        except (KeyError, ValueError, TypeError):
-            ok = False
-        if not ok:
-            self._diagnose_actions(actions)
-        return a
+        return checks.stack_actions(actions, self.agents)
 
     def _check_actions(self, actions: dict[str, Any]) -> np.ndarray:
         a = self._stack_actions(actions).astype(np.float64)
@@ -403,51 +387,7 @@ class raw_env(ParallelEnv):
         return np.clip(a, -1.0, 1.0)
 
     def _diagnose_actions(self, actions: Any) -> None:
-        if not isinstance(actions, dict):
-            raise TypeError(f"uav_mec_v0: actions must be a dict from agent name to action, got {type(actions).__name__}")
-        unknown = sorted(set(actions) - set(self.agents), key=str)
-        if unknown:
-            raise ValueError(f"uav_mec_v0: unknown agent name(s) {unknown}: the live agents are {self.agents}")
-        missing = [agent for agent in self.agents if agent not in actions]
-        if missing:
-            raise ValueError(f"uav_mec_v0: no action for agent(s) {missing}: every live agent acts every slot")
-        for agent in self.agents:
-            kind = np.asarray(actions[agent]).dtype
-            if kind.kind not in "fiu":
-                raise ValueError(
-                    f"uav_mec_v0: action of {agent} is not numeric: {actions[agent]!r} has dtype {kind}; allowed real numbers "
-                    "(float or int) in [-1, 1]"
-                )
-            try:
-                value = np.asarray(actions[agent], dtype=np.float64)
-            except (ValueError, TypeError) as err:
-                raise ValueError(f"uav_mec_v0: action of {agent} is not numeric: {actions[agent]!r}") from err
-            if value.shape != (2,):
-                raise ValueError(f"uav_mec_v0: action of {agent} has shape {value.shape}: allowed shape (2,) in [-1, 1]")
-            if not np.isfinite(value).all():
-                raise ValueError(f"uav_mec_v0: action of {agent} is {value.tolist()}: NaN and inf are not allowed")
-        raise AssertionError("unreachable: actions passed every check")  # pragma: no cover
-
-    @staticmethod
-    def _unknown_options(unknown: list) -> None:
-        """A key close to one this env takes is a misspelling: an error. Any other key is some caller's own (PettingZoo's
-        API test passes ``{"options": 1}``): a warning."""
-        for key in unknown:
-            close = difflib.get_close_matches(str(key), RESET_OPTIONS, n=1, cutoff=0.7)
-            if close:
-                raise ValueError(
-                    f"reset options key {key!r} is unknown: did you mean {close[0]!r}? allowed keys {list(RESET_OPTIONS)}"
-                )
-        warnings.warn(f"reset options {unknown} are not used by uav_mec_v0: it takes {list(RESET_OPTIONS)}", stacklevel=3)
-
-    def _check_ue_positions(self, value: Any) -> np.ndarray:
-        c = self.config
-        arr = np.asarray(value, dtype=np.float64)
-        if arr.shape != (c.num_ues, 2):
-            raise ValueError(f"reset options['ue_positions'] has shape {arr.shape}: allowed ({c.num_ues}, 2) (num_ues, 2)")
-        if not np.isfinite(arr).all() or (arr < 0).any() or (arr > c.side_length).any():
-            raise ValueError(f"reset options['ue_positions'] must lie inside [0, {c.side_length}]^2 (side_length)")
-        return arr.copy()
+        checks.diagnose_actions(actions, self.agents)
 
     def _raise_infeasible_fused(self, n: int, cycles: np.ndarray, bits: np.ndarray, positions: np.ndarray) -> None:
         c = self.config

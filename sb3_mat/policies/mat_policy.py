@@ -1,4 +1,4 @@
-"""Policies for MAT: decentralized actors and centralized critics, batched over agents.
+"""MAT's policy: decentralized actors and centralized critics (:mod:`sb3_mat.policies.networks`), batched over agents.
 
 ``M`` agents' networks of one role (actor or critic) are held as one stack of weights of
 shape (G, in, out), with ``G = M`` for per-agent networks (the paper) or ``G = 1`` for a
@@ -8,8 +8,6 @@ A forward pass is then one batched matrix product per layer for all agents at on
 
 from __future__ import annotations
 
-import itertools
-import math
 from typing import Any
 
 import torch as th
@@ -19,254 +17,10 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_mat.agents import AgentLayout
-from sb3_mat.envs.geometry import ACTION_ENCODINGS, encode_moves_t, moves_to_polar_t, polar_to_moves_t, waypoint_moves_t
+from sb3_mat.envs.geometry import ACTION_ENCODINGS
+from sb3_mat.policies.networks import BatchedMLP, MultiAgentActor, MultiAgentCritic
 
 DEFAULT_NET_ARCH = [256, 256]  # the paper's [400, 300, 200, 200] is in the paper preset
-
-
-class BatchedMLP(nn.Module):
-    """``G`` independent MLPs evaluated together.
-
-    The first layer may take a second input ``side`` (the critic's joint action): it computes
-    ``x W_x + side W_side + b``, the same as one layer on ``[x, side]`` (and initialised the same),
-    but a gradient asked of ``side`` alone costs only ``side``'s columns.
-
-    :param num_members: G, the number of MLPs.
-    :param in_dim: input features of ``x``.
-    :param hidden: hidden layer widths.
-    :param out_dim: output features.
-    :param activation_fn: the hidden activation (in place where it supports it).
-    :param squash: apply ``tanh`` to the output.
-    :param side_dim: features of the second input of the first layer (0: none).
-    :param layer_norm: normalize each hidden layer's pre-activations over its features (layer norm without
-        learned scale or shift; Ba et al. 2016), as off-policy critics often are (Ball et al. 2023).
-    """
-
-    def __init__(
-        self,
-        num_members: int,
-        in_dim: int,
-        hidden: list[int],
-        out_dim: int,
-        activation_fn: type[nn.Module] = nn.ReLU,
-        squash: bool = False,
-        side_dim: int = 0,
-        layer_norm: bool = False,
-    ) -> None:
-        super().__init__()
-        dims = [in_dim, *hidden, out_dim]
-        self.weights = nn.ParameterList()
-        self.biases = nn.ParameterList()
-        for i, (fan_in, fan_out) in enumerate(itertools.pairwise(dims)):
-            # The default init of nn.Linear: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases,
-            # fan_in counting the side input in the first layer.
-            bound = 1.0 / math.sqrt(fan_in + (side_dim if i == 0 else 0))
-            self.weights.append(nn.Parameter(th.empty(num_members, fan_in, fan_out).uniform_(-bound, bound)))
-            self.biases.append(nn.Parameter(th.empty(num_members, 1, fan_out).uniform_(-bound, bound)))
-            if i == 0 and side_dim:
-                self.side_weight = nn.Parameter(th.empty(num_members, side_dim, fan_out).uniform_(-bound, bound))
-        self.in_dim = in_dim
-        self.side_dim = side_dim
-        try:
-            self.activation = activation_fn(inplace=True)  # type: ignore[call-arg]
-        except TypeError:
-            self.activation = activation_fn()
-        self.squash = squash
-        self.num_members = num_members
-        self.layer_norm = layer_norm
-
-    @staticmethod
-    def _affine(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
-        if weight.shape[0] == x.shape[0]:
-            return th.bmm(x, weight) if bias is None else th.baddbmm(bias, x, weight)
-        out = th.matmul(x, weight)  # a shared (G = 1) stack broadcasts over the groups
-        return out if bias is None else out + bias
-
-    def forward(self, x: th.Tensor, side: th.Tensor | None = None) -> th.Tensor:
-        """``x`` (G or any number of groups, B, in) [and ``side`` (.., B, side_dim)] -> (.., B, out)."""
-        last = len(self.weights) - 1
-        for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
-            if i == 0 and self.side_dim:
-                assert side is not None
-                x = self._affine(x, weight, bias) + self._affine(side, self.side_weight, None)
-            else:
-                x = self._affine(x, weight, bias)
-            if i < last:
-                if self.layer_norm:
-                    x = nn.functional.layer_norm(x, x.shape[-1:])
-                x = self.activation(x)
-        return th.tanh(x) if self.squash else x
-
-    def forward_pre_squash(self, x: th.Tensor, side: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
-        """``(output, output before tanh)``; the second is what a saturation penalty acts on."""
-        squash, self.squash = self.squash, False
-        try:
-            pre = self.forward(x, side)
-        finally:
-            self.squash = squash
-        return (th.tanh(pre) if squash else pre), pre
-
-
-class MultiAgentActor(nn.Module):
-    """Decentralized actors ``pi_m(o_m)``, per-agent or shared.
-
-    :param num_agents: M.
-    :param obs_dim: one agent's observation size.
-    :param action_dim: one agent's action size.
-    :param net_arch: hidden widths.
-    :param activation_fn: hidden activation.
-    :param shared: one network for all agents, with a one-hot agent id appended to its input.
-    :param periodic: the action components that are periodic over [-1, 1] (a heading ``pi (a + 1)``, whose
-        -1 and +1 are the same): they are the network's output wrapped into [-1, 1) instead of
-        squashed by tanh, so the output can turn past the seam at +-1 (through tanh it cannot, and an
-        imitation loss on the wrapped heading error stalls there with the heading up to 30 degrees off).
-    :param waypoint_reach: None, or the actor is a waypoint actor for uav_mec_v0: the network outputs the
-        point to fly to, ``sigmoid(output)`` in the area's coordinates ``/ L``, and the action is the move
-        toward it (at most ``waypoint_reach`` = d^max / L) in the env's encoding, from the agent's own
-        position, the observation's first two features (``X / L, Y / L``). A policy that holds its point
-        needs no change of output when the UAV is off its path, so imitation errors do not compound.
-    :param action_encoding: the env's encoding a waypoint actor emits: ``"polar"`` or ``"cartesian"`` (the move).
-    :param waypoint_relative: a waypoint actor's point is ``sigmoid(logit(X / L, Y / L) + output)`` instead of
-        ``sigmoid(output)``: an output of 0 hovers, the output says where to go from here (suits egocentric
-        observations), and the point stays inside the area with a gradient that never vanishes at a wall.
-    """
-
-    agent_ids: th.Tensor
-    periodic_mask: th.Tensor
-    optimizer: th.optim.Optimizer
-
-    def __init__(
-        self,
-        num_agents: int,
-        obs_dim: int,
-        action_dim: int,
-        net_arch: list[int],
-        activation_fn: type[nn.Module],
-        shared: bool,
-        periodic: tuple[int, ...] = (),
-        waypoint_reach: float | None = None,
-        action_encoding: str = "polar",
-        waypoint_relative: bool = False,
-    ) -> None:
-        super().__init__()
-        self.num_agents = num_agents
-        self.action_encoding = action_encoding
-        self.waypoint_relative = waypoint_relative
-        self.shared = shared
-        self.periodic = tuple(periodic)
-        self.waypoint_reach = waypoint_reach
-        self.mlp = BatchedMLP(
-            1 if shared else num_agents,
-            obs_dim + (num_agents if shared else 0),
-            net_arch,
-            action_dim,
-            activation_fn,
-            squash=not self.periodic and waypoint_reach is None,
-        )
-        self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
-        mask = th.zeros(action_dim, dtype=th.bool)
-        mask[list(self.periodic)] = True
-        self.register_buffer("periodic_mask", mask, persistent=False)
-
-    def _inputs(self, obs: th.Tensor) -> th.Tensor:
-        if self.shared:
-            return th.cat((obs, self.agent_ids[:, None, :].expand(-1, obs.shape[1], -1)), dim=-1)
-        return obs
-
-    def forward(self, obs: th.Tensor) -> th.Tensor:
-        """Own observations (M, B, obs_dim), agent-major -> actions (M, B, action_dim) in [-1, 1]."""
-        return self.forward_pre_squash(obs)[0]
-
-    def forward_pre_squash(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Actions and their values before tanh, both (M, B, action_dim); the periodic components' values
-        are 0 in the second (they saturate nowhere), as are a waypoint actor's."""
-        if self.waypoint_reach is not None:
-            moves, out = self._waypoint_moves(obs)
-            actions = encode_moves_t(moves, self.action_encoding)
-            return actions, th.zeros_like(out)
-        if not self.periodic:
-            return self.mlp.forward_pre_squash(self._inputs(obs))
-        out = self.mlp(self._inputs(obs))
-        wrapped = th.remainder(out + 1.0, 2.0) - 1.0
-        return th.where(self.periodic_mask, wrapped, th.tanh(out)), out.masked_fill(self.periodic_mask, 0.0)
-
-    def _waypoint_moves(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """A waypoint actor's moves (M, B, 2) in units of d^max (at most 1 long) and its raw output."""
-        assert self.waypoint_reach is not None
-        out = self.mlp(self._inputs(obs))
-        position = obs[..., :2]
-        if self.waypoint_relative:  # the output shifts the own position in logit space: 0 hovers
-            out = out + th.logit(position.clamp(1e-4, 1.0 - 1e-4))
-        return waypoint_moves_t(th.sigmoid(out), position, self.waypoint_reach), out
-
-    def moves(self, obs: th.Tensor) -> th.Tensor:
-        """The moves (M, B, 2) the actions make, in units of d^max (uav_mec_v0's ``d (cos alpha, sin alpha)``).
-
-        A waypoint actor's are computed without its headings, so a loss on them has no seam or pole."""
-        if self.waypoint_reach is not None:
-            return self._waypoint_moves(obs)[0]
-        return polar_to_moves_t(self(obs))
-
-
-# the env's torch geometry under the names this module had (sb3_mat.envs.geometry is their home)
-actions_to_moves = polar_to_moves_t
-moves_to_actions = moves_to_polar_t
-
-
-class MultiAgentCritic(nn.Module):
-    """Centralized critics ``Q_m(s, a)`` on the joint state and joint action, ``n_critics`` per agent.
-
-    :param num_agents: M.
-    :param state_dim: the joint state size (M * obs_dim).
-    :param joint_action_dim: the joint action size (M * action_dim).
-    :param net_arch: hidden widths.
-    :param activation_fn: hidden activation.
-    :param shared: one network for all agents, with a one-hot agent id appended to its input.
-    :param n_critics: critics per agent (2 for the TD3 variant).
-    :param layer_norm: layer norm on the hidden layers (:class:`BatchedMLP`).
-    """
-
-    agent_ids: th.Tensor
-    optimizer: th.optim.Optimizer
-
-    def __init__(
-        self,
-        num_agents: int,
-        state_dim: int,
-        joint_action_dim: int,
-        net_arch: list[int],
-        activation_fn: type[nn.Module],
-        shared: bool,
-        n_critics: int = 1,
-        layer_norm: bool = False,
-    ) -> None:
-        super().__init__()
-        self.num_agents = num_agents
-        self.shared = shared
-        in_dim = state_dim + (num_agents if shared else 0)
-        groups = 1 if shared else num_agents
-        self.q_networks = nn.ModuleList(
-            BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=joint_action_dim, layer_norm=layer_norm)
-            for _ in range(n_critics)
-        )
-        self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
-
-    def _state_input(self, state: th.Tensor) -> th.Tensor:
-        if self.shared:
-            return th.cat((state, self.agent_ids[:, None, :].expand(-1, state.shape[1], -1)), dim=-1)
-        return state
-
-    def forward(self, state: th.Tensor, joint_action: th.Tensor) -> tuple[th.Tensor, ...]:
-        """``state`` (M, B, state_dim), ``joint_action`` (M, B, joint_action_dim) -> n_critics x (M, B, 1).
-
-        The input of each Q_m is ``[s, a]`` (plus the one-hot id of m when shared).
-        """
-        x = self._state_input(state)
-        return tuple(q(x, joint_action) for q in self.q_networks)
-
-    def q1_forward(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
-        """The first critic only (for the actor update), (M, B, 1)."""
-        return self.q_networks[0](self._state_input(state), joint_action)
 
 
 class MATPolicy(BasePolicy):
@@ -458,6 +212,4 @@ __all__ = [
     "MlpPolicy",
     "MultiAgentActor",
     "MultiAgentCritic",
-    "actions_to_moves",
-    "moves_to_actions",
 ]

@@ -1,0 +1,80 @@
+"""The env's checks of what a caller passes in (actions, reset options): a clear one-line error for each mistake."""
+
+from __future__ import annotations
+
+import difflib
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+
+def stack_actions(actions: dict[str, Any], agents: Sequence[str]) -> np.ndarray:
+    """The agents' actions as one float32/float64 array (M, 2), or :func:`diagnose_actions`'s error."""
+    try:
+        values = [actions[agent] for agent in agents]
+        a = np.array(values)
+        ok = len(actions) == len(agents) and a.shape == (len(agents), 2) and a.dtype.kind in "fiu"
+        # bools mixed with numbers stack as numbers: look at each agent's own array
+        ok = ok and all(
+            (isinstance(v, np.ndarray) and v.dtype.kind == "f") or np.asarray(v).dtype.kind in "fiu" for v in values
+        )
+        if ok and a.dtype != np.float32 and a.dtype != np.float64:  # the fused kernel is compiled for these two
+            a = a.astype(np.float64)
+    except (KeyError, ValueError, TypeError):
+        ok = False
+    if not ok:
+        diagnose_actions(actions, agents)
+    return a
+
+
+def diagnose_actions(actions: Any, agents: Sequence[str]) -> None:
+    """Raise the error that says what is wrong with ``actions`` (a dict from each live agent to 2 finite numbers)."""
+    if not isinstance(actions, dict):
+        raise TypeError(f"uav_mec_v0: actions must be a dict from agent name to action, got {type(actions).__name__}")
+    unknown = sorted(set(actions) - set(agents), key=str)
+    if unknown:
+        raise ValueError(f"uav_mec_v0: unknown agent name(s) {unknown}: the live agents are {list(agents)}")
+    missing = [agent for agent in agents if agent not in actions]
+    if missing:
+        raise ValueError(f"uav_mec_v0: no action for agent(s) {missing}: every live agent acts every slot")
+    for agent in agents:
+        try:
+            kind = np.asarray(actions[agent]).dtype
+        except (ValueError, TypeError) as err:  # a ragged nesting, say
+            raise ValueError(f"uav_mec_v0: action of {agent} is not numeric: {actions[agent]!r}") from err
+        if kind.kind not in "fiu":
+            raise ValueError(
+                f"uav_mec_v0: action of {agent} is not numeric: {actions[agent]!r} has dtype {kind}; allowed real numbers "
+                "(float or int) in [-1, 1]"
+            )
+        value = np.asarray(actions[agent], dtype=np.float64)
+        if value.shape != (2,):
+            raise ValueError(f"uav_mec_v0: action of {agent} has shape {value.shape}: allowed shape (2,) in [-1, 1]")
+        if not np.isfinite(value).all():
+            raise ValueError(f"uav_mec_v0: action of {agent} is {value.tolist()}: NaN and inf are not allowed")
+    raise AssertionError("unreachable: actions passed every check")  # pragma: no cover
+
+
+def unknown_options(unknown: list, allowed: Sequence[str]) -> None:
+    """A reset option key close to an allowed one is a misspelling: an error. Any other key is some caller's own
+    (PettingZoo's API test passes ``{"options": 1}``): a warning."""
+    for key in unknown:
+        close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.7)
+        if close:
+            raise ValueError(f"reset options key {key!r} is unknown: did you mean {close[0]!r}? allowed keys {list(allowed)}")
+    warnings.warn(f"reset options {unknown} are not used by uav_mec_v0: it takes {list(allowed)}", stacklevel=4)
+
+
+def ue_positions(value: Any, num_ues: int, side_length: float) -> np.ndarray:
+    """``reset(options={"ue_positions": ...})``'s array, checked: (N, 2), inside the area."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (num_ues, 2):
+        raise ValueError(f"reset options['ue_positions'] has shape {arr.shape}: allowed ({num_ues}, 2) (num_ues, 2)")
+    if not np.isfinite(arr).all() or (arr < 0).any() or (arr > side_length).any():
+        raise ValueError(f"reset options['ue_positions'] must lie inside [0, {side_length}]^2 (side_length)")
+    return arr.copy()
+
+
+__all__ = ["diagnose_actions", "stack_actions", "ue_positions", "unknown_options"]
