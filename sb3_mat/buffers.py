@@ -51,6 +51,10 @@ class MultiAgentReplayBuffer(ReplayBuffer):
     :param handle_timeout_termination: bootstrap past ``TimeLimit.truncated`` transitions.
     :param num_agents: M.
     :param reward_scale: rewards are stored multiplied by this (the critic learns the scaled return).
+    :param n_steps: > 1: samples carry n-step returns ``sum_j gamma^j r_{t+j}`` up to the first end within ``n``
+        steps, the observation after it, and its bootstrap discount ``gamma^k`` in ``discounts`` (as SB3's
+        ``NStepReplayBuffer``, per env copy); 1: one-step transitions.
+    :param gamma: the discount of the n-step returns (MAT passes its own).
     """
 
     rewards: np.ndarray  # (buffer_size, K, M)
@@ -66,9 +70,16 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         handle_timeout_termination: bool = True,
         num_agents: int = 1,
         reward_scale: float = 1.0,
+        n_steps: int = 1,
+        gamma: float = 0.99,
     ) -> None:
         if not (np.isfinite(reward_scale) and reward_scale > 0):
             raise ValueError(f"reward_scale={reward_scale!r} is invalid: allowed a finite number > 0")
+        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
+            raise ValueError(f"n_steps={n_steps!r} is invalid: allowed an integer >= 1 (1: one-step returns)")
+        if not (np.isfinite(gamma) and 0 <= gamma <= 1):
+            raise ValueError(f"gamma={gamma!r} is invalid: allowed a number in [0, 1]")
+        self.n_steps, self.gamma = int(n_steps), float(gamma)
         if optimize_memory_usage:
             raise ValueError("optimize_memory_usage=True is not supported by MultiAgentReplayBuffer: allowed False")
         if (
@@ -183,18 +194,44 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         obs = self.observations.reshape(-1, self.observations.shape[-1])
         next_obs = self.next_observations.reshape(-1, self.next_observations.shape[-1])
         actions = self.actions.reshape(-1, self.actions.shape[-1])
-        rewards = self.rewards.reshape(-1, m)[slots, np.arange(m)[:, None]]  # agent m's own reward
-        dones = (self.dones.reshape(-1) * (1 - self.timeouts.reshape(-1)))[slots]
+        discounts = None
+        if self.n_steps == 1:
+            rewards = self.rewards.reshape(-1, m)[slots, np.arange(m)[:, None]]  # agent m's own reward
+            dones = (self.dones.reshape(-1) * (1 - self.timeouts.reshape(-1)))[slots]
+            last = slots
+        else:
+            rewards, dones, last, discounts = self._n_step(slots)
         # Fancy indexing already made fresh arrays: no second copy.
         return MultiAgentReplayBufferSamples(
             observations=self.to_torch(obs[slots], copy=False),
             actions=self.to_torch(actions[slots], copy=False),
-            next_observations=self.to_torch(next_obs[slots], copy=False),
+            next_observations=self.to_torch(next_obs[last], copy=False),
             dones=self.to_torch(dones[..., None], copy=False),
             rewards=self.to_torch(rewards[..., None], copy=False),
+            discounts=None if discounts is None else self.to_torch(discounts[..., None], copy=False),
             weights=None if weights is None else self.to_torch(weights[..., None], copy=False),
             indices=np.array(slots),
         )
+
+    def _n_step(self, slots: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """n-step returns from the flat ``slots`` (M, B): the returns (M, B), the final dones (M, B), the flat slots
+        whose next observation to bootstrap from (M, B), and the bootstrap discounts (M, B). As SB3's
+        ``NStepReplayBuffer``: a sequence stops at the first end (a true end or a time limit) or at the newest row."""
+        k, m, n = self.num_copies, self.num_agents, self.n_steps
+        rows, copies = np.divmod(slots, k)
+        newest = (self.pos - 1) % self.buffer_size
+        seq = (rows[..., None] + np.arange(n)) % self.buffer_size  # (M, B, n)
+        ends = np.logical_or(self.dones[seq, copies[..., None]], self.timeouts[seq, copies[..., None]])
+        ends |= seq == newest  # nothing after the newest row is of this episode
+        stop = np.where(ends.any(axis=-1), ends.argmax(axis=-1), n - 1)  # (M, B): the last step taken
+        taken = np.arange(n) <= stop[..., None]
+        agent = np.arange(m)[:, None, None]
+        rewards = self.rewards[seq, copies[..., None], agent]  # agent m's own rewards along its sequences
+        returns = (rewards * self.gamma ** np.arange(n, dtype=np.float32) * taken).sum(axis=-1)
+        last_rows = seq[np.arange(m)[:, None], np.arange(slots.shape[1]), stop]
+        done = self.dones[last_rows, copies] * (1 - self.timeouts[last_rows, copies])
+        discounts = (self.gamma ** (stop + 1)).astype(np.float32)
+        return returns.astype(np.float32), done.astype(np.float32), last_rows * k + copies, discounts
 
 
 class SumTrees:

@@ -82,6 +82,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl": ("rl", {}),  # H
     "rl-no-coverage": ("rl", {"env_kwargs": {"obs_coverage": None}}),
     "rl-uniform": ("rl", {"prioritized": False, "replay_buffer_kwargs": {"reward_scale": 0.01}}),
+    # n-step returns (SB3's n_steps): the value of a move reaches its Q target over n slots, not by bootstrapping
+    "rl-nstep3": ("rl", {"n_steps": 3}),
+    "rl-nstep5": ("rl", {"n_steps": 5}),
 }
 
 

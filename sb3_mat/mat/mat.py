@@ -33,6 +33,8 @@ _BUFFER_ARGUMENTS = {
     "device",
     "n_envs",
     "num_agents",
+    "n_steps",
+    "gamma",
 }
 
 
@@ -86,6 +88,8 @@ class MAT(SavingMixin, DDPG):
     :param target_noise_clip: its clip.
     :param action_reg: weight of ``mean(u^2)`` added to the actor loss, ``u`` the actor's output before
         tanh: it keeps the actor out of tanh's flat tails, where its gradient vanishes (0: off, as the paper).
+    :param n_steps: n-step returns (SB3's name): each sample's target sums ``n_steps`` rewards before it
+        bootstraps, stopping at an episode's end (1: one-step, as the paper).
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
@@ -131,6 +135,7 @@ class MAT(SavingMixin, DDPG):
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
         action_reg: float = 0.0,
+        n_steps: int = 1,
         num_agents: int | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -174,6 +179,7 @@ class MAT(SavingMixin, DDPG):
         self.target_noise_clip = target_noise_clip
         self.stats_window_size = stats_window_size
         self.action_reg = action_reg
+        self.n_steps = n_steps
         self.save_optimizers = True
         self.save_critics = True
         self.critics_loaded = True
@@ -219,9 +225,13 @@ class MAT(SavingMixin, DDPG):
                 f"{sorted(accepted - _BUFFER_ARGUMENTS)}"
             )
         self.replay_buffer_kwargs["num_agents"] = m
+        if self.n_steps != 1:
+            self.replay_buffer_kwargs.update(n_steps=self.n_steps, gamma=self.gamma)
         self.policy_kwargs["num_agents"] = m
         self.policy_kwargs.setdefault("n_critics", 1)
+        n_steps, self.n_steps = self.n_steps, 1  # SB3 would pick its own n-step buffer: this one does n-step itself
         super()._setup_model()
+        self.n_steps = n_steps
         self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
         if self.action_noise is None:
             # SB3 gives each of the n_envs sub-envs its own copy (VectorizedActionNoise).
@@ -325,7 +335,8 @@ class MAT(SavingMixin, DDPG):
             self.logger.record("train/noise_sigma", sigma)
 
     def _td_target(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
-        """``y_m = r_m + gamma (1 - done) min_c Q'_{m,c}(s', pi'_1(o'_1), ..., pi'_M(o'_M))``, shape (M, B, 1)."""
+        """``y_m = r_m + gamma (1 - done) min_c Q'_{m,c}(s', pi'_1(o'_1), ..., pi'_M(o'_M))``, shape (M, B, 1); with
+        n-step samples ``r_m`` is the n-step return, ``s'`` the state after it and ``gamma`` its ``discounts``."""
         m, b = self.num_agents, data.observations.shape[1]
         with th.no_grad():
             # Every agent's target action at s', for every agent's batch: actor j runs on o'_j of all M batches.
@@ -337,7 +348,8 @@ class MAT(SavingMixin, DDPG):
                 )
                 next_actions = (next_actions + noise).clamp(-1, 1)
             next_q = th.stack(self.critic_target(data.next_observations, next_actions.reshape(m, b, -1)), dim=0)
-            return data.rewards + (1 - data.dones) * self.gamma * next_q.min(dim=0).values
+            discounts = data.discounts if data.discounts is not None else self.gamma  # n-step: gamma^k per sample
+            return data.rewards + (1 - data.dones) * discounts * next_q.min(dim=0).values
 
     def _actor_joint_action(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
         """The joint action for agent m's actor step: ``pi_m(o_m)`` in agent m's slot, the batch's actions elsewhere.
