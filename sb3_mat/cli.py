@@ -296,6 +296,58 @@ def run(
     _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted)
 
 
+@app.command()
+@one_line_errors
+def sweep(
+    env: Annotated[str, typer.Option(help="scenario id")] = "UavMec-M3-v0",
+    preset: Annotated[str, typer.Option(help=PRESET_HELP)] = "rl",
+    seeds: Annotated[list[int] | None, typer.Option(help="training seeds (repeat the option; default 0, 1, 2)")] = None,
+    episodes: Annotated[int, typer.Option(help="training episodes per trial")] = 2000,
+    variant: Annotated[
+        list[str] | None,
+        typer.Option(help="a variant NAME:KEY=VALUE[,KEY=VALUE...] of preset overrides (repeat; default: the preset)"),
+    ] = None,
+    search: Annotated[
+        list[str] | None,
+        typer.Option(help="Optuna search over NAME=loguniform|uniform|int:LOW:HIGH or NAME=choice:A,B (repeat)"),
+    ] = None,
+    num_samples: Annotated[int, typer.Option(help="trials of an Optuna search")] = 8,
+    asha: Annotated[bool, typer.Option(help="stop unpromising trials early (ASHA on the validation return)")] = False,
+    eval_every: Annotated[int, typer.Option(help="validate every this many episodes of each env copy")] = 25,
+    eval_episodes: Annotated[int, typer.Option(help="episodes per validation")] = 5,
+    score_episodes: Annotated[int, typer.Option(help="seeded episodes that score each trial's best model")] = 20,
+    folder: Annotated[Path, typer.Option("--folder", "-f", help="the sweep's folder (runs in rl-zoo3's layout)")] = Path(
+        "sweeps"
+    ),
+    address: Annotated[str | None, typer.Option(help="an existing Ray cluster (default: a local instance)")] = None,
+    cpus_per_trial: Annotated[float, typer.Option(help="CPUs Ray gives each trial")] = 1.0,
+) -> None:
+    """Seeds x variants, or an Optuna search, on Ray Tune: one table and one figure over training seeds."""
+    from sb3_mat.sweep import parse_assignments, parse_search, run_sweep
+
+    if preset not in PRESETS:
+        raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
+    variants: dict[str, dict] = {}
+    for item in variant or []:
+        name, sep, body = item.partition(":")
+        if not sep or not name:
+            raise CliError(f"--variant {item!r} is invalid: allowed NAME:KEY=VALUE[,KEY=VALUE...], e.g. nstep3:n_steps=3")
+        variants[name] = parse_assignments(body.split(","), "--variant")
+    for name, value in (("--episodes", episodes), ("--num-samples", num_samples), ("--score-episodes", score_episodes)):
+        if value < 1:
+            raise CliError(f"{name} {value} is invalid: allowed an integer >= 1")
+    try:
+        summary = run_sweep(
+            env, preset, seeds or [0, 1, 2], episodes, folder, variants=variants or None, search=parse_search(search or []),
+            num_samples=num_samples, asha=asha, eval_every=eval_every, eval_episodes=eval_episodes,
+            score_episodes=score_episodes, address=address, cpus_per_trial=cpus_per_trial,
+        )  # fmt: skip
+    except ImportError as err:
+        raise CliError(str(err)) from None
+    typer.echo(summary["table"])
+    typer.echo(f"wrote {folder / f'sweep_{env}.md'}, .json and .png")
+
+
 def main() -> None:
     """Entry point of ``python -m sb3_mat.cli``."""
     app()

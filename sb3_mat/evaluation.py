@@ -61,6 +61,17 @@ def mean_ci(values: np.ndarray) -> tuple[float, float]:
     return float(values.mean()), float(1.96 * values.std(ddof=1) / np.sqrt(values.size))
 
 
+def seed_interval(values: Any) -> tuple[float, float]:
+    """Mean and the half-width of a t-based 95% interval over training seeds (few samples: Student's t, not the
+    normal 1.96); NaN half-width for one seed."""
+    from scipy import stats
+
+    x = np.asarray(values, dtype=np.float64)
+    if x.size < 2:
+        return float(x.mean()), float("nan")
+    return float(x.mean()), float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+
+
 def run_episodes(
     policy: Any, config: MecConfig, episodes: int, seed: int = 0, name: str = "policy", deterministic: bool = True
 ) -> EpisodeMetrics:
@@ -161,5 +172,6 @@ __all__ = [
     "mean_ci",
     "run_episodes",
     "run_layouts",
+    "seed_interval",
     "team_returns",
 ]

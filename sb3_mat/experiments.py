@@ -90,6 +90,28 @@ def physics(config: MecConfig) -> dict[str, Any]:
     return {k: v for k, v in config.to_dict().items() if k not in VIEW_FIELDS}
 
 
+def score_run(run: Path, env_name: str, episodes: int, trusted: bool = False) -> dict[str, float]:
+    """The paper's figures of a run's best model (its final one when it has none, and the final one as ``final_*``):
+    f^e and f^u at T, UE energy and its ratio to RANDOM's on the same seeded episodes (reset seeds 0, 1, ...)."""
+    config = load_env_config(run, env_name)
+    base = config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
+    random = run_episodes(make_baseline("RANDOM", base, None, seed=0), base, episodes, seed=0, name="RANDOM")
+    reference = float(random.total_energy.mean())
+    row: dict[str, float] = {"random_energy_j": reference}
+    has_best = (run / "best_model.zip").is_file()
+    for kind, name in (("final", f"{env_name}.zip"), ("best", "best_model.zip")):
+        if not (run / name).is_file():
+            continue
+        metrics = run_episodes(load_model(run / name, config, trusted=trusted), config, episodes, seed=0, name=kind)
+        prefix = "final_" if kind == "final" and has_best else ""
+        row[prefix + "fairness_ue"] = float(metrics.fairness_ue[:, -1].mean())
+        row[prefix + "fairness_load"] = float(metrics.fairness_load[:, -1].mean())
+        row[prefix + "energy_j"] = float(metrics.total_energy.mean())
+        row[prefix + "energy_ratio"] = float(metrics.total_energy.mean()) / reference
+        row[prefix + "penalties"] = float(metrics.penalties.sum(axis=1).mean())
+    return row
+
+
 def check_run(run: Path, env_name: str, config: MecConfig) -> list[str]:
     """Check that ``run`` is what its folder name says; returns the fields where its ``env_config.yml`` differs from
     the scenario ``env_name`` registers (beyond :data:`VIEW_FIELDS`; empty when it is that scenario).

@@ -60,6 +60,7 @@ def train(
     overrides: dict[str, Any] | None = None,
     args: dict[str, Any] | None = None,
     checkpoint_every: int = 100,
+    after_eval: BaseCallback | None = None,
 ) -> Path:
     """Train MAT and write the run folder; returns it.
 
@@ -77,6 +78,8 @@ def train(
     :param args: the command's arguments, saved in ``args.yml``.
     :param checkpoint_every: write a checkpoint with the replay buffer every this many episodes of each env copy
         of the RL phase (0: never), for :func:`resume` (:mod:`sb3_mat.checkpoints`); removed once the run finishes.
+    :param after_eval: a callback to run after each validation (SB3's ``EvalCallback(callback_after_eval=...)``;
+        its ``parent`` is the EvalCallback), e.g. to report to a hyperparameter search.
     """
     if episodes < 1:
         raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
@@ -111,7 +114,9 @@ def train(
     write_yaml(run / env_id / "args.yml", {**(args or {}), **schedule, "env": env_id, "algo": "mat", "seed": seed})
     save_env_config(run, env_id, config)
 
-    callbacks, _ = _callbacks(run, env_id, config, seed, schedule, n_timesteps, verbose, from_start=True)
+    callbacks, _ = _callbacks(
+        run, env_id, config, seed, schedule, n_timesteps, verbose, from_start=True, after_eval=after_eval
+    )
     write_status(run, env_id, "running", 0, n_timesteps)
 
     def before_learning() -> None:
@@ -211,6 +216,7 @@ def _callbacks(
     n_timesteps: int,
     verbose: int,
     from_start: bool,
+    after_eval: BaseCallback | None = None,
 ) -> tuple[list[BaseCallback], EvalCallback | None]:
     """The run's callbacks: the paper's metrics in the logs, validation (``best_model.zip``) and checkpoints."""
     callbacks: list[BaseCallback] = [PaperMetricsCallback()]
@@ -226,6 +232,7 @@ def _callbacks(
             best_model_save_path=str(run),
             deterministic=True,
             verbose=verbose,
+            callback_after_eval=after_eval,
         )
         callbacks.append(evaluation)
     if schedule["checkpoint_every"] > 0:
