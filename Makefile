@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/sb3-mat run --folder pretrained --out results --load-best
+	$(BIN)/sb3-mat run --folder sb3_mat/pretrained --out results --load-best
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

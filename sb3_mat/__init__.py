@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from sb3_mat.version import __version__
 
 if TYPE_CHECKING:
     from sb3_mat.mat import MAT
+
+
+def pretrained_path() -> Path:
+    """The folder of the shipped checkpoints (package data: it is installed with the package), in rl-zoo3's layout:
+    ``mat/`` (from demonstrations) and ``rl/mat/`` (RL alone). ``sb3-mat pretrained --path`` prints it."""
+    return Path(__file__).resolve().parent / "pretrained"
 
 
 def __getattr__(name: str) -> Any:
@@ -20,4 +27,4 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'sb3_mat' has no attribute {name!r}")
 
 
-__all__ = ["MAT", "__version__"]
+__all__ = ["MAT", "__version__", "pretrained_path"]

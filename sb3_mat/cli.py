@@ -267,9 +267,9 @@ def reproduce(
 @app.command()
 @one_line_errors
 def run(
-    folder: Annotated[Path, typer.Option("--folder", "-f", help="the shipped checkpoints (rl-zoo3 layout)")] = Path(
-        "pretrained"
-    ),
+    folder: Annotated[
+        Path | None, typer.Option("--folder", "-f", help="checkpoints in rl-zoo3's layout (default: the shipped ones)")
+    ] = None,
     out: Annotated[Path, typer.Option(help="folder for the report and figures")] = Path("results"),
     seeds: Annotated[int, typer.Option(help="training seeds per scenario to evaluate (the latest runs)")] = 3,
     episodes: Annotated[int, typer.Option(help="evaluation episodes per policy")] = 20,
@@ -285,6 +285,10 @@ def run(
 
     Where ``<folder>/rl`` (or ``--rl-folder``) holds runs too, they are reported as "MAT, RL only" beside
     ``--folder``'s as "MAT, from demonstrations"."""
+    if folder is None:
+        from sb3_mat import pretrained_path
+
+        folder = pretrained_path()
     rl = rl_folder if rl_folder is not None else folder / "rl"
     if rl_folder is not None and not rl.is_dir():
         raise CliError(f"--rl-folder {rl}: no such folder")
@@ -294,6 +298,26 @@ def run(
     command = f"sb3-mat run --folder {folder} --out {out}" + (" --load-best" if load_best else "")
     command += f" --rl-folder {rl_folder}" if rl_folder is not None else ""
     _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted)
+
+
+@app.command()
+@one_line_errors
+def pretrained(
+    path: Annotated[bool, typer.Option("--path", help="print only the folder of the shipped checkpoints")] = False,
+) -> None:
+    """Where the shipped checkpoints are (installed with the package) and what they hold."""
+    from sb3_mat import pretrained_path
+
+    root = pretrained_path()
+    if not root.is_dir():
+        raise CliError(f"{root} does not exist: this installation has no shipped checkpoints (reinstall sb3_mat)")
+    if path:
+        typer.echo(str(root))
+        return
+    for kind, sub in (("RL only", root / "rl" / "mat"), ("from demonstrations", root / "mat")):
+        runs = sorted(p.name for p in sub.glob("*_[0-9]*") if p.is_dir())
+        typer.echo(f"{kind}: {sub} ({', '.join(runs) or 'none'})")
+    typer.echo(f"evaluate them: sb3-mat run --folder {root} --load-best")
 
 
 @app.command()

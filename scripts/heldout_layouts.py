@@ -7,7 +7,8 @@ flies the same episodes. Prints per-policy means with 95% intervals over the lay
 to RANDOM's on the same layout), writes ``<out>/heldout_<env>.json`` and a figure of trajectories on the
 first layouts.
 
-    python scripts/heldout_layouts.py pretrained/rl/mat/UavMec-M3-v0_1 pretrained/mat/UavMec-M3-v0_1 --out results
+    python scripts/heldout_layouts.py sb3_mat/pretrained/rl/mat/UavMec-M3-v0_1 sb3_mat/pretrained/mat/UavMec-M3-v0_1 \
+        --out results
 """
 
 from __future__ import annotations

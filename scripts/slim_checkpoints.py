@@ -1,6 +1,6 @@
 """Make trained runs small enough to ship: re-save each model without its optimizer states.
 
-    python scripts/slim_checkpoints.py pretrained/mat --policy-only --keep best
+    python scripts/slim_checkpoints.py sb3_mat/pretrained/mat --policy-only --keep best
 
 Each run's final ``<env>.zip`` and its ``best_model.zip`` are loaded and saved again with
 ``MAT.save(..., optimizers=False)`` (they then load and predict exactly as before; training further
@@ -50,7 +50,7 @@ def slim(run: Path, keep: str | None, policy_only: bool) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("folder", type=Path, help="the algorithm folder holding <env>_<N> runs, e.g. pretrained/mat")
+    parser.add_argument("folder", type=Path, help="the algorithm folder holding <env>_<N> runs, e.g. sb3_mat/pretrained/mat")
     parser.add_argument("--drop-best", action="store_true", help="remove each run's best_model.zip (as --keep final)")
     parser.add_argument("--keep", choices=["best", "final"], help="keep only this model of each run")
     parser.add_argument("--policy-only", action="store_true", help="keep the actors alone (no critics, no targets)")

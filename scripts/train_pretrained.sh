@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Trains the shipped checkpoints (rl-zoo3 layout), seeds 0, 1, 2, two runs at a time with one torch thread
 # each (a 2-core machine):
-#   pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: the `rl` preset, reinforcement learning alone, 2000 episodes;
-#   pretrained/mat/UavMec-M{3,4}-v0_{1,2,3}: waypoint actors imitating ROLLOUT (`energy` for M = 3, the default
+#   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: the `rl` preset, reinforcement learning alone, 2000 episodes;
+#   sb3_mat/pretrained/mat/UavMec-M{3,4}-v0_{1,2,3}: waypoint actors imitating ROLLOUT (`energy` for M = 3, the default
 #     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes.
 # Then each run keeps one model, its best_model.zip, saved policy-only (the actors alone), and the TensorBoard
 # logs are left out, to keep the repository small (docs/experiments.md says how a retrain avoids growing the
@@ -16,16 +16,16 @@ declare -A PRESET=([3]=energy [4]=waypoint)
 for seed in 0 1 2; do
   for m in 3 4; do
     "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$RL_EPISODES" --seed "$seed" --preset rl \
-      --folder pretrained/rl --eval-every 25 --eval-episodes 5 --threads 1 --no-progress &
+      --folder sb3_mat/pretrained/rl --eval-every 25 --eval-episodes 5 --threads 1 --no-progress &
   done
   wait
   for m in 3 4; do
     "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$DEMO_EPISODES" --seed "$seed" --preset "${PRESET[$m]}" \
-      --folder pretrained --eval-every 25 --eval-episodes 2 --threads 1 --no-progress &
+      --folder sb3_mat/pretrained --eval-every 25 --eval-episodes 2 --threads 1 --no-progress &
   done
   wait
 done
-rm -rf pretrained/mat/*/tb pretrained/rl/mat/*/tb
-for folder in pretrained/mat pretrained/rl/mat; do
+rm -rf sb3_mat/pretrained/mat/*/tb sb3_mat/pretrained/rl/mat/*/tb
+for folder in sb3_mat/pretrained/mat sb3_mat/pretrained/rl/mat; do
   "$BIN/python" scripts/slim_checkpoints.py "$folder" --policy-only --keep best
 done

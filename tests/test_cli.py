@@ -271,3 +271,23 @@ def test_help_does_not_import_torch():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["False", "True"]
+
+
+def test_the_shipped_checkpoints_are_package_data_and_found(tmp_path):
+    """``sb3-mat pretrained --path`` finds them, and the wheel's package data covers every file they hold."""
+    import fnmatch
+    import tomllib
+
+    from sb3_mat import pretrained_path
+
+    result = runner.invoke(app, ["pretrained", "--path"])
+    root = pretrained_path()
+    assert result.exit_code == 0 and result.output.strip() == str(root)
+    assert sorted(p.name for p in (root / "rl" / "mat").iterdir()) == [f"UavMec-M{m}-v0_{i}" for m in (3, 4) for i in (1, 2, 3)]
+    with open(root.parent.parent / "pyproject.toml", "rb") as f:
+        patterns = tomllib.load(f)["tool"]["setuptools"]["package-data"]["sb3_mat"]
+    files = [p.relative_to(root.parent).as_posix() for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts]
+    missed = [f for f in files if not any(fnmatch.fnmatch(f, pattern.replace("**/", "*")) for pattern in patterns)]
+    assert files and not missed, missed
+    total = sum((root.parent / f).stat().st_size for f in files)
+    assert total < 20e6  # the shipped checkpoints stay small: policy-only, one per seed
