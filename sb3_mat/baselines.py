@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 from scipy import special
+from tqdm.auto import tqdm
 
 from sb3_mat.agents import AgentLayout
 from sb3_mat.envs import system_model as sm
@@ -390,7 +391,8 @@ class RolloutPlanner(GreedyPlanner):
         c = self.config
         state = (c.start_positions[None].copy(), np.zeros((1, c.num_ues)), np.zeros((1, c.num_uavs)), np.zeros(1))
         path = [state[0][0]]
-        for t in range(c.num_slots):
+        # 30-55 s at the paper's size: a bar on a terminal (tqdm's disable=None: silent when stderr is not a TTY)
+        for t in tqdm(range(c.num_slots), desc=f"{self.name} planning", unit="slot", leave=False, disable=None):
             points = state[0].copy()
             for m in range(c.num_uavs):
                 cand = self.candidates(state[0][0, m], list(points[0, :m]))

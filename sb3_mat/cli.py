@@ -154,6 +154,7 @@ def train(
         threads=threads,
         args=args,
         checkpoint_every=checkpoint_every,
+        announce=lambda text: typer.echo(text, err=True),
     )
     typer.echo(f"wrote {run}")
 

@@ -9,12 +9,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from sb3_mat.baselines import make_baseline
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import env_id, layout_of, scenario_config
-from sb3_mat.evaluation import EpisodeMetrics, run_episodes
+from sb3_mat.evaluation import EpisodeMetrics, run_episodes, seed_interval
 from sb3_mat.loading import CorruptCheckpoint, UnsafeCheckpoint, load_mat
 from sb3_mat.mat import MAT
 from sb3_mat.reporting import paper_level_line, plot_metrics, plot_training_curves, plot_trajectories, summary_table
@@ -95,7 +96,7 @@ def score_run(run: Path, env_name: str, episodes: int, trusted: bool = False) ->
     f^e and f^u at T, UE energy and its ratio to RANDOM's on the same seeded episodes (reset seeds 0, 1, ...)."""
     config = load_env_config(run, env_name)
     base = config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
-    random = run_episodes(make_baseline("RANDOM", base, None, seed=0), base, episodes, seed=0, name="RANDOM")
+    random = run_episodes(make_baseline("RANDOM", base, np.zeros((0, 2)), seed=0), base, episodes, seed=0, name="RANDOM")
     reference = float(random.total_energy.mean())
     row: dict[str, float] = {"random_energy_j": reference}
     has_best = (run / "best_model.zip").is_file()
@@ -110,6 +111,34 @@ def score_run(run: Path, env_name: str, episodes: int, trusted: bool = False) ->
         row[prefix + "energy_ratio"] = float(metrics.total_energy.mean()) / reference
         row[prefix + "penalties"] = float(metrics.penalties.sum(axis=1).mean())
     return row
+
+
+def seed_intervals(groups: dict[str, list[EpisodeMetrics]], random: EpisodeMetrics | None) -> tuple[list[dict[str, Any]], str]:
+    """For each group of several runs (training seeds): the mean and the t-based 95% interval over its runs of each
+    run's mean f^e and f^u at T and UE energy / RANDOM's (on the same episodes), as rows and a markdown table."""
+    reference = float(random.total_energy.mean()) if random is not None else float("nan")
+    rows, lines = [], []
+    for label, runs in groups.items():
+        if len(runs) < 2:
+            continue
+        row: dict[str, Any] = {"policy": label, "runs": len(runs)}
+        per_run = {
+            "fairness_ue": [r.fairness_ue[:, -1].mean() for r in runs],
+            "fairness_load": [r.fairness_load[:, -1].mean() for r in runs],
+            "energy_ratio": [r.total_energy.mean() / reference for r in runs],
+        }
+        for key, values in per_run.items():
+            row[key], row[key + "_ci"] = seed_interval(values)
+        rows.append(row)
+        cells = " | ".join(f"{row[k]:.3f} ± {row[k + '_ci']:.3f}" for k in per_run)
+        lines.append(f"| {label} | {len(runs)} | {cells} |")
+    if not lines:
+        return rows, ""
+    head = (
+        "\n\nOver training seeds (each run's mean over the episodes; mean ± t-based 95% interval over the runs):\n\n"
+        "| policy | runs | f^e at T | f^u at T | energy / RANDOM |\n|---|---|---|---|---|\n"
+    )
+    return rows, head + "\n".join(lines)
 
 
 def check_run(run: Path, env_name: str, config: MecConfig) -> list[str]:
@@ -171,6 +200,9 @@ def evaluate_groups(
     runs: list[Path] = []
     starts: set[int | None] = set()
     first_run: dict[str, Path] = {}
+    group_runs: dict[str, list[EpisodeMetrics]] = {}
+    bar = tqdm(total=sum(len(ids) for _, _, ids in groups), desc=f"{env_name}: MAT runs", unit="run", leave=False,
+               disable=None)  # fmt: skip
     for label, folder, exp_ids in groups:
         config = None
         group: list[EpisodeMetrics] = []
@@ -201,19 +233,25 @@ def evaluate_groups(
             curves[label].append(monitor_returns(run))
             starts.add(demonstration_episodes(run))
             runs.append(run)
+            bar.update(1)
         results += group
         pooled_label = f"{label} (modified scenario)" if group_modified else label
+        group_runs[pooled_label] = group
         pooled_results.append(pooled(group, pooled_label) if len(group) > 1 else group[0])
+    bar.close()
     assert base is not None
     ue_positions = layout_of(base)
-    baseline_results = [
-        run_episodes(make_baseline(name, base, ue_positions, seed=seed), base, episodes, seed=seed, name=name)
-        for name in baselines
-    ]
+    baseline_results = []
+    for name in tqdm(baselines, desc=f"{env_name}: baselines", unit="policy", leave=False, disable=None):
+        policy = make_baseline(name, base, ue_positions, seed=seed)
+        baseline_results.append(run_episodes(policy, base, episodes, seed=seed, name=name))
     out.mkdir(parents=True, exist_ok=True)  # only once there is something to write
     shown = pooled_results + baseline_results
     per_run = [r for r in results if not any(r is p for p in pooled_results)]  # the runs of groups with several runs
     rows, table = summary_table([*per_run, *shown], base.num_uavs)
+    random = next((r for r in baseline_results if r.name == "RANDOM"), None)
+    seeds, seed_table = seed_intervals(group_runs, random)
+    table += seed_table
     tag = env_name
     pooled_note = " (MAT's pooled over its runs)" if per_run else ""
     title = f"{tag}: mean and 95% interval over {episodes} episodes per policy and run{pooled_note}"
@@ -232,6 +270,7 @@ def evaluate_groups(
         "load_best": load_best,
         "config": base.to_dict(),
         "results": rows,
+        "over_training_seeds": seeds,
         "hyperparams": {label: _hyperparams(run, env_name) for label, run in first_run.items()},
     }
     with open(out / f"results_{tag}.json", "w") as f:

@@ -223,6 +223,21 @@ class Preset:
 
         return MAT
 
+    def cost(self, episodes: int) -> str:
+        """What training with this preset costs, in words: ``episodes`` counts the RL episodes; a demonstration
+        preset flies its planner's episodes and DAgger rounds first."""
+        line = f"{self.name}: {episodes} RL episodes over {self.num_envs} env copies"
+        demos = self.demonstrations
+        if demos is None:
+            return line + " (no demonstrations)"
+        per_copy = demos["clean_episodes"] + demos["noisy_episodes"] + demos["dagger_rounds"] * demos["dagger_episodes"]
+        updates = demos["pretrain_steps"] + demos["dagger_rounds"] * demos["dagger_steps"]
+        return (
+            f"{line}, after learning from {demos['planner']}'s demonstrations: {self.num_envs * per_copy} more episodes "
+            f"(planned, then {demos['dagger_rounds']} DAgger rounds) and {updates} cloning updates, not counted in "
+            "--episodes"
+        )
+
     def mat_kwargs(self, config: MecConfig) -> dict[str, Any]:
         """The algorithm's keyword arguments for a scenario: a waypoint head gets the scenario's geometry, unless
         ``policy_kwargs`` set it explicitly (then it must fit)."""

@@ -52,11 +52,14 @@ def parse_search(items: Sequence[str]) -> dict[str, tuple[str, list[Any]]]:
                 f"--search {item!r} is invalid: allowed NAME=KIND:ARGS with KIND one of {SEARCH_KINDS}, e.g. "
                 "learning_rate=loguniform:1e-4:1e-2 or batch_size=choice:64,128"
             )
-        args = [yaml.safe_load(a) for a in rest.replace(",", ":").split(":")] if kind == "choice" else rest.split(":")
-        if kind != "choice":
-            if len(args) != 2:
+        args: list[Any]
+        if kind == "choice":
+            args = [yaml.safe_load(a) for a in rest.split(",")]
+        else:
+            bounds = rest.split(":")
+            if len(bounds) != 2:
                 raise ValueError(f"--search {item!r} is invalid: {kind} takes LOW:HIGH")
-            args = [int(a) for a in args] if kind == "int" else [float(a) for a in args]
+            args = [int(a) for a in bounds] if kind == "int" else [float(a) for a in bounds]
             if not args[0] < args[1] or (kind == "loguniform" and args[0] <= 0):
                 raise ValueError(f"--search {item!r} is invalid: allowed LOW < HIGH (and LOW > 0 for loguniform)")
         space[key.strip()] = (kind, args)
@@ -66,7 +69,7 @@ def parse_search(items: Sequence[str]) -> dict[str, tuple[str, list[Any]]]:
 def _tune_space(space: Mapping[str, tuple[str, list[Any]]]) -> dict[str, Any]:
     from ray import tune
 
-    make = {"loguniform": tune.loguniform, "uniform": tune.uniform, "int": tune.randint, "choice": tune.choice}
+    make: dict[str, Any] = {"loguniform": tune.loguniform, "uniform": tune.uniform, "int": tune.randint, "choice": tune.choice}
     return {name: make[kind](args) if kind == "choice" else make[kind](*args) for name, (kind, args) in space.items()}
 
 
@@ -82,7 +85,7 @@ class ReportToTune(BaseCallback):
     def _on_step(self) -> bool:
         from ray import tune
 
-        parent = self.parent
+        parent: Any = self.parent  # the EvalCallback
         assert parent is not None
         tune.report({"eval_return": float(parent.last_mean_reward), "timesteps": int(self.num_timesteps)})
         return True
@@ -164,10 +167,11 @@ def run_sweep(
     variants = dict(variants or {"base": {}})
     folder = Path(folder).resolve()  # trials run in their own working directories
     folder.mkdir(parents=True, exist_ok=True)
-    job = {
+    searched = sorted(search or {})
+    job: dict[str, Any] = {
         "env_id": env_id, "preset": preset_name, "episodes": episodes, "folder": str(folder), "variants": variants,
         "eval_every": eval_every, "eval_episodes": eval_episodes, "score_episodes": score_episodes,
-        "searched": sorted(search or {}),
+        "searched": searched,
     }  # fmt: skip
     scheduler = None
     if asha:
@@ -201,7 +205,7 @@ def run_sweep(
     finally:
         ray.shutdown()
     rows = []
-    for result in grid:
+    for result in grid:  # type: ignore[attr-defined]  # a ResultGrid iterates over its results
         metrics = dict(result.metrics or {})
         config = result.config or {}
         row = {"variant": config.get("variant"), "seed": config.get("seed"), "error": str(result.error or "") or None}
@@ -209,7 +213,7 @@ def run_sweep(
         row.update({k: metrics[k] for k in (*METRICS, "energy_j", "penalties", "eval_return", "run") if k in metrics})
         row["stopped_early"] = "fairness_ue" not in metrics and row["error"] is None
         rows.append(row)
-    return write_summary(rows, folder, env_id, searched=job["searched"])
+    return write_summary(rows, folder, env_id, searched=searched)
 
 
 def summarize(rows: Sequence[Mapping[str, Any]], searched: Sequence[str] = ()) -> list[dict[str, Any]]:

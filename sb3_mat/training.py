@@ -61,6 +61,7 @@ def train(
     args: dict[str, Any] | None = None,
     checkpoint_every: int = 100,
     after_eval: BaseCallback | None = None,
+    announce: Callable[[str], None] | None = None,
 ) -> Path:
     """Train MAT and write the run folder; returns it.
 
@@ -78,6 +79,7 @@ def train(
     :param args: the command's arguments, saved in ``args.yml``.
     :param checkpoint_every: write a checkpoint with the replay buffer every this many episodes of each env copy
         of the RL phase (0: never), for :func:`resume` (:mod:`sb3_mat.checkpoints`); removed once the run finishes.
+    :param announce: called, once the arguments are checked, with what the preset will cost (``Preset.cost``).
     :param after_eval: a callback to run after each validation (SB3's ``EvalCallback(callback_after_eval=...)``;
         its ``parent`` is the EvalCallback), e.g. to report to a hyperparameter search.
     """
@@ -97,6 +99,8 @@ def train(
         hyperparams = spec.mat_kwargs(config)
     except ValueError as err:
         raise ValueError(f"{err} ({env_id})") from None
+    if announce is not None:
+        announce(spec.cost(episodes))
     if threads is not None:
         th.set_num_threads(threads)
 

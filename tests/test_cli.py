@@ -38,6 +38,7 @@ def trained(tmp_path_factory):
             ],
         )
         assert result.exit_code == 0, result.output
+        assert "fast: 24 RL episodes over 4 env copies (no demonstrations)" in result.output  # said up front
     return folder
 
 
@@ -276,6 +277,7 @@ def test_help_does_not_import_torch():
 def test_the_shipped_checkpoints_are_package_data_and_found(tmp_path):
     """``sb3-mat pretrained --path`` finds them, and the wheel's package data covers every file they hold."""
     import fnmatch
+
     import tomllib
 
     from sb3_mat import pretrained_path
@@ -283,7 +285,9 @@ def test_the_shipped_checkpoints_are_package_data_and_found(tmp_path):
     result = runner.invoke(app, ["pretrained", "--path"])
     root = pretrained_path()
     assert result.exit_code == 0 and result.output.strip() == str(root)
-    assert sorted(p.name for p in (root / "rl" / "mat").iterdir()) == [f"UavMec-M{m}-v0_{i}" for m in (3, 4) for i in (1, 2, 3)]
+    assert sorted(p.name for p in (root / "rl" / "mat").iterdir()) == [
+        f"UavMec-M{m}-v0_{i}" for m in (3, 4) for i in (1, 2, 3)
+    ]
     with open(root.parent.parent / "pyproject.toml", "rb") as f:
         patterns = tomllib.load(f)["tool"]["setuptools"]["package-data"]["sb3_mat"]
     files = [p.relative_to(root.parent).as_posix() for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts]
@@ -291,3 +295,34 @@ def test_the_shipped_checkpoints_are_package_data_and_found(tmp_path):
     assert files and not missed, missed
     total = sum((root.parent / f).stat().st_size for f in files)
     assert total < 20e6  # the shipped checkpoints stay small: policy-only, one per seed
+
+
+def test_train_says_up_front_what_a_preset_costs():
+    from sb3_mat.presets import get_preset
+
+    # demo: 4 copies x (5 clean + 15 noisy + 15 DAgger rounds x 10) = 680 episodes; 3000 + 15 x 1500 = 25500 updates
+    assert get_preset("demo").cost(1000) == (
+        "demo: 1000 RL episodes over 4 env copies, after learning from ROLLOUT's demonstrations: 680 more episodes "
+        "(planned, then 15 DAgger rounds) and 25500 cloning updates, not counted in --episodes"
+    )
+    assert get_preset("rl").cost(2000) == "rl: 2000 RL episodes over 4 env copies (no demonstrations)"
+
+
+def test_the_interval_over_training_seeds_by_hand():
+    from types import SimpleNamespace
+
+    from sb3_mat.experiments import seed_intervals
+
+    def run(fe, energy):  # two episodes each: f^e at T is the last slot's; the energy per episode
+        return SimpleNamespace(
+            fairness_ue=np.array([[0.0, fe], [0.0, fe]]), fairness_load=np.ones((2, 2)), total_energy=np.array(energy)
+        )
+
+    random = SimpleNamespace(total_energy=np.array([2.0, 2.0]))
+    rows, table = seed_intervals({"MAT": [run(0.7, [1.0, 1.0]), run(0.9, [1.4, 1.4])], "one": [run(0.5, [1, 1])]}, random)
+    # two seeds: mean 0.8, std 0.1414, t_{0.975, 1} = 12.706: half-width 12.706 * 0.1414 / sqrt(2) = 1.2706
+    (row,) = rows  # a group of one run has no interval over seeds
+    assert row["fairness_ue"] == pytest.approx(0.8) and row["fairness_ue_ci"] == pytest.approx(1.2706, abs=1e-3)
+    assert row["energy_ratio"] == pytest.approx(0.6) and row["fairness_load_ci"] == 0.0  # (0.5 + 0.7) / 2
+    # the energy ratios 0.5 and 0.7 spread as the f^e do: the same half-width
+    assert "| MAT | 2 | 0.800 ± 1.271 | 1.000 ± 0.000 | 0.600 ± 1.271 |" in table
