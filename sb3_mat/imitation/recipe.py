@@ -8,6 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from sb3_mat.baselines import BASELINES, make_baseline
 from sb3_mat.envs.config import MecConfig
@@ -87,12 +88,18 @@ def learn_from_demonstrations(
         if callback is not None:
             callback(stage, model)
 
+    stages = tqdm(total=1 + spec["dagger_rounds"], desc="demonstrations", unit="stage", disable=not progress_bar)
+    stages.set_postfix_str(f"{name} flies {copies * (spec['clean_episodes'] + spec['noisy_episodes'])} episodes")
     model.add_demonstrations(planner, spec["clean_episodes"], noise=0.0, seed=seed + 1000)
     model.add_demonstrations(planner, spec["noisy_episodes"], noise=spec["noise"], seed=seed + 1001)
     end_of("pretrain", model.pretrain(spec["pretrain_steps"], rate, progress_bar=progress_bar))
+    stages.update(1)
     for r in range(spec["dagger_rounds"]):
+        stages.set_postfix_str(f"DAgger round {r + 1}")
         model.add_demonstrations(planner, spec["dagger_episodes"], noise=spec["noise"], seed=seed + 1002 + r, executor=model)
         end_of(f"dagger_{r + 1}", model.pretrain(spec["dagger_steps"], rate, progress_bar=progress_bar))
+        stages.update(1)
+    stages.close()
     kept = list(losses)[-1]
     if best is not None:
         _, kept, state = best
