@@ -177,8 +177,14 @@ def evaluate(
     trusted: Annotated[
         bool, typer.Option(help="load checkpoints with SB3's full load, which unpickles code: only for files you trust")
     ] = False,
+    heldout: Annotated[
+        int,
+        typer.Option(help="instead: fly the runs on this many held-out UE layouts (1..20), against planners per layout"),
+    ] = 0,
 ) -> None:
-    """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout."""
+    """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
+    on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
+    for each)."""
     from sb3_mat.experiments import evaluate_folder
 
     if algo != "mat":
@@ -189,6 +195,15 @@ def evaluate(
     chosen = tuple(baseline) if baseline else BASELINE_NAMES
     if unknown := sorted(set(chosen) - set(BASELINE_NAMES)):
         raise CliError(f"--baseline {unknown} is unknown: allowed {list(BASELINE_NAMES)}")
+    if heldout:
+        from sb3_mat.heldout import HELDOUT_BASELINES, evaluate_heldout
+        from sb3_mat.zoo import get_model_path
+
+        runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
+        summary = evaluate_heldout(runs, out, heldout, tuple(baseline) if baseline else HELDOUT_BASELINES, load_best, trusted)
+        typer.echo(summary["table"])
+        typer.echo(f"wrote {out / ('heldout_' + summary['env'] + '.json')} and figures in {out}")
+        return
     summary = evaluate_folder(
         folder, env, out, episodes, seed, exp_id or [0], load_best=load_best, trusted=trusted, baselines=chosen
     )

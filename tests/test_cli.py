@@ -326,3 +326,28 @@ def test_the_interval_over_training_seeds_by_hand():
     assert row["energy_ratio"] == pytest.approx(0.6) and row["fairness_load_ci"] == 0.0  # (0.5 + 0.7) / 2
     # the energy ratios 0.5 and 0.7 spread as the f^e do: the same half-width
     assert "| MAT | 2 | 0.800 ± 1.271 | 1.000 ± 0.000 | 0.600 ± 1.271 |" in table
+
+
+def test_evaluate_on_held_out_layouts_per_layout_against_greedy_planned_for_each(trained, tmp_path):
+    from sb3_mat.baselines import GreedyPlanner
+    from sb3_mat.envs import MecConfig
+    from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes
+
+    out = tmp_path / "held"
+    command = ["evaluate", "-f", str(trained), "--env", "UavMec-M2-v0", "--heldout", "2", "--baseline", "GREEDY"]
+    result = runner.invoke(app, [*command, "--out", str(out), "--load-best"])
+    assert result.exit_code == 0, result.output
+    assert "| policy | layout 0 | layout 1 |" in result.output and "Mean ± 95% interval over the 2 layouts" in result.output
+    data = json.loads((out / "heldout_UavMec-M2-random-v0.json").read_text())
+    assert data["layout_seeds"] == list(HELDOUT_LAYOUT_SEEDS[:2])
+    assert sorted(data["results"]) == ["GREEDY", f"MAT {trained.name}/UavMec-M2-v0_2", "RANDOM"]  # the latest run
+    # GREEDY planned for each layout, flown independently of the command: the same f^e at T, layout by layout
+    config = MecConfig(num_uavs=2, ue_layout="random")
+    for k, seed in enumerate(HELDOUT_LAYOUT_SEEDS[:2]):
+        layout = layout_for_seed(config, seed)
+        own = run_episodes(GreedyPlanner(config, layout, seed=0), config, 1, seed=seed)
+        assert data["results"]["GREEDY"]["fairness_ue"][k] == pytest.approx(own.fairness_ue[0, -1])
+    assert data["results"]["RANDOM"]["energy_ratio"] == [1.0, 1.0]
+    assert (out / "heldout_UavMec-M2-random-v0_layout0.png").is_file()
+    bad = runner.invoke(app, [*command[:-4], "--heldout", "21"])
+    assert bad.exit_code == 2 and "--heldout 21 is invalid: allowed 1..20 layouts" in bad.output

@@ -1,0 +1,107 @@
+"""Runs on UE layouts they never saw: per-layout and mean figures, against planners built for each layout.
+
+Each run's policy flies one episode on each held-out layout of the random-layout scenario
+(:data:`~sb3_mat.evaluation.HELDOUT_LAYOUT_SEEDS`: 20 layouts training never uses), in its own view of the scenario
+(its ``env_config.yml`` with ``ue_layout="random"``); GREEDY (and ROLLOUT, if asked: 30-55 s a layout) is planned
+for each layout, and RANDOM flies the same episodes for the energy ratio.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from sb3_mat.baselines import make_baseline
+from sb3_mat.envs.config import MecConfig
+from sb3_mat.envs.registration import env_id
+from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics, mean_ci, run_layouts
+from sb3_mat.experiments import VIEW_FIELDS, CheckpointMismatch, load_model, physics, pooled
+from sb3_mat.reporting import plot_trajectories
+from sb3_mat.zoo import load_env_config, run_env_name
+
+HELDOUT_BASELINES = ("GREEDY", "RANDOM")  # ROLLOUT on request: it plans for 30-55 s a layout
+
+
+def evaluate_heldout(
+    runs: Sequence[Path],
+    out: Path,
+    layouts: int = len(HELDOUT_LAYOUT_SEEDS),
+    baselines: Sequence[str] = HELDOUT_BASELINES,
+    load_best: bool = True,
+    trusted: bool = False,
+    figures: int = 3,
+) -> dict[str, Any]:
+    """Fly ``runs`` and the ``baselines`` on the first ``layouts`` held-out layouts; write ``heldout_<env>.json``, a
+    markdown table (per layout, then mean ± 95% interval over the layouts) and trajectory figures of the first
+    ``figures`` layouts. RANDOM always flies, for the energy ratio."""
+    if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
+        raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")
+    seeds = HELDOUT_LAYOUT_SEEDS[:layouts]
+    results: dict[str, list[EpisodeMetrics]] = {}
+    base: MecConfig | None = None
+    for run in tqdm(runs, desc="held-out layouts: runs", unit="run", leave=False, disable=None):
+        name = run_env_name(run)
+        config = load_env_config(run, name).replace(ue_layout="random")
+        view = config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
+        if base is None:
+            base = view
+        elif physics(config) != physics(base):
+            raise CheckpointMismatch(f"{run} was trained for another scenario than {runs[0]}")
+        model = load_model(run / ("best_model.zip" if load_best else f"{name}.zip"), config, trusted=trusted)
+        results[f"MAT {run.parent.parent.name}/{run.name}"] = run_layouts(lambda _layout, m=model: m, config, seeds)
+    assert base is not None
+    for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
+        results[name] = run_layouts(lambda layout, n=name: make_baseline(n, base, layout, seed=0), base, seeds)
+    random_energy = np.array([r.total_energy[0] for r in results["RANDOM"]])
+    tag = env_id(base.num_uavs, random_layout=True)
+    rows: dict[str, dict[str, list[float]]] = {}
+    for label, per_layout in results.items():
+        rows[label] = {
+            "fairness_ue": [float(r.fairness_ue[0, -1]) for r in per_layout],
+            "fairness_load": [float(r.fairness_load[0, -1]) for r in per_layout],
+            "energy_ratio": (np.array([r.total_energy[0] for r in per_layout]) / random_energy).tolist(),
+            "penalties": [float(r.penalties.sum()) for r in per_layout],
+        }
+    table = heldout_table(rows, seeds, tag)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {
+        "env": tag,
+        "layout_seeds": list(seeds),
+        "load_best": load_best,
+        "runs": [str(r) for r in runs],
+        "results": rows,
+    }
+    with open(out / f"heldout_{tag}.json", "w") as f:
+        json.dump(summary, f, indent=1)
+    for k in range(min(figures, len(seeds))):  # one figure per layout: every policy on it
+        shown = [pooled([per_layout[k]], label) for label, per_layout in results.items()]
+        plot_trajectories(shown, base, out / f"heldout_{tag}_layout{k}.png", f"{tag}: held-out layout seed {seeds[k]}")
+    summary["table"] = table
+    return summary
+
+
+def heldout_table(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int], tag: str) -> str:
+    """f^e at T per layout (one column each), then the means ± 95% intervals over the layouts."""
+    head = "| policy | " + " | ".join(f"layout {s - seeds[0]}" for s in seeds) + " |"
+    lines = [f"{tag}: f^e at T on each held-out layout (reset seeds {seeds[0]}..{seeds[-1]})\n", head,
+             "|---" * (len(seeds) + 1) + "|"]  # fmt: skip
+    lines += [f"| {label} | " + " | ".join(f"{v:.3f}" for v in row["fairness_ue"]) + " |" for label, row in rows.items()]
+    lines += [
+        f"\nMean ± 95% interval over the {len(seeds)} layouts\n",
+        "| policy | f^e at T | f^u at T | energy / RANDOM (same layout) | penalties / episode |",
+        "|---|---|---|---|---|",
+    ]
+    for label, row in rows.items():
+        cells = " | ".join(
+            "{:.3f} ± {:.3f}".format(*mean_ci(np.array(row[k]))) for k in ("fairness_ue", "fairness_load", "energy_ratio")
+        )
+        lines.append(f"| {label} | {cells} | {np.mean(row['penalties']):.2f} |")
+    return "\n".join(lines)
+
+
+__all__ = ["HELDOUT_BASELINES", "evaluate_heldout", "heldout_table"]
