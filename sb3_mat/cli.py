@@ -128,6 +128,7 @@ def train(
     from sb3_mat.training import resume as resume_run
     from sb3_mat.training import train as train_run
 
+    _interrupt_on_sigterm()
     if resume is not None:
         typer.echo(f"resumed and wrote {resume_run(resume, progress_bar=progress, verbose=verbose, threads=threads)}")
         return
@@ -157,6 +158,19 @@ def train(
         announce=lambda text: typer.echo(text, err=True),
     )
     typer.echo(f"wrote {run}")
+
+
+def _interrupt_on_sigterm() -> None:
+    """A scheduler's (or ``kill``'s) SIGTERM stops training as Ctrl-C does: the run keeps what it learnt, and its
+    ``status.yml`` says ``interrupted`` (SIGINT alone would not reach a job started in the background, which ignores it)."""
+    import signal
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @app.command()

@@ -141,3 +141,28 @@ def test_an_interrupt_during_the_demonstrations_leaves_a_loadable_model(tmp_path
     assert load_mat(run / f"{ENV}.zip", env).predict(env.reset())[0].shape == (2, 2)
     with pytest.raises(FileNotFoundError, match=r"no finished run .*UavMec-M2-v0_1 \(interrupted\).*--exp-id"):
         get_model_path(tmp_path, ENV)
+
+
+def test_sigterm_during_training_leaves_an_interrupted_loadable_run(tmp_path):
+    """``kill`` (SIGTERM) on ``sb3-mat train`` in its own process: the run stops as Ctrl-C stops it."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = "from sb3_mat.cli import app; app()"
+    args = ["train", "--num-uavs", "2", "--episodes", "4000", "--preset", "fast", "-f", str(tmp_path), "--eval-every", "0",
+            "--no-progress", "--threads", "1", "--checkpoint-every", "0"]  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-c", code, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    status = tmp_path / "mat" / f"{ENV}_1" / ENV / "status.yml"
+    deadline = time.time() + 120
+    while not status.is_file() and time.time() < deadline:
+        time.sleep(0.5)
+    time.sleep(3)  # into learn()
+    proc.send_signal(signal.SIGTERM)
+    output = proc.communicate(timeout=120)[0].decode()
+    assert proc.returncode == 0, output
+    record = read_yaml(status)
+    assert record["status"] == "interrupted" and 0 < record["timesteps"] < record["n_timesteps"]
+    env = make_vec_env(1, seed=0, config=load_env_config(status.parent.parent, ENV))
+    assert MAT.load(status.parent.parent / f"{ENV}.zip", env=env).num_timesteps == record["timesteps"]
