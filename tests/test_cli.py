@@ -70,12 +70,13 @@ def test_evaluate_writes_json_and_figures(trained, tmp_path):
             "--load-best",
             "--out",
             str(tmp_path),
+            *("--baseline", "GREEDY", "--baseline", "CIRCLE", "--baseline", "RANDOM"),  # ROLLOUT: tests/test_planners.py
         ],
     )
     assert result.exit_code == 0, result.output
     data = json.loads((tmp_path / "results_UavMec-M2-v0.json").read_text())
     names = [row["policy"] for row in data["results"]]
-    assert names == ["MAT (UavMec-M2-v0_2)", "ROLLOUT", "GREEDY", "CIRCLE", "RANDOM"]
+    assert names == ["MAT (UavMec-M2-v0_2)", "GREEDY", "CIRCLE", "RANDOM"]
     assert all(0 <= row["fairness_ue"] <= 1 for row in data["results"])
     for figure in ("metrics", "trajectories", "training"):
         png = tmp_path / f"{figure}_UavMec-M2-v0.png"

@@ -219,6 +219,7 @@ def evaluate(model, env, episodes=8):
     return float(np.mean(returns))
 
 
+@pytest.mark.slow  # a learning check (30 s): make bench runs it, pytest --runslow too
 @pytest.mark.parametrize("prioritized", [True, False])
 def test_learns_cooperative_reach(prioritized):
     env = vec_env_from_parallel(ReachEnv(), num_envs=2, seed=0)
