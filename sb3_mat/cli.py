@@ -310,6 +310,7 @@ def run(
     trusted: Annotated[
         bool, typer.Option(help="load checkpoints with SB3's full load, which unpickles code: only for files you trust")
     ] = False,
+    heldout: Annotated[int, typer.Option(help="also fly the runs on this many held-out UE layouts (0: none)")] = 20,
 ) -> None:
     """The main job: evaluate the shipped checkpoints against the baselines; write figures and a report.
 
@@ -328,6 +329,42 @@ def run(
     command = f"sb3-mat run --folder {folder} --out {out}" + (" --load-best" if load_best else "")
     command += f" --rl-folder {rl_folder}" if rl_folder is not None else ""
     _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted)
+    if heldout:
+        _heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4])
+
+
+def _heldout_report(
+    folders: Path | list[tuple[str, Path]],
+    out: Path,
+    seeds: int,
+    layouts: int,
+    load_best: bool,
+    trusted: bool,
+    uav_counts: list[int],
+) -> None:
+    """The latest ``seeds`` runs of each folder and scenario on ``layouts`` held-out UE layouts, against GREEDY
+    planned per layout: printed, and appended to the report."""
+    from sb3_mat.envs.registration import env_id
+    from sb3_mat.heldout import evaluate_heldout
+    from sb3_mat.zoo import ALGO, get_latest_run_id
+
+    kinds = [("MAT", folders)] if isinstance(folders, Path) else folders
+    sections = []
+    for m in uav_counts:
+        name = env_id(m)
+        runs, labels = [], []
+        for label, path in kinds:
+            latest = get_latest_run_id(path / ALGO, name)
+            ids = range(max(1, latest - seeds + 1), latest + 1)
+            runs += [path / ALGO / f"{name}_{i}" for i in ids]
+            labels += [label] * len(ids)
+        summary = evaluate_heldout(runs, out / "heldout", layouts, ("GREEDY",), load_best, trusted, figures=1, labels=labels)
+        typer.echo(f"\n{summary['table']}")
+        figure = f"heldout/heldout_{summary['env']}_layout0.png"
+        sections.append(f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n\n![trajectories]({figure})\n")
+    with open(out / "report.md", "a") as f:
+        f.write("\n" + "\n".join(sections))
+    typer.echo(f"\nappended the held-out layouts to {out / 'report.md'}")
 
 
 @app.command()

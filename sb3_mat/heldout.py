@@ -36,17 +36,19 @@ def evaluate_heldout(
     trusted: bool = False,
     figures: int = 3,
     num_ues: int | None = None,
+    labels: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """Fly ``runs`` and the ``baselines`` on the first ``layouts`` held-out layouts; write ``heldout_<env>.json``, a
     markdown table (per layout, then mean ± 95% interval over the layouts) and trajectory figures of the first
     ``figures`` layouts. RANDOM always flies, for the energy ratio. ``num_ues`` flies layouts of another size N than
-    the runs were trained on (an observation whose size depends on N cannot: a clear error)."""
+    the runs were trained on (an observation whose size depends on N cannot: a clear error). ``labels`` name the runs'
+    kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>")."""
     if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
         raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")
     seeds = HELDOUT_LAYOUT_SEEDS[:layouts]
     results: dict[str, list[EpisodeMetrics]] = {}
     base: MecConfig | None = None
-    for run in tqdm(runs, desc="held-out layouts: runs", unit="run", leave=False, disable=None):
+    for i, run in enumerate(tqdm(runs, desc="held-out layouts: runs", unit="run", leave=False, disable=None)):
         name = run_env_name(run)
         config = load_env_config(run, name).replace(ue_layout="random", **({"num_ues": num_ues} if num_ues else {}))
         view = config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
@@ -63,7 +65,8 @@ def evaluate_heldout(
                 f"{run} cannot fly layouts of N={num_ues} UEs: its observation's size depends on N (the paper's S_n / T "
                 f"block holds one entry per UE), {str(err).splitlines()[-1].strip()}"
             ) from None
-        results[f"MAT {run.parent.parent.name}/{run.name}"] = run_layouts(lambda _layout, m=model: m, config, seeds)
+        label = f"{labels[i]} ({run.name})" if labels else f"MAT {run.parent.parent.name}/{run.name}"
+        results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)
     assert base is not None
     for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
         results[name] = run_layouts(lambda layout, n=name: make_baseline(n, base, layout, seed=0), base, seeds)
