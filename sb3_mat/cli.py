@@ -391,7 +391,7 @@ def pretrained(
 @one_line_errors
 def sweep(
     env: Annotated[str, typer.Option(help="scenario id")] = "UavMec-M3-v0",
-    preset: Annotated[str, typer.Option(help=PRESET_HELP)] = "rl",
+    preset: Annotated[str, typer.Option(help=f"hyperparameters: one of {sorted(PRESETS)}")] = "rl",
     seeds: Annotated[list[int] | None, typer.Option(help="training seeds (repeat the option; default 0, 1, 2)")] = None,
     episodes: Annotated[int, typer.Option(help="training episodes per trial")] = 2000,
     variant: Annotated[
