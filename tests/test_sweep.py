@@ -53,11 +53,12 @@ def test_a_two_trial_optuna_sweep_with_asha_on_a_local_ray(tmp_path):
     assert len(trials) == 2 and all(t["error"] is None for t in trials)
     rates = [t["learning_rate"] for t in trials]
     assert all(1e-4 <= r <= 1e-2 for r in rates) and rates[0] != rates[1]  # Optuna drew two configurations
-    for trial in trials:  # each trial is a run folder in rl-zoo3's layout, scored on the paper's figures
+    scored = [t for t in trials if not t["stopped_early"]]  # ASHA may stop the worse one at its first rung
+    assert scored and len(out["summary"]) == len(scored) and "learning_rate=" in out["summary"][0]["variant"]
+    for trial in scored:  # each trial is a run folder in rl-zoo3's layout, scored on the paper's figures
         run = tmp_path / "tiny" / "mat" / trial["run"].rsplit("/", 1)[-1]
         assert (run / "UavMec-M2-v0.zip").is_file() and (run / "evaluations.npz").is_file()
         assert 0 < trial["fairness_ue"] <= 1 and trial["energy_ratio"] > 0
-    assert len(out["summary"]) == 2 and "learning_rate=" in out["summary"][0]["variant"]
     saved = json.loads((tmp_path / "sweep_UavMec-M2-v0.json").read_text())
     assert saved["summary"] == json.loads(json.dumps(out["summary"]))
     assert (tmp_path / "sweep_UavMec-M2-v0.png").read_bytes()[:4] == b"\x89PNG"
