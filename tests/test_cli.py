@@ -101,11 +101,13 @@ def test_evaluate_several_runs_pooled(trained, tmp_path):
             "1",
             "--out",
             str(tmp_path),
+            *("--baseline", "GREEDY", "--baseline", "RANDOM"),  # ROLLOUT at full size plans for 30 s: test_planners.py
         ],
     )
     assert result.exit_code == 0, result.output
     names = [row["policy"] for row in json.loads((tmp_path / "results_UavMec-M2-v0.json").read_text())["results"]]
-    assert names[:3] == ["MAT (UavMec-M2-v0_1)", "MAT (UavMec-M2-v0_2)", "MAT"]
+    assert names == ["MAT (UavMec-M2-v0_1)", "MAT (UavMec-M2-v0_2)", "MAT", "GREEDY", "RANDOM"]
+    assert "Over training seeds" in result.output and "| MAT | 2 |" in result.output  # the interval over the 2 runs
 
 
 @pytest.mark.parametrize(
