@@ -21,7 +21,6 @@ buffer, on other draws of the tasks. A resumed run is therefore not bit-identica
 
 from __future__ import annotations
 
-import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -158,8 +157,6 @@ def remove_checkpoints(run: Path) -> None:
     root = run / CHECKPOINTS
     if root.is_dir():
         shutil.rmtree(root)
-    if os.path.exists(root):  # pragma: no cover
-        raise OSError(f"could not remove {root}")
 
 
 __all__ = [

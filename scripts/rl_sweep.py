@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 # Each variant: (preset, changes). A change replaces a MAT keyword of the preset; "env_kwargs" and "policy_kwargs"
 # update the preset's mappings entry by entry, and an entry set to None removes it. A to H are the probes of
@@ -107,27 +106,16 @@ def _run(
 ) -> dict[str, Any]:
     import torch as th
 
-    from sb3_mat.evaluation import run_episodes
-    from sb3_mat.experiments import load_model
+    from sb3_mat.experiments import score_run
     from sb3_mat.training import train
-    from sb3_mat.zoo import load_env_config
 
     th.set_num_threads(1)
     preset_name, overrides = overrides_of(variant)
     start = time.perf_counter()
     run = train(env_id, preset_name, episodes, seed, Path(folder) / variant, eval_every=eval_every, overrides=overrides)
     wall = time.perf_counter() - start
-    config = load_env_config(run, env_id)
     row: dict[str, Any] = {"variant": variant, "seed": seed, "run": str(run), "wall_s": wall}
-    for kind, name in (("final", f"{env_id}.zip"), ("best", "best_model.zip")):
-        if not (run / name).is_file():
-            continue
-        metrics = run_episodes(load_model(run / name, config), config, eval_episodes, seed=0, name=variant)
-        prefix = "" if kind == "best" or not (run / "best_model.zip").is_file() else "final_"
-        row[prefix + "fairness_ue"] = float(metrics.fairness_ue[:, -1].mean())
-        row[prefix + "fairness_load"] = float(metrics.fairness_load[:, -1].mean())
-        row[prefix + "energy_j"] = float(metrics.total_energy.mean())
-        row[prefix + "penalties"] = float(metrics.penalties.sum(axis=1).mean())
+    row.update(score_run(run, env_id, eval_episodes))  # best model (final as final_*), on reset seeds 0, 1, ...
     return row
 
 
@@ -142,10 +130,9 @@ def random_energy(env_id: str, episodes: int) -> float:
 
 def interval(values: list[float]) -> tuple[float, float]:
     """Mean and the half-width of a t-based 95% interval over training seeds."""
-    x = np.asarray(values, dtype=np.float64)
-    if x.size < 2:
-        return float(x.mean()), float("nan")
-    return float(x.mean()), float(stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size))
+    from sb3_mat.evaluation import seed_interval
+
+    return seed_interval(values)
 
 
 def table(rows: list[dict[str, Any]], reference: float) -> str:
