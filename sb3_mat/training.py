@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -226,7 +228,9 @@ def _callbacks(
     callbacks: list[BaseCallback] = [PaperMetricsCallback()]
     evaluation: EvalCallback | None = None
     if schedule["eval_every"] > 0:
-        eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=config)
+        # validation scores the paper's reward, whatever credit the agents learn from (reward_credit)
+        eval_config = dataclasses.replace(config, reward_credit="shared")
+        eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=eval_config)
         kind = EvalFromStartCallback if from_start else EvalCallback
         evaluation = kind(
             eval_env,

@@ -84,6 +84,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # n-step returns (SB3's n_steps): the value of a move reaches its Q target over n slots, not by bootstrapping
     "rl-nstep3": ("rl", {"n_steps": 3}),
     "rl-nstep5": ("rl", {"n_steps": 5}),
+    # difference rewards (reward_credit="difference"): each UAV learns from what the team gained by its being there
+    "rl-diff": ("rl", {"env_kwargs": {"reward_credit": "difference"}}),
+    "rl-diff-nstep3": ("rl", {"n_steps": 3, "env_kwargs": {"reward_credit": "difference"}}),
 }
 
 

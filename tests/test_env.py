@@ -186,6 +186,7 @@ def test_properties(num_uavs, num_ues, side, seed, data):
         ("ue_layout", "grid"),
         ("layout_seed", -1),
         ("obs_time", "yes"),
+        ("reward_credit", "team"),
     ],
 )
 def test_bad_config(field, value):

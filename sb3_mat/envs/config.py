@@ -18,6 +18,7 @@ from sb3_mat.envs.geometry import ACTION_ENCODINGS
 # The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
 PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
 UE_LAYOUTS = ("fixed", "random")
+REWARD_CREDITS = ("shared", "difference")
 # The range each field may take: wide around the paper's values (several orders of magnitude for the
 # physical constants), and narrow enough that both backends stay finite and agree on every quantity they
 # compute (tests/test_config_bounds.py draws configs across these ranges). (low, high), both included.
@@ -97,6 +98,8 @@ class MecConfig:
     :param uav_starts: ``M`` start positions ``(X, Y)`` in metres, or ``None`` for :func:`default_uav_starts`.
     :param ue_layout: ``"fixed"`` (drawn once from ``layout_seed``) or ``"random"`` (drawn on every reset).
     :param layout_seed: the seed of the fixed UE layout.
+    :param obs_served: the paper's block of ``S_n / T`` for every UE (True); False leaves it out, so that the
+        observation's length does not depend on N (with ``obs_coverage``, which sums over the UEs instead).
     :param obs_time: append ``t / T`` to each observation (opt-in, not in the paper).
     :param obs_ue_positions: append the UE positions ``x_n / L, y_n / L`` to each observation (opt-in).
     :param obs_relative_ues: append each UE's position relative to the observing UAV,
@@ -106,6 +109,9 @@ class MecConfig:
     :param action_encoding: ``"polar"`` (the paper: heading ``pi (a_0 + 1)``, distance
         ``d^max (a_1 + 1) / 2``) or ``"cartesian"`` (the action is the move ``(dx, dy) / d^max``,
         shortened to length 1), see docs/MODEL.md "Action and motion".
+    :param reward_credit: ``"shared"`` (the paper's eq. 26: every agent gets the team's reward) or
+        ``"difference"`` (each agent gets the team's reward minus what it would have been without that UAV this
+        slot, its difference reward; opt-in, see docs/MODEL.md "Difference rewards").
     """
 
     num_uavs: int = 4
@@ -131,11 +137,13 @@ class MecConfig:
     uav_starts: tuple[tuple[float, float], ...] | None = field(default=None)
     ue_layout: str = "fixed"
     layout_seed: int = 0
+    obs_served: bool = True
     obs_time: bool = False
     obs_ue_positions: bool = False
     obs_relative_ues: bool = False
     obs_coverage: bool = False
     action_encoding: str = "polar"
+    reward_credit: str = "shared"
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -174,7 +182,9 @@ class MecConfig:
         """The fields of what an agent sees and how its actions are written."""
         if self.action_encoding not in ACTION_ENCODINGS:
             _fail("action_encoding", self.action_encoding, f"one of {ACTION_ENCODINGS}")
-        for name in ("obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage"):
+        if self.reward_credit not in REWARD_CREDITS:
+            _fail("reward_credit", self.reward_credit, f"one of {REWARD_CREDITS}")
+        for name in ("obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, getattr(self, name), "True or False")
 

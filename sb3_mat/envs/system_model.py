@@ -202,6 +202,49 @@ def reward(fairness_load: float, fairness_ue: float, energy: np.ndarray, penalti
     return fairness_load * fairness_ue / float(energy.mean()) - penalties
 
 
+def difference_rewards(
+    local_energy: np.ndarray,
+    local_feasible: np.ndarray,
+    offload_energy: np.ndarray,
+    offload_feasible: np.ndarray,
+    served: np.ndarray,
+    load: np.ndarray,
+    penalties: np.ndarray,
+) -> np.ndarray:
+    """Difference rewards (Wolpert and Tumer 2002): ``r_m = R - R_{-m} - p_m``, shape (M,).
+
+    ``R`` is the first term of eq. 26 for the slot, ``f^u f^e / mean(E)``; ``R_{-m}`` is the same term had
+    ``uav_m`` not been there this slot: the UEs it served take their next best feasible option (eq. 31 without
+    its column), it adds no load, and ``S`` and ``C`` grow by what the other UAVs served. ``R_{-m}`` does not
+    depend on ``uav_m``'s move, so the move changes ``r_m`` exactly as it changes ``R``; what the other UAVs do
+    mostly cancels out. A slot that some UE could not finish without ``uav_m`` gives ``R_{-m} = 0``.
+
+    :param local_energy: E^C_n, shape (N,).
+    :param local_feasible: T^C_n <= T^max, shape (N,).
+    :param offload_energy: E^Tr_{n,m}, shape (N, M).
+    :param offload_feasible: R_{n,m} <= R^max and T^Tr_{n,m} < T^max, shape (N, M).
+    :param served: S_n before the slot, shape (N,).
+    :param load: C_m before the slot, shape (M,).
+    :param penalties: p_m, shape (M,).
+    """
+    num_uavs = offload_energy.shape[1]
+
+    def team(feasible: np.ndarray) -> float:
+        z, energy = offloading_decision(local_energy, local_feasible, offload_energy, feasible)
+        mean = float(energy.mean())
+        if not np.isfinite(mean):
+            return 0.0
+        return jain_index(load + ue_load(z, num_uavs)) * jain_index(served + (z > LOCAL)) / mean
+
+    full = team(offload_feasible)
+    absent = np.empty(num_uavs)
+    for m in range(num_uavs):
+        feasible = offload_feasible.copy()
+        feasible[:, m] = False
+        absent[m] = team(feasible)
+    return full - absent - penalties
+
+
 __all__ = [
     "ACTION_ENCODINGS",
     "LOCAL",
@@ -209,6 +252,7 @@ __all__ = [
     "coverage_features",
     "coverage_points",
     "decode_actions",
+    "difference_rewards",
     "encode_moves",
     "horizontal_distance",
     "jain_gradient_weights",

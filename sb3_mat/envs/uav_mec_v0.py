@@ -153,6 +153,10 @@ class raw_env(ParallelEnv):
         # coverage sums: counts in [0, N / disk mean], Jain weights can be negative
         low[self._coverage_start : self._coverage_start + 2 * probes] = -np.inf
         high[self._coverage_start : self._coverage_start + 2 * probes] = np.inf
+        # obs_served=False: the S_n / T block is left out of what the agents see (the kernels still write it)
+        self._view = None if c.obs_served else np.r_[0 : c.num_uavs + 1, c.num_uavs + 1 + c.num_ues : self.obs_dim]
+        if self._view is not None:
+            low, high = low[self._view], high[self._view]
         obs_space = spaces.Box(low, high, dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_spaces = dict.fromkeys(self.possible_agents, obs_space)
@@ -206,7 +210,7 @@ class raw_env(ParallelEnv):
         self._state = np.concatenate((self.positions.reshape(-1), self.served, self.load))  # packed, for the fused slot
         self._draws = np.empty((0, 2, c.num_ues))
         self._obs = self._observe()
-        observations = dict(zip(self.agents, self._obs, strict=False))
+        observations = dict(zip(self.agents, self._visible(), strict=False))
         infos: dict[str, dict] = {agent: {"position": self.positions[m].copy()} for m, agent in enumerate(self.agents)}
         if self.render_mode == "human":
             self.render()
@@ -245,12 +249,15 @@ class raw_env(ParallelEnv):
             self._raise_infeasible(energy, time_local, time_tr, distance_nm)
 
         # Fairness (paper eqs. 19-20) and reward (eq. 26)
+        served, load = self.served.copy(), self.load.copy()
         self.load += sm.ue_load(z, c.num_uavs)  # C_m += c_{m,t}
         self.served += z > sm.LOCAL  # S_n
         self.t += 1
         fairness_load = sm.jain_index(self.load)  # f^u_t
         fairness_ue = sm.jain_index(self.served)  # f^e_t
         reward = sm.reward(fairness_load, fairness_ue, energy, penalties)
+        if c.reward_credit == "difference":
+            reward = self._difference_rewards(bits, cycles, served, load, penalties)
         total_energy = float(energy.sum())
 
         self._obs = self._observe()
@@ -278,13 +285,31 @@ class raw_env(ParallelEnv):
             if status < 0:
                 self._diagnose_actions(actions)
             self._raise_infeasible_fused(status - 1, out[n : 2 * n], out[:n], positions)
+        served, load = self.served, self.load
         self._state = state
         self.positions, self.served, self.load, self._obs = positions, state[2 * m : 2 * m + n], state[2 * m + n :], obs
         if c.obs_coverage:
             obs[:, self._coverage_start :] = self._coverage()
         self.t += 1
         rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]
+        if c.reward_credit == "difference":
+            rewards = self._difference_rewards(out[:n], out[n : 2 * n], served, load, penalties)
         return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
+
+    def _difference_rewards(
+        self, bits: np.ndarray, cycles: np.ndarray, served: np.ndarray, load: np.ndarray, penalties: np.ndarray
+    ) -> np.ndarray:
+        """``reward_credit="difference"``: :func:`~sb3_mat.envs.system_model.difference_rewards` of the slot just
+        flown (UAVs at their new positions; ``served`` and ``load`` are S and C before the slot)."""
+        c = self.config
+        distance = sm.horizontal_distance(self.ue_positions, self.positions)
+        rate = sm.uplink_rate(distance, c.bandwidth, c.tx_power, self._rho, c.altitude)
+        time_local, energy_local = sm.local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
+        time_tr, energy_tr = sm.offloading(bits, rate, c.tx_power)
+        feasible = (distance <= c.coverage_radius) & (time_tr < c.slot_duration)
+        return sm.difference_rewards(
+            energy_local, time_local <= c.slot_duration, energy_tr, feasible, served, load, penalties
+        )
 
     def _outputs(
         self,
@@ -301,7 +326,7 @@ class raw_env(ParallelEnv):
         c = self.config
         self.trajectory.append(self.positions)  # a fresh array every step, never written again
         agents = self.agents
-        observations = dict(zip(agents, self._obs, strict=False))
+        observations = dict(zip(agents, self._visible(), strict=False))
         rewards = dict(zip(agents, reward.tolist(), strict=False))
         done = self.t >= c.num_slots
         terminations = dict.fromkeys(agents, False)
@@ -326,7 +351,11 @@ class raw_env(ParallelEnv):
 
     def state(self) -> np.ndarray:
         """The global state s_t: all agents' observations, agent by agent, shape (M * obs_dim,)."""
-        return self._obs.reshape(-1).copy()
+        return self._visible().reshape(-1).copy()
+
+    def _visible(self) -> np.ndarray:
+        """What the agents see of the observation the slot wrote, (M, len of the observation space)."""
+        return self._obs if self._view is None else self._obs[:, self._view]
 
     # ------------------------------------------------------------------ helpers
     def _task_draws(self) -> np.ndarray:

@@ -1,0 +1,59 @@
+"""An observation that does not depend on N or on the order of the UEs (``obs_served=False`` with
+``obs_coverage``): the same size for any N, and a shuffled layout gives the same observations and actions."""
+
+import numpy as np
+import pytest
+
+from sb3_mat import MAT
+from sb3_mat.envs import make_vec_env, uav_mec_v0
+
+VIEW = {"obs_coverage": True, "obs_time": True, "obs_served": False, "action_encoding": "cartesian"}
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_without_the_served_block_the_observation_is_the_rest_of_the_full_one(backend):
+    full = uav_mec_v0.parallel_env(backend=backend, num_uavs=3, **{**VIEW, "obs_served": True})
+    lean = uav_mec_v0.parallel_env(backend=backend, num_uavs=3, **VIEW)
+    n, m = full.config.num_ues, 3
+    assert lean.observation_space("uav_0").shape[0] == full.observation_space("uav_0").shape[0] - n
+    o_full, _ = full.reset(seed=2)
+    o_lean, _ = lean.reset(seed=2)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        for a in full.agents:  # the S_n / T block sits after the position and the M - 1 distances
+            np.testing.assert_array_equal(np.delete(o_full[a], np.s_[m + 1 : m + 1 + n]), o_lean[a])
+            assert lean.observation_space(a).contains(o_lean[a])
+        actions = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in full.agents}
+        o_full, *_ = full.step(actions)
+        o_lean, *_ = lean.step(actions)
+    np.testing.assert_array_equal(np.delete(full.state().reshape(m, -1), np.s_[m + 1 : m + 1 + n], 1).reshape(-1), lean.state())
+
+
+def test_the_observation_size_does_not_depend_on_n():
+    sizes = {n: uav_mec_v0.parallel_env(num_uavs=3, num_ues=n, **VIEW).observation_space("uav_0").shape for n in (25, 50, 100)}
+    assert len(set(sizes.values())) == 1, sizes
+    paper = {n: uav_mec_v0.parallel_env(num_uavs=3, num_ues=n).observation_space("uav_0").shape for n in (25, 50)}
+    assert paper[25] != paper[50]  # the paper's observation holds one S_n / T per UE
+
+
+def test_shuffled_ues_give_the_same_observations_and_actions():
+    env = make_vec_env(1, seed=0, num_uavs=3, ue_layout="random", **VIEW)
+    model = MAT("MlpPolicy", env, seed=0, learning_starts=10, buffer_size=100,
+                policy_kwargs={"net_arch": [32], "share_actor": True})  # fmt: skip
+    ues = np.random.default_rng(4).uniform(0, 100, (50, 2))
+    shuffled = ues[np.random.default_rng(5).permutation(50)]
+    envs = {}
+    for name, layout in (("layout", ues), ("shuffled", shuffled)):
+        envs[name] = uav_mec_v0.parallel_env(num_uavs=3, ue_layout="random", **VIEW)
+        envs[name].reset(seed=1, options={"ue_positions": layout})
+    obs = {name: np.stack([e._visible()[m] for m in range(3)]) for name, e in envs.items()}
+    changed = 0
+    for _ in range(8):
+        np.testing.assert_allclose(obs["layout"], obs["shuffled"], rtol=1e-5, atol=1e-6)
+        acts = {name: model.predict(o, deterministic=True)[0] for name, o in obs.items()}
+        np.testing.assert_allclose(acts["layout"], acts["shuffled"], atol=1e-5)
+        for name, e in envs.items():
+            out = e.step({f"uav_{m}": acts[name][m] for m in range(3)})[0]
+            obs[name] = np.stack([out[f"uav_{m}"] for m in range(3)])
+        changed += not np.allclose(obs["layout"][:, 2:], 0)
+    assert changed  # the UAVs saw UEs (the coverage sums are not all zero)
