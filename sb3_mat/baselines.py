@@ -45,6 +45,10 @@ class _Baseline:
 
     def served(self, obs: np.ndarray) -> np.ndarray:
         """S_n (K, N) from obs (K, M, obs_dim)."""
+        if not self.config.obs_served:
+            raise ValueError(
+                f"{self.name} reads S_n from the observation: obs_served=False is invalid for it: allowed obs_served=True"
+            )
         m, n = self.config.num_uavs, self.config.num_ues
         return np.rint(obs[:, 0, m + 1 : m + 1 + n] * self.config.num_slots)
 

@@ -195,6 +195,9 @@ def evaluate(
         int,
         typer.Option(help="instead: fly the runs on this many held-out UE layouts (1..20), against planners per layout"),
     ] = 0,
+    num_ues: Annotated[
+        int | None, typer.Option(help="with --heldout: layouts of this many UEs (default: as trained)", min=1)
+    ] = None,
 ) -> None:
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
     on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
@@ -209,12 +212,15 @@ def evaluate(
     chosen = tuple(baseline) if baseline else BASELINE_NAMES
     if unknown := sorted(set(chosen) - set(BASELINE_NAMES)):
         raise CliError(f"--baseline {unknown} is unknown: allowed {list(BASELINE_NAMES)}")
+    if num_ues is not None and not heldout:
+        raise CliError(f"--num-ues {num_ues} is invalid without --heldout: allowed only with --heldout N")
     if heldout:
         from sb3_mat.heldout import HELDOUT_BASELINES, evaluate_heldout
         from sb3_mat.zoo import get_model_path
 
         runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
-        summary = evaluate_heldout(runs, out, heldout, tuple(baseline) if baseline else HELDOUT_BASELINES, load_best, trusted)
+        planners = tuple(baseline) if baseline else HELDOUT_BASELINES
+        summary = evaluate_heldout(runs, out, heldout, planners, load_best, trusted, num_ues=num_ues)
         typer.echo(summary["table"])
         typer.echo(f"wrote {out / ('heldout_' + summary['env'] + '.json')} and figures in {out}")
         return
@@ -330,7 +336,8 @@ def run(
     command += f" --rl-folder {rl_folder}" if rl_folder is not None else ""
     _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted)
     if heldout:
-        _heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4])
+        anywhere = [("MAT, RL on random layouts", folder / "any")] if (folder / "any").is_dir() else []
+        _heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4], anywhere)
 
 
 def _heldout_report(
@@ -341,27 +348,37 @@ def _heldout_report(
     load_best: bool,
     trusted: bool,
     uav_counts: list[int],
+    anywhere: list[tuple[str, Path]] | None = None,
 ) -> None:
     """The latest ``seeds`` runs of each folder and scenario on ``layouts`` held-out UE layouts, against GREEDY
-    planned per layout: printed, and appended to the report."""
+    planned per layout: printed, and appended to the report. ``anywhere`` holds folders of runs trained on the
+    random-layout scenarios (``UavMec-M<M>-random-v0``); the first of their runs is also drawn on several layouts."""
     from sb3_mat.envs.registration import env_id
     from sb3_mat.heldout import evaluate_heldout
     from sb3_mat.zoo import ALGO, get_latest_run_id
 
-    kinds = [("MAT", folders)] if isinstance(folders, Path) else folders
+    kinds = [("MAT", folders, False)] if isinstance(folders, Path) else [(*kind, False) for kind in folders]
+    kinds += [(label, path, True) for label, path in anywhere or []]
     sections = []
     for m in uav_counts:
-        name = env_id(m)
-        runs, labels = [], []
-        for label, path in kinds:
+        runs, labels, across = [], [], None
+        for label, path, random_layout in kinds:
+            name = env_id(m, random_layout=random_layout)
             latest = get_latest_run_id(path / ALGO, name)
-            ids = range(max(1, latest - seeds + 1), latest + 1)
+            ids = range(max(1, latest - seeds + 1), latest + 1) if latest else range(0)
+            if random_layout and across is None and ids:
+                across = len(runs)
             runs += [path / ALGO / f"{name}_{i}" for i in ids]
             labels += [label] * len(ids)
-        summary = evaluate_heldout(runs, out / "heldout", layouts, ("GREEDY",), load_best, trusted, figures=1, labels=labels)
+        summary = evaluate_heldout(
+            runs, out / "heldout", layouts, ("GREEDY",), load_best, trusted, figures=1, labels=labels, across=across
+        )
         typer.echo(f"\n{summary['table']}")
         figure = f"heldout/heldout_{summary['env']}_layout0.png"
-        sections.append(f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n\n![trajectories]({figure})\n")
+        section = f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n\n![trajectories]({figure})\n"
+        if across is not None:
+            section += f"\n![one policy on several layouts](heldout/heldout_{summary['env']}_across.png)\n"
+        sections.append(section)
     with open(out / "report.md", "a") as f:
         f.write("\n" + "\n".join(sections))
     typer.echo(f"\nappended the held-out layouts to {out / 'report.md'}")

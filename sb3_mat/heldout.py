@@ -37,12 +37,14 @@ def evaluate_heldout(
     figures: int = 3,
     num_ues: int | None = None,
     labels: Sequence[str] | None = None,
+    across: int | None = None,
 ) -> dict[str, Any]:
     """Fly ``runs`` and the ``baselines`` on the first ``layouts`` held-out layouts; write ``heldout_<env>.json``, a
     markdown table (per layout, then mean ± 95% interval over the layouts) and trajectory figures of the first
     ``figures`` layouts. RANDOM always flies, for the energy ratio. ``num_ues`` flies layouts of another size N than
     the runs were trained on (an observation whose size depends on N cannot: a clear error). ``labels`` name the runs'
-    kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>")."""
+    kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>"). ``across`` (an index into ``runs``) also
+    draws that run on the first four layouts side by side, ``heldout_<env>_across.png``."""
     if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
         raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")
     seeds = HELDOUT_LAYOUT_SEEDS[:layouts]
@@ -94,6 +96,11 @@ def evaluate_heldout(
     for k in range(min(figures, len(seeds))):  # one figure per layout: every policy on it
         shown = [pooled([per_layout[k]], label) for label, per_layout in results.items()]
         plot_trajectories(shown, base, out / f"heldout_{tag}_layout{k}.png", f"{tag}: held-out layout seed {seeds[k]}")
+    if across is not None:
+        label = list(results)[across]
+        shown = [pooled([r], f"layout seed {s}") for r, s in zip(results[label][:4], seeds, strict=False)]
+        summary["across"] = str(out / f"heldout_{tag}_across.png")
+        plot_trajectories(shown, base, Path(summary["across"]), f"{label} on held-out layouts it never saw ({tag})")
     summary["table"] = table
     return summary
 

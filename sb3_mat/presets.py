@@ -144,6 +144,12 @@ RL: dict[str, Any] = {
     "waypoint": True,
 }
 RL_EPISODES = 2000  # training episodes over the 4 copies
+# ``rl`` for any UE layout (train it on a random-layout scenario, e.g. ``UavMec-M3-random-v0``): the observation
+# leaves out the paper's S_n / T block of one entry per UE (``obs_served=False``), so what a UAV sees, its own
+# position and slot, the coverage sums around it and the other UAVs, has the same size for any N and does not
+# change when the UEs are listed in another order (docs/experiments.md, "Layouts never seen").
+RL_ANY: dict[str, Any] = copy.deepcopy(RL)
+RL_ANY["env_kwargs"]["obs_served"] = False
 
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
@@ -267,6 +273,7 @@ PRESETS: dict[str, Preset] = {
         "waypoint": WAYPOINT,
         "energy": ENERGY,
         "rl": RL,
+        "rl-any": RL_ANY,
     }.items()
 }
 DEFAULT_PRESET = "waypoint"
@@ -307,6 +314,7 @@ __all__ = [
     "PRESETS",
     "PRESET_FIELDS",
     "RL",
+    "RL_ANY",
     "RL_EPISODES",
     "ROBUST",
     "WAYPOINT",

@@ -1,6 +1,8 @@
 """An observation that does not depend on N or on the order of the UEs (``obs_served=False`` with
 ``obs_coverage``): the same size for any N, and a shuffled layout gives the same observations and actions."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -57,3 +59,46 @@ def test_shuffled_ues_give_the_same_observations_and_actions():
             obs[name] = np.stack([out[f"uav_{m}"] for m in range(3)])
         changed += not np.allclose(obs["layout"][:, 2:], 0)
     assert changed  # the UAVs saw UEs (the coverage sums are not all zero)
+
+
+@pytest.fixture(scope="module")
+def anywhere(tmp_path_factory):
+    """A tiny run of the rl-any preset on the random-layout scenario, M = 2."""
+    from sb3_mat.training import train
+
+    root = tmp_path_factory.mktemp("any")
+    tiny = {"num_envs": 1, "learning_starts": 40, "batch_size": 16, "buffer_size": 2000}
+    policy = {"net_arch": [16], "share_actor": True, "n_critics": 2, "waypoint_relative": True}
+    run = train("UavMec-M2-random-v0", "rl-any", 6, 0, root, eval_every=2, eval_episodes=1,
+                overrides={**tiny, "policy_kwargs": policy})  # fmt: skip
+    return root, run
+
+
+def test_a_random_layout_run_flies_held_out_layouts_of_another_n(anywhere, tmp_path):
+    from typer.testing import CliRunner
+
+    from sb3_mat.cli import app
+
+    root, run = anywhere
+    assert run.name == "UavMec-M2-random-v0_1" and (run / "best_model.zip").is_file()
+    command = ["evaluate", "-f", str(root), "--env", "UavMec-M2-random-v0", "--heldout", "2", "--baseline", "GREEDY"]
+    for n in (25, 100):
+        result = CliRunner().invoke(app, [*command, "--num-ues", str(n), "--out", str(tmp_path), "--load-best"])
+        assert result.exit_code == 0, result.output
+        data = json.loads((tmp_path / f"heldout_UavMec-M2-random-v0-N{n}.json").read_text())
+        fe = data["results"][f"MAT {root.name}/{run.name}"]["fairness_ue"]
+        assert len(fe) == 2 and all(0 < v <= 1 for v in fe)
+    bad = CliRunner().invoke(app, [*command[:-4], "--num-ues", "25"])
+    assert bad.exit_code == 2 and "--num-ues 25 is invalid without --heldout" in bad.output
+
+
+def test_run_reports_random_layout_runs_and_draws_one_on_several_layouts(anywhere, tmp_path):
+    from sb3_mat.cli import _heldout_report
+
+    root, run = anywhere
+    (tmp_path / "report.md").write_text("# report\n")
+    _heldout_report([], tmp_path, 1, 2, True, False, [2], [("MAT, RL on random layouts", root)])
+    report = (tmp_path / "report.md").read_text()
+    assert "| MAT, RL on random layouts (UavMec-M2-random-v0_1) |" in report and "| GREEDY |" in report
+    assert "heldout/heldout_UavMec-M2-random-v0_across.png" in report
+    assert (tmp_path / "heldout" / "heldout_UavMec-M2-random-v0_across.png").is_file()

@@ -92,6 +92,19 @@ def test_rl_preset_has_no_demonstrations_and_the_learner_options():
     assert model.exploration_sigma == 0.3 and model.policy.actor.shared
 
 
+def test_rl_any_preset_is_rl_with_an_observation_of_any_n():
+    rl, rl_any = preset("rl"), preset("rl-any")
+    assert rl_any["env_kwargs"] == {**rl["env_kwargs"], "obs_served": False}
+    assert {k: v for k, v in rl_any.items() if k != "env_kwargs"} == {k: v for k, v in rl.items() if k != "env_kwargs"}
+    spec = get_preset("rl-any")
+    sizes = {
+        n: make_vec_env(1, seed=0, config=scenario_config("UavMec-M3-random-v0", num_ues=n, **spec.env_kwargs))
+        .observation_space.shape
+        for n in (25, 50)
+    }
+    assert sizes[25] == sizes[50]
+
+
 def test_a_preset_is_typed_and_its_overrides_are_checked():
     rl = get_preset("rl")
     assert isinstance(rl, Preset) and rl.num_envs == 4 and rl.waypoint and rl.demonstrations is None
