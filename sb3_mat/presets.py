@@ -150,6 +150,19 @@ RL_EPISODES = 2000  # training episodes over the 4 copies
 # change when the UEs are listed in another order (docs/experiments.md, "Layouts never seen").
 RL_ANY: dict[str, Any] = copy.deepcopy(RL)
 RL_ANY["env_kwargs"]["obs_served"] = False
+# ``rl-any`` with pointer actors over the coverage observation's probe points (``policy_kwargs`` ``pointer``, filled
+# in from the scenario by Preset.mat_kwargs): one small network scores each probe from its two sums, its offset, the
+# slot and the other UAVs' offsets, and the UAV flies toward the softmax-weighted mean of the probes.
+RL_POINTER: dict[str, Any] = copy.deepcopy(RL_ANY)
+RL_POINTER["waypoint"] = False
+RL_POINTER["policy_kwargs"] = {
+    "net_arch": {"pi": [64, 64], "qf": [128, 128]},
+    "share_actor": True,
+    "n_critics": 2,
+    "critic_layer_norm": True,
+    "pointer": "coverage",
+    "action_encoding": "cartesian",
+}
 
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
@@ -254,6 +267,10 @@ class Preset:
 
             for key, value in waypoint_kwargs(config).items():
                 policy.setdefault(key, value)
+        if policy.get("pointer") == "coverage":
+            from sb3_mat.envs.uav_mec_v0 import coverage_pointer
+
+            policy["pointer"] = coverage_pointer(config)
         reach = policy.get("waypoint_reach")
         if reach is not None and abs(reach - config.max_flight / config.side_length) > 1e-9:
             raise ValueError(
@@ -274,6 +291,7 @@ PRESETS: dict[str, Preset] = {
         "energy": ENERGY,
         "rl": RL,
         "rl-any": RL_ANY,
+        "rl-pointer": RL_POINTER,
     }.items()
 }
 DEFAULT_PRESET = "waypoint"
@@ -315,6 +333,7 @@ __all__ = [
     "PRESET_FIELDS",
     "RL",
     "RL_ANY",
+    "RL_POINTER",
     "RL_EPISODES",
     "ROBUST",
     "WAYPOINT",

@@ -80,6 +80,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "G": ("rl", {"env_kwargs": _NO_TIME}),
     "rl": ("rl", {}),  # H
     "rl-any": ("rl-any", {}),  # rl with an observation of the same size for any N (obs_served=False)
+    "rl-pointer": ("rl-pointer", {}),  # rl-any with pointer actors over the probe points
     "rl-no-coverage": ("rl", {"env_kwargs": {"obs_coverage": None}}),
     "rl-uniform": ("rl", {"prioritized": False, "replay_buffer_kwargs": {"reward_scale": 0.01}}),
     # n-step returns (SB3's n_steps): the value of a move reaches its Q target over n slots, not by bootstrapping

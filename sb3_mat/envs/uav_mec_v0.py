@@ -476,6 +476,30 @@ class raw_env(ParallelEnv):
         self._fig = None
 
 
+def coverage_pointer(config: MecConfig) -> dict[str, Any]:
+    """The ``pointer`` of a pointer actor (:class:`~sb3_mat.policies.networks.MultiAgentActor`) over the probe points
+    of the coverage observation: each probe's offset in units of d^max, its two sums (UE count and f^e weight) as
+    its features, and the own position, the slot (if observed) and the other UAVs' offsets as the context; indices
+    into the observation the scenario's view gives (``obs_coverage`` must be on)."""
+    if not config.obs_coverage:
+        raise ValueError("coverage_pointer needs the coverage observation: obs_coverage=False is invalid: allowed True")
+    env = raw_env(config=config, backend="numpy")
+    m, probes = config.num_uavs, 1 + len(COVERAGE_RINGS) * COVERAGE_DIRECTIONS
+    offsets = sm.coverage_points(np.zeros((1, 2)), 1.0, COVERAGE_RINGS, COVERAGE_DIRECTIONS)[0]  # units of d^max
+    start = env._coverage_start
+    features = np.stack((start + np.arange(probes), start + probes + np.arange(probes)), axis=1)
+    context = [0, 1, *range(start + 2 * probes, start + 2 * probes + 2 * (m - 1))]
+    if config.obs_time:
+        context.append(m + 1 + config.num_ues + m)  # t / T follows the load block
+    visible = np.arange(env.obs_dim) if env._view is None else env._view
+    where = {int(full): i for i, full in enumerate(visible)}  # full index -> index in what the agent sees
+    return {
+        "offsets": offsets.tolist(),
+        "features": [[where[int(i)] for i in row] for row in features],
+        "context": [where[int(i)] for i in context],
+    }
+
+
 def parallel_env(
     render_mode: str | None = None, config: MecConfig | None = None, backend: str = "numba", **fields: Any
 ) -> raw_env:

@@ -46,6 +46,9 @@ class MATPolicy(BasePolicy):
         ``"polar"`` (heading, distance) or ``"cartesian"`` (the move itself, in units of d^max).
     :param waypoint_relative: waypoint actors output where to go from the own position (in logit space,
         0 hovers) instead of an absolute point (:class:`MultiAgentActor`).
+    :param pointer: None, or the actors are pointer actors over candidate moves (:class:`MultiAgentActor`): a
+        mapping of ``offsets`` (K, 2), ``features`` (K, F) and ``context`` (C,) observation indices; for uav_mec_v0's
+        coverage observation, :func:`sb3_mat.envs.uav_mec_v0.coverage_pointer` gives it (the ``rl-pointer`` preset).
     :param critic_layer_norm: layer norm on the critics' hidden layers (:class:`BatchedMLP`).
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
@@ -72,6 +75,7 @@ class MATPolicy(BasePolicy):
         action_encoding: str = "polar",
         waypoint_relative: bool = False,
         critic_layer_norm: bool = False,
+        pointer: dict[str, Any] | None = None,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -108,6 +112,13 @@ class MATPolicy(BasePolicy):
                     f"periodic_actions; got an action of size {action_dim} and periodic_actions={periodic_actions!r}"
                 )
             waypoint_reach = float(waypoint_reach)
+        if pointer is not None:
+            pointer = _check_pointer(pointer, int(observation_space.shape[0]), action_dim)
+            if waypoint_reach is not None or periodic:
+                raise ValueError(
+                    f"pointer is invalid with waypoint_reach={waypoint_reach!r} or periodic_actions={periodic_actions!r}: "
+                    "allowed a pointer actor alone"
+                )
         if action_encoding not in ACTION_ENCODINGS:
             raise ValueError(f"action_encoding={action_encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
         if net_arch is None:
@@ -129,6 +140,7 @@ class MATPolicy(BasePolicy):
         self.action_encoding = action_encoding
         self.waypoint_relative = bool(waypoint_relative)
         self.critic_layer_norm = bool(critic_layer_norm)
+        self.pointer = pointer
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -140,6 +152,7 @@ class MATPolicy(BasePolicy):
             waypoint_reach,
             action_encoding,
             waypoint_relative,
+            pointer,
         )
         self._critic_args = (
             num_agents,
@@ -179,6 +192,7 @@ class MATPolicy(BasePolicy):
             action_encoding=self.action_encoding,
             waypoint_relative=self.waypoint_relative,
             critic_layer_norm=self.critic_layer_norm,
+            pointer=self.pointer,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
@@ -213,3 +227,28 @@ __all__ = [
     "MultiAgentActor",
     "MultiAgentCritic",
 ]
+
+
+def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any]:
+    """A pointer actor's geometry as plain lists, checked: offsets (K, 2), features (K, F) and context (C,)
+    indices of the observation."""
+    import numpy as np
+
+    if not isinstance(pointer, dict) or set(pointer) != {"offsets", "features", "context"}:
+        raise ValueError(
+            f"pointer={pointer!r} is invalid: allowed None or a mapping with offsets, features and context"
+        )
+    offsets = np.asarray(pointer["offsets"], dtype=np.float64)
+    features = np.asarray(pointer["features"])
+    context = np.asarray(pointer["context"])
+    k = len(offsets)
+    if action_dim != 2 or offsets.shape != (k, 2) or k < 1 or not np.isfinite(offsets).all():
+        raise ValueError(f"pointer offsets of shape {offsets.shape} are invalid: allowed (K, 2), K >= 1, for a 2-d action")
+    for name, index, ndim in (("features", features, 2), ("context", context, 1)):
+        ok = index.ndim == ndim and (ndim == 1 or index.shape[0] == k) and np.issubdtype(index.dtype, np.integer)
+        if not ok or (index.size and not ((0 <= index) & (index < obs_dim)).all()):
+            raise ValueError(
+                f"pointer {name} of shape {index.shape} is invalid: allowed integer indices in 0..{obs_dim - 1}"
+                + (f", one row per offset ({k})" if ndim == 2 else "")
+            )
+    return {"offsets": offsets.tolist(), "features": features.tolist(), "context": context.tolist()}

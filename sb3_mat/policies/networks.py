@@ -122,6 +122,13 @@ class MultiAgentActor(nn.Module):
     :param waypoint_relative: a waypoint actor's point is ``sigmoid(logit(X / L, Y / L) + output)`` instead of
         ``sigmoid(output)``: an output of 0 hovers, the output says where to go from here (suits egocentric
         observations), and the point stays inside the area with a gradient that never vanishes at a wall.
+    :param pointer: None, or the actor is a pointer actor over ``K`` candidate points: a mapping with ``offsets``
+        (K, 2), the points relative to the agent in units of the longest move, ``features`` (K, F), for each point
+        the indices of the observation that describe it, and ``context`` (C,), indices every point also sees. One
+        small network (``net_arch``) scores each point from its features, its offset and the context; the agent
+        flies toward the softmax-weighted mean of the offsets, at most 1 (the longest move), and the move is
+        written in ``action_encoding``. The same weights score every point, so the actor ranks points by what
+        they hold wherever they lie (attention over candidates, as pointer networks, Vinyals et al. 2015).
     """
 
     agent_ids: th.Tensor
@@ -140,6 +147,7 @@ class MultiAgentActor(nn.Module):
         waypoint_reach: float | None = None,
         action_encoding: str = "polar",
         waypoint_relative: bool = False,
+        pointer: dict | None = None,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
@@ -148,13 +156,22 @@ class MultiAgentActor(nn.Module):
         self.shared = shared
         self.periodic = tuple(periodic)
         self.waypoint_reach = waypoint_reach
+        self.pointer = pointer is not None
+        if pointer is not None:
+            self.register_buffer("offsets", th.as_tensor(pointer["offsets"], dtype=th.float32), persistent=False)
+            self.register_buffer("feature_index", th.as_tensor(pointer["features"], dtype=th.long), persistent=False)
+            self.register_buffer("context_index", th.as_tensor(pointer["context"], dtype=th.long), persistent=False)
+            in_dim = self.feature_index.shape[1] + 2 + len(self.context_index)
+            out_dim = 1
+        else:
+            in_dim, out_dim = obs_dim, action_dim
         self.mlp = BatchedMLP(
             1 if shared else num_agents,
-            obs_dim + (num_agents if shared else 0),
+            in_dim + (num_agents if shared else 0),
             net_arch,
-            action_dim,
+            out_dim,
             activation_fn,
-            squash=not self.periodic and waypoint_reach is None,
+            squash=not self.periodic and waypoint_reach is None and pointer is None,
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
         mask = th.zeros(action_dim, dtype=th.bool)
@@ -173,6 +190,9 @@ class MultiAgentActor(nn.Module):
     def forward_pre_squash(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Actions and their values before tanh, both (M, B, action_dim); the periodic components' values
         are 0 in the second (they saturate nowhere), as are a waypoint actor's."""
+        if self.pointer:
+            moves = self._pointer_moves(obs)
+            return encode_moves_t(moves, self.action_encoding), th.zeros_like(moves)
         if self.waypoint_reach is not None:
             moves, out = self._waypoint_moves(obs)
             actions = encode_moves_t(moves, self.action_encoding)
@@ -192,10 +212,33 @@ class MultiAgentActor(nn.Module):
             out = out + th.logit(position.clamp(1e-4, 1.0 - 1e-4))
         return waypoint_moves_t(th.sigmoid(out), position, self.waypoint_reach), out
 
+    def candidate_scores(self, obs: th.Tensor) -> th.Tensor:
+        """A pointer actor's score of each candidate, (M, B, K), from own observations (M, B, obs_dim)."""
+        m, b, k = obs.shape[0], obs.shape[1], self.offsets.shape[0]
+        parts = [
+            obs[..., self.feature_index],  # (M, B, K, F)
+            self.offsets.expand(m, b, k, 2),
+            obs[..., self.context_index][:, :, None, :].expand(m, b, k, -1),
+        ]
+        if self.shared:
+            parts.append(self.agent_ids[:, None, None, :].expand(m, b, k, -1))
+        x = th.cat(parts, dim=-1)
+        groups = self.mlp.weights[0].shape[0]  # 1 (shared) or M
+        return self.mlp(x.reshape(groups, -1, x.shape[-1])).reshape(m, b, k)
+
+    def _pointer_moves(self, obs: th.Tensor) -> th.Tensor:
+        """A pointer actor's moves (M, B, 2): toward the offsets weighted by the softmax of the points' scores, at
+        most 1 long."""
+        target = th.softmax(self.candidate_scores(obs), dim=-1) @ self.offsets
+        length = th.linalg.vector_norm(target, dim=-1, keepdim=True)
+        return target / length.clamp_min(1.0)
+
     def moves(self, obs: th.Tensor) -> th.Tensor:
         """The moves (M, B, 2) the actions make, in units of d^max (uav_mec_v0's ``d (cos alpha, sin alpha)``).
 
         A waypoint actor's are computed without its headings, so a loss on them has no seam or pole."""
+        if self.pointer:
+            return self._pointer_moves(obs)
         if self.waypoint_reach is not None:
             return self._waypoint_moves(obs)[0]
         return polar_to_moves_t(self(obs))
