@@ -13,7 +13,8 @@ if TYPE_CHECKING:
 
 def pretrained_path() -> Path:
     """The folder of the shipped checkpoints (package data: it is installed with the package), in rl-zoo3's layout:
-    ``mat/`` (from demonstrations) and ``rl/mat/`` (RL alone). ``sb3-mat pretrained --path`` prints it."""
+    ``mat/`` (from demonstrations), ``rl/mat/`` (RL alone) and ``any/mat/`` (RL alone on random layouts).
+    ``sb3-mat pretrained --path`` prints it."""
     return Path(__file__).resolve().parent / "pretrained"
 
 

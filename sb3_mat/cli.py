@@ -398,7 +398,8 @@ def pretrained(
     if path:
         typer.echo(str(root))
         return
-    for kind, sub in (("RL only", root / "rl" / "mat"), ("from demonstrations", root / "mat")):
+    kinds = (("RL only", root / "rl" / "mat"), ("from demonstrations", root / "mat"), ("RL on random layouts", root / "any" / "mat"))
+    for kind, sub in kinds:
         runs = sorted(p.name for p in sub.glob("*_[0-9]*") if p.is_dir())
         typer.echo(f"{kind}: {sub} ({', '.join(runs) or 'none'})")
     typer.echo(f"evaluate them: sb3-mat run --folder {root} --load-best")

@@ -3,7 +3,8 @@
 # each (a 2-core machine):
 #   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: the `rl` preset, reinforcement learning alone, 2000 episodes;
 #   sb3_mat/pretrained/mat/UavMec-M{3,4}-v0_{1,2,3}: waypoint actors imitating ROLLOUT (`energy` for M = 3, the default
-#     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes.
+#     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes;
+#   sb3_mat/pretrained/any/mat/UavMec-M{3,4}-random-v0_{1,2,3}: the `rl-any` preset on random layouts, 2000 episodes.
 # Then each run keeps one model, its best_model.zip, saved policy-only (the actors alone), and the TensorBoard
 # logs are left out, to keep the repository small (docs/experiments.md says how a retrain avoids growing the
 # history: replace the files in one commit, never commit intermediate checkpoints).
@@ -24,8 +25,13 @@ for seed in 0 1 2; do
       --folder sb3_mat/pretrained --eval-every 25 --eval-episodes 2 --threads 1 --no-progress &
   done
   wait
+  for m in 3 4; do
+    "$BIN/sb3-mat" train --env "UavMec-M$m-random-v0" --episodes "$RL_EPISODES" --seed "$seed" --preset rl-any \
+      --folder sb3_mat/pretrained/any --eval-every 25 --eval-episodes 5 --threads 1 --no-progress &
+  done
+  wait
 done
-rm -rf sb3_mat/pretrained/mat/*/tb sb3_mat/pretrained/rl/mat/*/tb
-for folder in sb3_mat/pretrained/mat sb3_mat/pretrained/rl/mat; do
+rm -rf sb3_mat/pretrained/mat/*/tb sb3_mat/pretrained/rl/mat/*/tb sb3_mat/pretrained/any/mat/*/tb
+for folder in sb3_mat/pretrained/mat sb3_mat/pretrained/rl/mat sb3_mat/pretrained/any/mat; do
   "$BIN/python" scripts/slim_checkpoints.py "$folder" --policy-only --keep best
 done

@@ -291,6 +291,9 @@ def test_the_shipped_checkpoints_are_package_data_and_found(tmp_path):
     assert sorted(p.name for p in (root / "rl" / "mat").iterdir()) == [
         f"UavMec-M{m}-v0_{i}" for m in (3, 4) for i in (1, 2, 3)
     ]
+    assert sorted(p.name for p in (root / "any" / "mat").iterdir()) == [
+        f"UavMec-M{m}-random-v0_{i}" for m in (3, 4) for i in (1, 2, 3)
+    ]
     with open(root.parent.parent / "pyproject.toml", "rb") as f:
         patterns = tomllib.load(f)["tool"]["setuptools"]["package-data"]["sb3_mat"]
     files = [p.relative_to(root.parent).as_posix() for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts]

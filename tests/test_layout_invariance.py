@@ -102,3 +102,21 @@ def test_run_reports_random_layout_runs_and_draws_one_on_several_layouts(anywher
     assert "| MAT, RL on random layouts (UavMec-M2-random-v0_1) |" in report and "| GREEDY |" in report
     assert "heldout/heldout_UavMec-M2-random-v0_across.png" in report
     assert (tmp_path / "heldout" / "heldout_UavMec-M2-random-v0_across.png").is_file()
+
+
+def test_path_stats_by_hand():
+    import importlib.util
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    spec = importlib.util.spec_from_file_location("path_stats", Path(__file__).parents[1] / "scripts" / "path_stats.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    # one UAV flying east 10 m, back west 10 m, east again, then north 10 m: 3 turns, 2 of them reversals;
+    # a second UAV hovering (its moves, 0 m, are left out of the turns)
+    east, west, north = [10.0, 0.0], [-10.0, 0.0], [0.0, 10.0]
+    points = np.cumsum([[0.0, 0.0], east, west, east, north], axis=0)
+    trajectory = np.stack((points, np.zeros_like(points)), axis=1)  # (T + 1, M, 2)
+    length, reversals = module.path_stats([SimpleNamespace(trajectory=[trajectory])])
+    assert length == pytest.approx(10.0 * 4 / 8)  # four 10 m moves, four of 0 m
+    assert reversals == pytest.approx(2 / 3)
