@@ -86,6 +86,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # n-step returns (SB3's n_steps): the value of a move reaches its Q target over n slots, not by bootstrapping
     "rl-nstep3": ("rl", {"n_steps": 3}),
     "rl-nstep5": ("rl", {"n_steps": 5}),
+    # a longer horizon: slot T counts 0.83 of slot 1 at gamma 0.99 (0.38 at 0.95)
+    "rl-gamma99": ("rl", {"gamma": 0.99}),
     # difference rewards (reward_credit="difference"): each UAV learns from what the team gained by its being there
     "rl-diff": ("rl", {"env_kwargs": {"reward_credit": "difference"}}),
     "rl-diff-nstep3": ("rl", {"n_steps": 3, "env_kwargs": {"reward_credit": "difference"}}),
