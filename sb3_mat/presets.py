@@ -121,11 +121,14 @@ ENERGY["demonstrations"]["planner_kwargs"].update(fairness_weight=3.0, energy_we
 # (the move itself, no heading seam). One parameter-shared relative waypoint actor: its output shifts the own
 # position in logit space (0 hovers), so every point it picks lies in the area and no move is refused at a
 # wall; twin layer-normalized critics of [128, 128] with target smoothing (MATD3, Ackermann et al. 2019);
-# 4 env copies, batch 128; sigma 0.3 decaying per episode to a floor of 0.05.
+# 4 env copies, batch 128; sigma 0.3 decaying per episode to a floor of 0.05; gamma 0.99, not the paper's 0.95:
+# the last of the 20 slots then weighs 0.83 of the first in a value (0.38 at 0.95), and a move whose gain comes
+# slots later, as flying on to UEs served less, is worth learning (docs/experiments.md, "A longer horizon").
 RL: dict[str, Any] = {
     **copy.deepcopy(FAST),
     "num_envs": 4,
     "batch_size": 128,
+    "gamma": 0.99,
     "env_kwargs": {"obs_coverage": True, "obs_time": True, "action_encoding": "cartesian"},
     "noise_sigma": 0.3,
     "noise_decay": 0.995,
@@ -147,9 +150,11 @@ RL_EPISODES = 2000  # training episodes over the 4 copies
 # ``rl`` for any UE layout (train it on a random-layout scenario, e.g. ``UavMec-M3-random-v0``): the observation
 # leaves out the paper's S_n / T block of one entry per UE (``obs_served=False``), so what a UAV sees, its own
 # position and slot, the coverage sums around it and the other UAVs, has the same size for any N and does not
-# change when the UEs are listed in another order (docs/experiments.md, "Layouts never seen").
+# change when the UEs are listed in another order (docs/experiments.md, "Layouts never seen"). It keeps the paper's
+# gamma 0.95, with which it was trained and measured (0.99 is not yet measured on random layouts).
 RL_ANY: dict[str, Any] = copy.deepcopy(RL)
 RL_ANY["env_kwargs"]["obs_served"] = False
+RL_ANY["gamma"] = 0.95
 # ``rl-any`` with pointer actors over the coverage observation's probe points (``policy_kwargs`` ``pointer``, filled
 # in from the scenario by Preset.mat_kwargs): one small network scores each probe from its two sums, its offset, the
 # slot and the other UAVs' offsets, and the UAV flies toward the softmax-weighted mean of the probes.

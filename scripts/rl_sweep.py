@@ -29,8 +29,10 @@ import numpy as np
 
 # Each variant: (preset, changes). A change replaces a MAT keyword of the preset; "env_kwargs" and "policy_kwargs"
 # update the preset's mappings entry by entry, and an entry set to None removes it. A to H are the probes of
-# docs/experiments.md ("RL alone"), written as ablations of the final rl preset (H).
+# docs/experiments.md ("RL alone"), written as ablations of the rl preset as it was then (H, now rl-gamma95: the
+# paper's gamma 0.95, which every variant measured before rl-gamma99 keeps).
 _NO_TIME = {"obs_time": None}
+_G95 = {"gamma": 0.95}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {}),
@@ -38,6 +40,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "A": (
         "rl",
         {
+            **_G95,
             "num_envs": 8,
             "env_kwargs": _NO_TIME,
             "policy_kwargs": {"net_arch": [256, 256], "waypoint_relative": None, "critic_layer_norm": None},
@@ -47,16 +50,18 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "A-tanh": (
         "rl",
         {
+            **_G95,
             "batch_size": 256,
             "waypoint": False,
             "env_kwargs": _NO_TIME,
             "policy_kwargs": {"net_arch": [256, 256], "waypoint_relative": None, "critic_layer_norm": None},
         },
     ),
-    "B": ("rl", {"num_envs": 8, "env_kwargs": _NO_TIME, "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None}}),
+    "B": ("rl", {**_G95, "num_envs": 8, "env_kwargs": _NO_TIME, "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None}}),
     "C": (
         "rl",
         {
+            **_G95,
             "num_envs": 8,
             "gamma": 0.8,
             "env_kwargs": _NO_TIME,
@@ -66,31 +71,33 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "D": (
         "rl",
         {
+            **_G95,
             "num_envs": 8,
             "gamma": 0.5,
             "env_kwargs": _NO_TIME,
             "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None},
         },
     ),
-    "E": ("rl", {"env_kwargs": _NO_TIME, "policy_kwargs": {"critic_layer_norm": None}}),
+    "E": ("rl", {**_G95, "env_kwargs": _NO_TIME, "policy_kwargs": {"critic_layer_norm": None}}),
     "F": (
         "rl",
-        {"noise_sigma": 0.5, "noise_min_sigma": 0.1, "env_kwargs": _NO_TIME, "policy_kwargs": {"critic_layer_norm": None}},
+        {**_G95, "noise_sigma": 0.5, "noise_min_sigma": 0.1, "env_kwargs": _NO_TIME, "policy_kwargs": {"critic_layer_norm": None}},
     ),
-    "G": ("rl", {"env_kwargs": _NO_TIME}),
-    "rl": ("rl", {}),  # H
+    "G": ("rl", {**_G95, "env_kwargs": _NO_TIME}),
+    "rl-gamma95": ("rl", {**_G95}),  # H: the rl preset before gamma 0.99
+    "rl": ("rl", {}),
     "rl-any": ("rl-any", {}),  # rl with an observation of the same size for any N (obs_served=False)
     "rl-pointer": ("rl-pointer", {}),  # rl-any with pointer actors over the probe points
-    "rl-no-coverage": ("rl", {"env_kwargs": {"obs_coverage": None}}),
-    "rl-uniform": ("rl", {"prioritized": False, "replay_buffer_kwargs": {"reward_scale": 0.01}}),
+    "rl-no-coverage": ("rl", {**_G95, "env_kwargs": {"obs_coverage": None}}),
+    "rl-uniform": ("rl", {**_G95, "prioritized": False, "replay_buffer_kwargs": {"reward_scale": 0.01}}),
     # n-step returns (SB3's n_steps): the value of a move reaches its Q target over n slots, not by bootstrapping
-    "rl-nstep3": ("rl", {"n_steps": 3}),
-    "rl-nstep5": ("rl", {"n_steps": 5}),
+    "rl-nstep3": ("rl", {**_G95, "n_steps": 3}),
+    "rl-nstep5": ("rl", {**_G95, "n_steps": 5}),
     # a longer horizon: slot T counts 0.83 of slot 1 at gamma 0.99 (0.38 at 0.95)
-    "rl-gamma99": ("rl", {"gamma": 0.99}),
+    "rl-gamma99": ("rl", {"gamma": 0.99}),  # = rl
     # difference rewards (reward_credit="difference"): each UAV learns from what the team gained by its being there
-    "rl-diff": ("rl", {"env_kwargs": {"reward_credit": "difference"}}),
-    "rl-diff-nstep3": ("rl", {"n_steps": 3, "env_kwargs": {"reward_credit": "difference"}}),
+    "rl-diff": ("rl", {**_G95, "env_kwargs": {"reward_credit": "difference"}}),
+    "rl-diff-nstep3": ("rl", {**_G95, "n_steps": 3, "env_kwargs": {"reward_credit": "difference"}}),
 }
 
 

@@ -95,7 +95,9 @@ def test_rl_preset_has_no_demonstrations_and_the_learner_options():
 def test_rl_any_preset_is_rl_with_an_observation_of_any_n():
     rl, rl_any = preset("rl"), preset("rl-any")
     assert rl_any["env_kwargs"] == {**rl["env_kwargs"], "obs_served": False}
-    assert {k: v for k, v in rl_any.items() if k != "env_kwargs"} == {k: v for k, v in rl.items() if k != "env_kwargs"}
+    assert rl["gamma"] == 0.99 and rl_any["gamma"] == 0.95  # rl-any as it was trained and measured
+    same = {"env_kwargs", "gamma"}
+    assert {k: v for k, v in rl_any.items() if k not in same} == {k: v for k, v in rl.items() if k not in same}
     spec = get_preset("rl-any")
     sizes = {
         n: make_vec_env(1, seed=0, config=scenario_config("UavMec-M3-random-v0", num_ues=n, **spec.env_kwargs))
