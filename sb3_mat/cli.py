@@ -361,7 +361,9 @@ def _heldout_report(
     kinds += [(label, path, True) for label, path in anywhere or []]
     sections = []
     for m in uav_counts:
-        runs, labels, across = [], [], None
+        runs: list[Path] = []
+        labels: list[str] = []
+        across: int | None = None
         for label, path, random_layout in kinds:
             name = env_id(m, random_layout=random_layout)
             latest = get_latest_run_id(path / ALGO, name)
@@ -398,7 +400,11 @@ def pretrained(
     if path:
         typer.echo(str(root))
         return
-    kinds = (("RL only", root / "rl" / "mat"), ("from demonstrations", root / "mat"), ("RL on random layouts", root / "any" / "mat"))
+    kinds = (
+        ("RL only", root / "rl" / "mat"),
+        ("from demonstrations", root / "mat"),
+        ("RL on random layouts", root / "any" / "mat"),
+    )
     for kind, sub in kinds:
         runs = sorted(p.name for p in sub.glob("*_[0-9]*") if p.is_dir())
         typer.echo(f"{kind}: {sub} ({', '.join(runs) or 'none'})")

@@ -99,8 +99,9 @@ def evaluate_heldout(
     if across is not None:
         label = list(results)[across]
         shown = [pooled([r], f"layout seed {s}") for r, s in zip(results[label][:4], seeds, strict=False)]
-        summary["across"] = str(out / f"heldout_{tag}_across.png")
-        plot_trajectories(shown, base, Path(summary["across"]), f"{label} on held-out layouts it never saw ({tag})")
+        figure = out / f"heldout_{tag}_across.png"
+        summary["across"] = str(figure)
+        plot_trajectories(shown, base, figure, f"{label} on held-out layouts it never saw ({tag})")
     summary["table"] = table
     return summary
 

@@ -57,7 +57,10 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             "policy_kwargs": {"net_arch": [256, 256], "waypoint_relative": None, "critic_layer_norm": None},
         },
     ),
-    "B": ("rl", {**_G95, "num_envs": 8, "env_kwargs": _NO_TIME, "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None}}),
+    "B": (
+        "rl",
+        {**_G95, "num_envs": 8, "env_kwargs": _NO_TIME, "policy_kwargs": {"net_arch": [256, 256], "critic_layer_norm": None}},
+    ),
     "C": (
         "rl",
         {
@@ -81,7 +84,13 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "E": ("rl", {**_G95, "env_kwargs": _NO_TIME, "policy_kwargs": {"critic_layer_norm": None}}),
     "F": (
         "rl",
-        {**_G95, "noise_sigma": 0.5, "noise_min_sigma": 0.1, "env_kwargs": _NO_TIME, "policy_kwargs": {"critic_layer_norm": None}},
+        {
+            **_G95,
+            "noise_sigma": 0.5,
+            "noise_min_sigma": 0.1,
+            "env_kwargs": _NO_TIME,
+            "policy_kwargs": {"critic_layer_norm": None},
+        },
     ),
     "G": ("rl", {**_G95, "env_kwargs": _NO_TIME}),
     "rl-gamma95": ("rl", {**_G95}),  # H: the rl preset before gamma 0.99

@@ -41,8 +41,9 @@ def team_term(c: MecConfig, ues, uavs, bits, cycles, served, load, absent=None):
 def test_one_uav_first_slot_gets_the_team_reward(backend):
     # By hand: without the only UAV nobody offloads, so S stays 0 and f^e = 0 (Jain of zeros): R_{-0} = 0.
     kw = {"num_uavs": 1, "uav_starts": [(50.0, 50.0)], "action_encoding": "cartesian"}
-    shared, diff = uav_mec_v0.parallel_env(backend=backend, **kw), uav_mec_v0.parallel_env(
-        backend=backend, reward_credit="difference", **kw
+    shared, diff = (
+        uav_mec_v0.parallel_env(backend=backend, **kw),
+        uav_mec_v0.parallel_env(backend=backend, reward_credit="difference", **kw),
     )
     shared.reset(seed=3)
     diff.reset(seed=3)

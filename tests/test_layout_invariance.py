@@ -28,7 +28,8 @@ def test_without_the_served_block_the_observation_is_the_rest_of_the_full_one(ba
         actions = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in full.agents}
         o_full, *_ = full.step(actions)
         o_lean, *_ = lean.step(actions)
-    np.testing.assert_array_equal(np.delete(full.state().reshape(m, -1), np.s_[m + 1 : m + 1 + n], 1).reshape(-1), lean.state())
+    full_state = np.delete(full.state().reshape(m, -1), np.s_[m + 1 : m + 1 + n], 1).reshape(-1)
+    np.testing.assert_array_equal(full_state, lean.state())
 
 
 def test_the_observation_size_does_not_depend_on_n():
@@ -95,7 +96,7 @@ def test_a_random_layout_run_flies_held_out_layouts_of_another_n(anywhere, tmp_p
 def test_run_reports_random_layout_runs_and_draws_one_on_several_layouts(anywhere, tmp_path):
     from sb3_mat.cli import _heldout_report
 
-    root, run = anywhere
+    root, _ = anywhere
     (tmp_path / "report.md").write_text("# report\n")
     _heldout_report([], tmp_path, 1, 2, True, False, [2], [("MAT, RL on random layouts", root)])
     report = (tmp_path / "report.md").read_text()

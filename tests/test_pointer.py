@@ -18,7 +18,7 @@ def test_coverage_pointer_indexes_the_probe_sums_and_the_context(served):
     config = MecConfig(num_uavs=3, **{**VIEW, "obs_served": served})
     pointer = coverage_pointer(config)
     env = uav_mec_v0.parallel_env(config=config)
-    obs, _ = env.reset(seed=0)
+    env.reset(seed=0)
     env.step({a: np.array([0.5, 0.5], np.float32) for a in env.agents})
     o = env._visible()[1]  # uav_1's observation after a slot
     probes = 1 + len(COVERAGE_RINGS) * COVERAGE_DIRECTIONS
@@ -63,8 +63,8 @@ def test_pointer_moves_are_the_softmax_mean_of_the_offsets_shortened_to_one():
     assert (actor(obs).norm(dim=-1) <= 1 + 1e-6).all()
     # the same scorer for every candidate: listing the candidates in another order moves the same
     order = np.random.default_rng(1).permutation(5)
-    shuffled = MultiAgentActor(2, 20, 2, [16], th.nn.ReLU, True, action_encoding="cartesian",
-                               pointer={key: ([v[i] for i in order] if key != "context" else v) for key, v in pointer.items()})  # fmt: skip
+    reordered = {key: ([v[i] for i in order] if key != "context" else v) for key, v in pointer.items()}
+    shuffled = MultiAgentActor(2, 20, 2, [16], th.nn.ReLU, True, action_encoding="cartesian", pointer=reordered)
     shuffled.load_state_dict(actor.state_dict())
     th.testing.assert_close(shuffled(obs), actor(obs))
     th.testing.assert_close(shuffled.candidate_scores(obs), scores[..., order])

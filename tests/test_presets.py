@@ -100,8 +100,9 @@ def test_rl_any_preset_is_rl_with_an_observation_of_any_n():
     assert {k: v for k, v in rl_any.items() if k not in same} == {k: v for k, v in rl.items() if k not in same}
     spec = get_preset("rl-any")
     sizes = {
-        n: make_vec_env(1, seed=0, config=scenario_config("UavMec-M3-random-v0", num_ues=n, **spec.env_kwargs))
-        .observation_space.shape
+        n: make_vec_env(
+            1, seed=0, config=scenario_config("UavMec-M3-random-v0", num_ues=n, **spec.env_kwargs)
+        ).observation_space.shape
         for n in (25, 50)
     }
     assert sizes[25] == sizes[50]

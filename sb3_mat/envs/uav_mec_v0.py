@@ -307,9 +307,7 @@ class raw_env(ParallelEnv):
         time_local, energy_local = sm.local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
         time_tr, energy_tr = sm.offloading(bits, rate, c.tx_power)
         feasible = (distance <= c.coverage_radius) & (time_tr < c.slot_duration)
-        return sm.difference_rewards(
-            energy_local, time_local <= c.slot_duration, energy_tr, feasible, served, load, penalties
-        )
+        return sm.difference_rewards(energy_local, time_local <= c.slot_duration, energy_tr, feasible, served, load, penalties)
 
     def _outputs(
         self,

@@ -235,9 +235,7 @@ def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any
     import numpy as np
 
     if not isinstance(pointer, dict) or set(pointer) != {"offsets", "features", "context"}:
-        raise ValueError(
-            f"pointer={pointer!r} is invalid: allowed None or a mapping with offsets, features and context"
-        )
+        raise ValueError(f"pointer={pointer!r} is invalid: allowed None or a mapping with offsets, features and context")
     offsets = np.asarray(pointer["offsets"], dtype=np.float64)
     features = np.asarray(pointer["features"])
     context = np.asarray(pointer["context"])
@@ -246,7 +244,7 @@ def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any
         raise ValueError(f"pointer offsets of shape {offsets.shape} are invalid: allowed (K, 2), K >= 1, for a 2-d action")
     for name, index, ndim in (("features", features, 2), ("context", context, 1)):
         ok = index.ndim == ndim and (ndim == 1 or index.shape[0] == k) and np.issubdtype(index.dtype, np.integer)
-        if not ok or (index.size and not ((0 <= index) & (index < obs_dim)).all()):
+        if not ok or (index.size and not ((index >= 0) & (index < obs_dim)).all()):
             raise ValueError(
                 f"pointer {name} of shape {index.shape} is invalid: allowed integer indices in 0..{obs_dim - 1}"
                 + (f", one row per offset ({k})" if ndim == 2 else "")

@@ -133,6 +133,9 @@ class MultiAgentActor(nn.Module):
 
     agent_ids: th.Tensor
     periodic_mask: th.Tensor
+    offsets: th.Tensor
+    feature_index: th.Tensor
+    context_index: th.Tensor
     optimizer: th.optim.Optimizer
 
     def __init__(
