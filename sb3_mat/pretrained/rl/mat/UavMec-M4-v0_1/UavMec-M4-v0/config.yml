@@ -9,7 +9,7 @@
     obs_time: true
     action_encoding: cartesian
 - - gamma
-  - 0.95
+  - 0.99
 - - gradient_steps
   - 1
 - - learning_rate
@@ -41,8 +41,8 @@
     share_actor: true
     n_critics: 2
     critic_layer_norm: true
-    waypoint_reach: 0.2
     waypoint_relative: true
+    waypoint_reach: 0.2
     action_encoding: cartesian
     num_agents: 4
 - - preset

@@ -35,12 +35,16 @@
   - true
 - - obs_relative_ues
   - false
+- - obs_served
+  - true
 - - obs_time
   - true
 - - obs_ue_positions
   - false
 - - penalty
   - 10.0
+- - reward_credit
+  - shared
 - - side_length
   - 100.0
 - - slot_duration
