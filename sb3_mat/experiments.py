@@ -88,6 +88,11 @@ VIEW_FIELDS = (
 )  # fmt: skip
 
 
+def paper_view(config: MecConfig) -> MecConfig:
+    """``config`` with every :data:`VIEW_FIELDS` at its default: the same scenario as the baselines see it."""
+    return config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
+
+
 def physics(config: MecConfig) -> dict[str, Any]:
     """A config's fields less :data:`VIEW_FIELDS`: what two runs must share to be compared."""
     return {k: v for k, v in config.to_dict().items() if k not in VIEW_FIELDS}
@@ -97,7 +102,7 @@ def score_run(run: Path, env_name: str, episodes: int, trusted: bool = False) ->
     """The paper's figures of a run's best model (its final one when it has none, and the final one as ``final_*``):
     f^e and f^u at T, UE energy and its ratio to RANDOM's on the same seeded episodes (reset seeds 0, 1, ...)."""
     config = load_env_config(run, env_name)
-    base = config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
+    base = paper_view(config)
     random = run_episodes(make_baseline("RANDOM", base, np.zeros((0, 2)), seed=0), base, episodes, seed=0, name="RANDOM")
     reference = float(random.total_energy.mean())
     row: dict[str, float] = {"random_energy_j": reference}
@@ -226,7 +231,7 @@ def evaluate_groups(
                     stacklevel=2,
                 )
             if base is None:
-                base = run_config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
+                base = paper_view(run_config)
             first_run.setdefault(label, run)
             model = load_model(model_path, config, trusted=trusted)
             shown_as = f"{run.name}, modified: {', '.join(modified)}" if modified else run.name

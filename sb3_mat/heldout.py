@@ -20,11 +20,48 @@ from sb3_mat.baselines import make_baseline
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import env_id
 from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics, mean_ci, run_layouts
-from sb3_mat.experiments import VIEW_FIELDS, CheckpointMismatch, load_model, physics, pooled
+from sb3_mat.experiments import CheckpointMismatch, load_model, paper_view, physics, pooled
 from sb3_mat.reporting import plot_trajectories
 from sb3_mat.zoo import load_env_config, run_env_name
 
 HELDOUT_BASELINES = ("GREEDY", "RANDOM")  # ROLLOUT on request: it plans for 30-55 s a layout
+
+
+def fly_heldout(
+    runs: Sequence[Path],
+    seeds: tuple[int, ...],
+    baselines: Sequence[str] = HELDOUT_BASELINES,
+    load_best: bool = True,
+    trusted: bool = False,
+    num_ues: int | None = None,
+    labels: Sequence[str] | None = None,
+) -> tuple[dict[str, list[EpisodeMetrics]], MecConfig]:
+    """One episode of each run and each baseline (RANDOM always) on each layout of ``seeds``: the per-layout results
+    by label, and the scenario as the baselines fly it. Arguments as :func:`evaluate_heldout`'s."""
+    results: dict[str, list[EpisodeMetrics]] = {}
+    base: MecConfig | None = None
+    for i, run in enumerate(tqdm(runs, desc="held-out layouts: runs", unit="run", leave=False, disable=None)):
+        name = run_env_name(run)
+        config = load_env_config(run, name).replace(ue_layout="random", **({"num_ues": num_ues} if num_ues else {}))
+        if base is None:
+            base = paper_view(config)
+        elif physics(config) != physics(base):
+            raise CheckpointMismatch(f"{run} was trained for another scenario than {runs[0]}")
+        try:
+            model = load_model(run / ("best_model.zip" if load_best else f"{name}.zip"), config, trusted=trusted)
+        except CheckpointMismatch as err:
+            if not num_ues:
+                raise
+            raise CheckpointMismatch(
+                f"{run} cannot fly layouts of N={num_ues} UEs: its observation's size depends on N (the paper's S_n / T "
+                f"block holds one entry per UE), {str(err).splitlines()[-1].strip()}"
+            ) from None
+        label = f"{labels[i]} ({run.name})" if labels else f"MAT {run.parent.parent.name}/{run.name}"
+        results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)
+    assert base is not None
+    for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
+        results[name] = run_layouts(lambda layout, n=name: make_baseline(n, base, layout, seed=0), base, seeds)
+    return results, base
 
 
 def evaluate_heldout(
@@ -48,30 +85,7 @@ def evaluate_heldout(
     if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
         raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")
     seeds = HELDOUT_LAYOUT_SEEDS[:layouts]
-    results: dict[str, list[EpisodeMetrics]] = {}
-    base: MecConfig | None = None
-    for i, run in enumerate(tqdm(runs, desc="held-out layouts: runs", unit="run", leave=False, disable=None)):
-        name = run_env_name(run)
-        config = load_env_config(run, name).replace(ue_layout="random", **({"num_ues": num_ues} if num_ues else {}))
-        view = config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
-        if base is None:
-            base = view
-        elif physics(config) != physics(base):
-            raise CheckpointMismatch(f"{run} was trained for another scenario than {runs[0]}")
-        try:
-            model = load_model(run / ("best_model.zip" if load_best else f"{name}.zip"), config, trusted=trusted)
-        except CheckpointMismatch as err:
-            if not num_ues:
-                raise
-            raise CheckpointMismatch(
-                f"{run} cannot fly layouts of N={num_ues} UEs: its observation's size depends on N (the paper's S_n / T "
-                f"block holds one entry per UE), {str(err).splitlines()[-1].strip()}"
-            ) from None
-        label = f"{labels[i]} ({run.name})" if labels else f"MAT {run.parent.parent.name}/{run.name}"
-        results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)
-    assert base is not None
-    for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
-        results[name] = run_layouts(lambda layout, n=name: make_baseline(n, base, layout, seed=0), base, seeds)
+    results, base = fly_heldout(runs, seeds, baselines, load_best, trusted, num_ues, labels)
     random_energy = np.array([r.total_energy[0] for r in results["RANDOM"]])
     tag = env_id(base.num_uavs, random_layout=True) + (f"-N{base.num_ues}" if num_ues else "")
     rows: dict[str, dict[str, list[float]]] = {}
@@ -125,4 +139,4 @@ def heldout_table(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int],
     return "\n".join(lines)
 
 
-__all__ = ["HELDOUT_BASELINES", "evaluate_heldout", "heldout_table"]
+__all__ = ["HELDOUT_BASELINES", "evaluate_heldout", "fly_heldout", "heldout_table"]

@@ -160,14 +160,10 @@ RL_ANY["gamma"] = 0.95
 # slot and the other UAVs' offsets, and the UAV flies toward the softmax-weighted mean of the probes.
 RL_POINTER: dict[str, Any] = copy.deepcopy(RL_ANY)
 RL_POINTER["waypoint"] = False
-RL_POINTER["policy_kwargs"] = {
-    "net_arch": {"pi": [64, 64], "qf": [128, 128]},
-    "share_actor": True,
-    "n_critics": 2,
-    "critic_layer_norm": True,
-    "pointer": "coverage",
-    "action_encoding": "cartesian",
-}
+del RL_POINTER["policy_kwargs"]["waypoint_relative"]
+RL_POINTER["policy_kwargs"].update(
+    net_arch={"pi": [64, 64], "qf": [128, 128]}, pointer="coverage", action_encoding="cartesian"
+)
 
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -228,8 +227,7 @@ def _callbacks(
     evaluation: EvalCallback | None = None
     if schedule["eval_every"] > 0:
         # validation scores the paper's reward, whatever credit the agents learn from (reward_credit)
-        eval_config = dataclasses.replace(config, reward_credit="shared")
-        eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=eval_config)
+        eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=config.replace(reward_credit="shared"))
         kind = EvalFromStartCallback if from_start else EvalCallback
         evaluation = kind(
             eval_env,

@@ -1,7 +1,7 @@
 """How runs fly on the held-out layouts: the mean move length and the share of reversals, against GREEDY.
 
 A reversal is a move that turns by more than 120 degrees from the one before (both longer than 1 m): a UAV
-that zig-zags inside one region reverses nearly every slot.
+that zig-zags inside one region reverses nearly every slot. RANDOM flies too (:func:`sb3_mat.heldout.fly_heldout`).
 
     python scripts/path_stats.py sb3_mat/pretrained/any/mat/UavMec-M3-random-v0_{1,2,3} --layouts 20
 """
@@ -13,11 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_mat.baselines import make_baseline
-from sb3_mat.envs.config import MecConfig
-from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics, run_layouts
-from sb3_mat.experiments import VIEW_FIELDS, load_model
-from sb3_mat.zoo import load_env_config, run_env_name
+from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics
+from sb3_mat.heldout import fly_heldout
 
 
 def path_stats(results: list[EpisodeMetrics]) -> tuple[float, float]:
@@ -41,18 +38,10 @@ def main() -> None:
     args = parser.parse_args()
     if not 1 <= args.layouts <= len(HELDOUT_LAYOUT_SEEDS):
         parser.error(f"--layouts {args.layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)}")
-    seeds = HELDOUT_LAYOUT_SEEDS[: args.layouts]
-    base: MecConfig | None = None
+    results, _ = fly_heldout(args.runs, HELDOUT_LAYOUT_SEEDS[: args.layouts], ("GREEDY",))
     print("| policy | mean move (m) | reversals |\n|---|---|---|")
-    for run in args.runs:
-        config = load_env_config(run, run_env_name(run)).replace(ue_layout="random")
-        model = load_model(run / "best_model.zip", config)
-        length, reversals = path_stats(run_layouts(lambda _layout, m=model: m, config, seeds))
-        print(f"| {run} | {length:.1f} | {reversals:.2f} |")
-        base = config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
-    assert base is not None
-    greedy = run_layouts(lambda layout: make_baseline("GREEDY", base, layout, seed=0), base, seeds)
-    print("| GREEDY | {:.1f} | {:.2f} |".format(*path_stats(greedy)))
+    for label, per_layout in results.items():
+        print("| {} | {:.1f} | {:.2f} |".format(label, *path_stats(per_layout)))
 
 
 if __name__ == "__main__":

@@ -235,17 +235,10 @@ class raw_env(ParallelEnv):
         cycles = bits * (c.cycles_per_bit[0] + (c.cycles_per_bit[1] - c.cycles_per_bit[0]) * draws[1])  # F_n
 
         # Offloading decision (paper eq. 31)
-        distance_nm = sm.horizontal_distance(self.ue_positions, self.positions)  # R_{n,m}
-        rate = sm.uplink_rate(distance_nm, c.bandwidth, c.tx_power, self._rho, c.altitude)  # r_{n,m}
-        time_local, energy_local = sm.local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
-        time_tr, energy_tr = sm.offloading(bits, rate, c.tx_power)
-        z, energy = sm.offloading_decision(
-            energy_local,
-            time_local <= c.slot_duration,
-            energy_tr,
-            (distance_nm <= c.coverage_radius) & (time_tr < c.slot_duration),
-        )
+        options = self._options(bits, cycles)
+        z, energy = sm.offloading_decision(*self._feasible(options))
         if not np.isfinite(energy).all():
+            distance_nm, time_local, _, time_tr, _ = options
             self._raise_infeasible(energy, time_local, time_tr, distance_nm)
 
         # Fairness (paper eqs. 19-20) and reward (eq. 26)
@@ -257,7 +250,7 @@ class raw_env(ParallelEnv):
         fairness_ue = sm.jain_index(self.served)  # f^e_t
         reward = sm.reward(fairness_load, fairness_ue, energy, penalties)
         if c.reward_credit == "difference":
-            reward = self._difference_rewards(bits, cycles, served, load, penalties)
+            reward = sm.difference_rewards(*self._feasible(options), served, load, penalties)
         total_energy = float(energy.sum())
 
         self._obs = self._observe()
@@ -285,7 +278,7 @@ class raw_env(ParallelEnv):
             if status < 0:
                 self._diagnose_actions(actions)
             self._raise_infeasible_fused(status - 1, out[n : 2 * n], out[:n], positions)
-        served, load = self.served, self.load
+        served, load = self.served, self.load  # S and C before the slot: views of the old state, which stays unwritten
         self._state = state
         self.positions, self.served, self.load, self._obs = positions, state[2 * m : 2 * m + n], state[2 * m + n :], obs
         if c.obs_coverage:
@@ -293,21 +286,26 @@ class raw_env(ParallelEnv):
         self.t += 1
         rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]
         if c.reward_credit == "difference":
-            rewards = self._difference_rewards(out[:n], out[n : 2 * n], served, load, penalties)
+            options = self._feasible(self._options(out[:n], out[n : 2 * n]))  # the kernel's bits and cycles
+            rewards = sm.difference_rewards(*options, served, load, penalties)
         return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
 
-    def _difference_rewards(
-        self, bits: np.ndarray, cycles: np.ndarray, served: np.ndarray, load: np.ndarray, penalties: np.ndarray
-    ) -> np.ndarray:
-        """``reward_credit="difference"``: :func:`~sb3_mat.envs.system_model.difference_rewards` of the slot just
-        flown (UAVs at their new positions; ``served`` and ``load`` are S and C before the slot)."""
+    def _options(self, bits: np.ndarray, cycles: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Each UE's options this slot, from the UAVs' current positions (paper eqs. 3-6): ``R_{n,m}``, then the
+        time and energy of local execution, then those of offloading to each UAV."""
         c = self.config
-        distance = sm.horizontal_distance(self.ue_positions, self.positions)
-        rate = sm.uplink_rate(distance, c.bandwidth, c.tx_power, self._rho, c.altitude)
+        distance = sm.horizontal_distance(self.ue_positions, self.positions)  # R_{n,m}
+        rate = sm.uplink_rate(distance, c.bandwidth, c.tx_power, self._rho, c.altitude)  # r_{n,m}
         time_local, energy_local = sm.local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
         time_tr, energy_tr = sm.offloading(bits, rate, c.tx_power)
-        feasible = (distance <= c.coverage_radius) & (time_tr < c.slot_duration)
-        return sm.difference_rewards(energy_local, time_local <= c.slot_duration, energy_tr, feasible, served, load, penalties)
+        return distance, time_local, energy_local, time_tr, energy_tr
+
+    def _feasible(self, options: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The arguments of eq. 31 (:func:`~sb3_mat.envs.system_model.offloading_decision`) from :meth:`_options`."""
+        c = self.config
+        distance, time_local, energy_local, time_tr, energy_tr = options
+        offload_ok = (distance <= c.coverage_radius) & (time_tr < c.slot_duration)
+        return energy_local, time_local <= c.slot_duration, energy_tr, offload_ok
 
     def _outputs(
         self,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
@@ -232,8 +233,6 @@ __all__ = [
 def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any]:
     """A pointer actor's geometry as plain lists, checked: offsets (K, 2), features (K, F) and context (C,)
     indices of the observation."""
-    import numpy as np
-
     if not isinstance(pointer, dict) or set(pointer) != {"offsets", "features", "context"}:
         raise ValueError(f"pointer={pointer!r} is invalid: allowed None or a mapping with offsets, features and context")
     offsets = np.asarray(pointer["offsets"], dtype=np.float64)

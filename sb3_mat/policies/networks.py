@@ -226,8 +226,7 @@ class MultiAgentActor(nn.Module):
         if self.shared:
             parts.append(self.agent_ids[:, None, None, :].expand(m, b, k, -1))
         x = th.cat(parts, dim=-1)
-        groups = self.mlp.weights[0].shape[0]  # 1 (shared) or M
-        return self.mlp(x.reshape(groups, -1, x.shape[-1])).reshape(m, b, k)
+        return self.mlp(x.reshape(1 if self.shared else m, -1, x.shape[-1])).reshape(m, b, k)
 
     def _pointer_moves(self, obs: th.Tensor) -> th.Tensor:
         """A pointer actor's moves (M, B, 2): toward the offsets weighted by the softmax of the points' scores, at
