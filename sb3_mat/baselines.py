@@ -248,6 +248,10 @@ class GreedyPlanner(_Baseline):
             covered |= in_range[rows, best]
         return points, covered
 
+    def next_points(self, positions: np.ndarray, served: np.ndarray, slots_flown: int) -> np.ndarray:
+        """The points (M, 2) to fly to next, from the UAV positions (M, 2), S_n (N,) and the slots flown so far."""
+        return self.plan(positions, served)
+
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = self._split(observation)
         pos = self.positions(obs)
@@ -411,6 +415,10 @@ class RolloutPlanner(GreedyPlanner):
             path.append(state[0][0])
         return np.array(path)
 
+    def next_points(self, positions: np.ndarray, served: np.ndarray, slots_flown: int) -> np.ndarray:
+        """The planned points (M, 2) of the next slot (the plan is open loop: positions and S_n are not read)."""
+        return self.waypoints()[min(slots_flown + 1, self.config.num_slots)]
+
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = self._split(observation)
         slots = self._slots(obs.shape[0], state, episode_start) + 1  # the slot being flown, 1..T
@@ -419,6 +427,60 @@ class RolloutPlanner(GreedyPlanner):
 
 
 _PLANS: dict[tuple, np.ndarray] = {}  # ROLLOUT's plans, deterministic in their key: planned once per process
+
+
+class PlannerPerLayout:
+    """A layout planner (GREEDY or ROLLOUT) for each env copy's own UE layout, reading the state from the env.
+
+    For random-layout scenarios, where each reset draws new UE positions: each call reads every copy's UE
+    positions, UAV positions, S_n and slots flown from ``env`` (:func:`sb3_mat.envs.make_vec_env`'s VecEnv,
+    through ``get_attr``), builds the planner of that layout when the layout is new (ROLLOUT then plans it:
+    30-55 s), and flies each copy toward its planner's next points. The observation is only checked against
+    the env (the UAV positions must match), so the planner works with any view of the scenario, including one
+    without the S_n block (``obs_served=False``). It has SB3's ``predict`` signature, like the baselines.
+
+    :param name: ``"GREEDY"`` or ``"ROLLOUT"``.
+    :param env: the VecEnv whose copies are flown.
+    :param seed: the planners' seed.
+    :param kwargs: the planner's keyword arguments (``fairness``, ``position_noise``, ...).
+    """
+
+    PLANNERS = ("GREEDY", "ROLLOUT")
+
+    def __init__(self, name: str, env: Any, seed: int | None = None, **kwargs: Any) -> None:
+        if name not in self.PLANNERS:
+            raise ValueError(f"planner {name!r} cannot plan per layout: allowed one of {self.PLANNERS}")
+        self.name = name
+        self.env = env
+        self.seed = seed
+        self.kwargs = kwargs
+        self.config: MecConfig = env.get_attr("config", indices=0)[0]
+        self._planners: dict[int, tuple[bytes, GreedyPlanner]] = {}  # copy -> (its layout, its planner)
+
+    def _planner(self, copy: int, ue_positions: np.ndarray) -> GreedyPlanner:
+        key = ue_positions.tobytes()
+        if copy not in self._planners or self._planners[copy][0] != key:
+            planner = BASELINES[self.name](self.config, ue_positions, seed=self.seed, **self.kwargs)
+            self._planners[copy] = (key, planner)
+        return self._planners[copy][1]
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        m = self.config.num_uavs
+        every = slice(None, None, m)  # one sub-env per copy: the M agents of a copy share its env
+        layouts, positions = self.env.get_attr("ue_positions")[every], self.env.get_attr("positions")[every]
+        served, flown = self.env.get_attr("served")[every], self.env.get_attr("t")[every]
+        obs = np.asarray(observation, dtype=np.float64)
+        seen = obs[:, :2].reshape(len(positions), m, 2) * self.config.side_length
+        if obs.shape[0] != len(positions) * m or not np.allclose(seen, np.stack(positions), atol=1e-3):
+            raise ValueError(
+                f"{self.name} per layout: the observations (shape {obs.shape}) are not the current state of the env's "
+                f"{len(positions)} copies: pass the observations of the env it was built with"
+            )
+        targets = np.stack(
+            [self._planner(k, layouts[k]).next_points(positions[k], served[k], int(flown[k])) for k in range(len(layouts))]
+        )
+        planner = self._planners[0][1]
+        return planner.to_actions(np.stack(positions), targets), state
 
 
 BASELINES = {"RANDOM": RandomPolicy, "CIRCLE": CirclePolicy, "GREEDY": GreedyPlanner, "ROLLOUT": RolloutPlanner}
@@ -435,4 +497,4 @@ def make_baseline(name: str, config: MecConfig, ue_positions: np.ndarray, seed: 
     return cls(config, ue_positions, seed=seed, **kwargs)
 
 
-__all__ = ["BASELINES", "CirclePolicy", "GreedyPlanner", "RandomPolicy", "RolloutPlanner", "make_baseline"]
+__all__ = ["BASELINES", "CirclePolicy", "GreedyPlanner", "PlannerPerLayout", "RandomPolicy", "RolloutPlanner", "make_baseline"]

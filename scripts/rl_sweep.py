@@ -97,6 +97,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl": ("rl", {}),
     "rl-any": ("rl-any", {}),  # rl with an observation of the same size for any N (obs_served=False)
     "rl-pointer": ("rl-pointer", {}),  # rl-any with pointer actors over the probe points
+    "rl-any-gamma99": ("rl-any", {"gamma": 0.99}),  # rl-any with the rl preset's longer horizon
     "rl-no-coverage": ("rl", {**_G95, "env_kwargs": {"obs_coverage": None}}),
     "rl-uniform": ("rl", {**_G95, "prioritized": False, "replay_buffer_kwargs": {"reward_scale": 0.01}}),
     # n-step returns (SB3's n_steps): the value of a move reaches its Q target over n slots, not by bootstrapping

@@ -181,3 +181,38 @@ def test_train_rejects_a_waypoint_reach_that_does_not_fit(tmp_path):
     ):
         train("UavMec-M2-v0", "waypoint", episodes=1, folder=tmp_path, overrides={"policy_kwargs": {"waypoint_reach": 0.3}})
     assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_learn_from_demonstrations_plans_each_layout_of_a_random_layout_scenario():
+    from sb3_mat.baselines import GreedyPlanner
+    from sb3_mat.evaluation import layout_for_seed
+
+    config = MecConfig(**SMALL, ue_layout="random", obs_served=False, obs_coverage=True, action_encoding="cartesian")
+    env = make_vec_env(2, seed=0, config=config)
+    model = MATfD("MlpPolicy", env, seed=0, learning_starts=0, batch_size=16, policy_kwargs=TINY)
+    model.set_logger(Logger(None, []))
+    learn_from_demonstrations(model, config, tiny_recipe(planner="GREEDY", dagger_rounds=0), seed=7)
+    # The first label of copy k is GREEDY's first move on the layout of reset seed 7 + 1000 + k (the clean episodes'
+    # seed), from the starts with nothing served yet.
+    m = config.num_uavs
+    for k in range(2):
+        greedy = GreedyPlanner(config, layout_for_seed(config, 1007 + k))
+        expected = greedy.to_actions(config.start_positions[None], greedy.plan(config.start_positions, np.zeros(config.num_ues))[None])
+        np.testing.assert_allclose(model.demo_actions[:, k].numpy(), expected, atol=1e-6)
+    assert np.abs(model.demo_actions[:, 0] - model.demo_actions[:, 1]).max() > 1e-3  # the two layouts differ
+
+
+def test_move_loss_reads_the_demonstrations_in_the_actors_encoding():
+    # A Cartesian waypoint actor cloning its own actions has nothing to learn: the move loss is 0 (read as polar
+    # actions, the same labels would be other moves).
+    config = MecConfig(**SMALL, action_encoding="cartesian")
+    env = make_vec_env(2, seed=0, config=config)
+    policy_kwargs = {**TINY, "waypoint_reach": config.max_flight / config.side_length, "action_encoding": "cartesian"}
+    model = MATfD("MlpPolicy", env, seed=0, demo_loss="move", batch_size=16, policy_kwargs=policy_kwargs)
+    obs = th.as_tensor(np.random.default_rng(0).uniform(0, 1, (SMALL["num_uavs"], 40, env.observation_space.shape[0])),
+                       dtype=th.float32)  # fmt: skip
+    with th.no_grad():
+        model.demo_observations, model.demo_actions = obs, model.actor(obs)
+        assert model.cloning_loss().abs().max() < 1e-10
+        moves = model.actor.moves(obs)
+    np.testing.assert_allclose(moves.numpy(), model.demo_actions.numpy(), atol=1e-6)  # a Cartesian action is its move

@@ -120,3 +120,32 @@ def test_rollout_rejects_bad_settings():
         RolloutPlanner(config, layout(config), energy_weight=float("nan"))
     with pytest.raises(ValueError, match="margin=60"):
         RolloutPlanner(config, layout(config), margin=60)
+
+
+RANDOM_VIEW = {**SMALL, "ue_layout": "random", "obs_served": False, "obs_coverage": True, "action_encoding": "cartesian"}
+
+
+def test_planner_per_layout_flies_greedy_of_each_copys_own_layout():
+    from sb3_mat.baselines import PlannerPerLayout
+    from sb3_mat.envs import make_vec_env
+    from sb3_mat.evaluation import layout_for_seed
+
+    config = MecConfig(**RANDOM_VIEW)
+    env = make_vec_env(2, seed=3, config=config)
+    planner = PlannerPerLayout("GREEDY", env, seed=0)
+    obs = env.reset()
+    for _ in range(config.num_slots):
+        actions, _ = planner.predict(obs)
+        obs, _, dones, infos = env.step(actions)
+    assert dones.all()
+    flown = [infos[k * config.num_uavs]["fairness_ue"] for k in range(2)]
+    # GREEDY planned for the layout that reset seed 3 + k draws, flown in the paper's view (S_n observed)
+    paper = MecConfig(**{**RANDOM_VIEW, "obs_served": True, "obs_coverage": False, "action_encoding": "polar"})
+    layouts = [layout_for_seed(paper, 3 + k) for k in range(2)]
+    assert np.abs(layouts[0] - layouts[1]).max() > 1.0  # two copies, two layouts
+    expected = [run_episodes(GreedyPlanner(paper, ue), paper, 1, seed=3 + k).fairness_ue[0, -1] for k, ue in enumerate(layouts)]
+    np.testing.assert_allclose(flown, expected, atol=1e-9)
+    with pytest.raises(ValueError, match="are not the current state of the env's 2 copies"):
+        planner.predict(np.zeros_like(obs))
+    with pytest.raises(ValueError, match="planner 'RANDOM' cannot plan per layout: allowed one of"):
+        PlannerPerLayout("RANDOM", env)

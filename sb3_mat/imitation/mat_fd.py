@@ -30,7 +30,8 @@ class MATfD(MAT):
     :param demo_loss: ``"polar"``: :func:`~sb3_mat.envs.geometry.polar_move_error`, the error in uav_mec_v0's polar
         encoding (the heading compared wrapped, weighted by the target distance); ``"action"``: squared distance
         between the actions; ``"move"``: squared distance between the moves, in units of d^max (for waypoint
-        actors, whose moves are linear in the point they output, so this loss has no seam and no stall).
+        actors, whose moves are linear in the point they output, so this loss has no seam and no stall); the
+        demonstrator's actions are read in the actors' ``action_encoding``.
     """
 
     def __init__(
@@ -84,7 +85,7 @@ class MATfD(MAT):
         idx = th.randint(0, size, (self.demo_batch_size or self.batch_size,), device=self.device)
         target = self.demo_actions[:, idx]
         if self.demo_loss == "move":
-            error = self.actor.moves(self.demo_observations[:, idx]) - decode_moves_t(target, "polar")
+            error = self.actor.moves(self.demo_observations[:, idx]) - decode_moves_t(target, self.actor.action_encoding)
             return (error * error).sum(dim=-1).mean(dim=1)
         predicted = self.actor(self.demo_observations[:, idx])
         if self.demo_loss == "polar":

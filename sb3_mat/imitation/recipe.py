@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from sb3_mat.baselines import BASELINES, make_baseline
+from sb3_mat.baselines import BASELINES, PlannerPerLayout, make_baseline
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import layout_of
 from sb3_mat.evaluation import VALIDATION_SEED_OFFSET, run_episodes
@@ -34,7 +34,8 @@ def learn_from_demonstrations(
     """Fill ``model`` with a planner's demonstrations and pretrain it (the ``demonstrations`` of a preset).
 
     ``spec`` holds ``planner`` (a baseline name of :mod:`sb3_mat.baselines`; optional ``planner_kwargs``
-    for its constructor), ``clean_episodes`` and
+    for its constructor; on a random-layout scenario, GREEDY or ROLLOUT planned for each episode's layout,
+    :class:`~sb3_mat.baselines.PlannerPerLayout`), ``clean_episodes`` and
     ``noisy_episodes`` (per env copy, flown by the planner without and with ``noise``), ``pretrain_steps``
     (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
     episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
@@ -69,7 +70,10 @@ def learn_from_demonstrations(
                 f"demonstrations planner_kwargs={planner_kwargs!r} is invalid for {name}: it takes no "
                 f"{unknown}; allowed {sorted(allowed)}"
             )
-    planner = make_baseline(name, config, layout_of(config), seed=seed, **planner_kwargs)
+    if config.ue_layout == "random":  # a new layout every episode: plan each copy's own (GREEDY or ROLLOUT)
+        planner: Any = PlannerPerLayout(name, model.env, seed=seed, **planner_kwargs)
+    else:
+        planner = make_baseline(name, config, layout_of(config), seed=seed, **planner_kwargs)
     copies = model.agent_layout.num_copies
     rate = spec["pretrain_learning_rate"]
     losses: dict[str, float] = {}

@@ -14,7 +14,7 @@ import math
 import torch as th
 from torch import nn
 
-from sb3_mat.envs.geometry import encode_moves_t, polar_to_moves_t, waypoint_moves_t
+from sb3_mat.envs.geometry import decode_moves_t, encode_moves_t, waypoint_moves_t
 
 
 class BatchedMLP(nn.Module):
@@ -243,7 +243,7 @@ class MultiAgentActor(nn.Module):
             return self._pointer_moves(obs)
         if self.waypoint_reach is not None:
             return self._waypoint_moves(obs)[0]
-        return polar_to_moves_t(self(obs))
+        return decode_moves_t(self(obs), self.action_encoding)
 
 
 class MultiAgentCritic(nn.Module):
