@@ -84,7 +84,8 @@ def demonstration_episodes(run: Path) -> int | None:
 # Fields that change what a policy sees or how its actions are written, not what happens: runs that differ only
 # in these fly the same scenario, and the baselines fly it in the paper's encoding.
 VIEW_FIELDS = (
-    "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "action_encoding", "reward_credit",
+    "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "coverage_rings",
+    "coverage_directions", "action_encoding", "reward_credit",
 )  # fmt: skip
 
 

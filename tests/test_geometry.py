@@ -138,6 +138,26 @@ def test_coverage_observation_in_the_env(backend):
     assert env.observation_space("uav_1").contains(obs["uav_1"])
 
 
+def test_coverage_probes_set_by_the_config(backend):
+    # One ring of 4 probes at d^max = 20 m around uav_0 at (50, 50): the same sums as the hand count above.
+    ues = np.array([[50.0, 60.0], [75.0, 50.0]])
+    env = uav_mec_v0.parallel_env(
+        backend=backend, num_uavs=1, num_ues=2, obs_coverage=True, coverage_rings=[1.0], coverage_directions=4,
+        uav_starts=[(50, 50)],
+    )  # fmt: skip
+    obs, _ = env.reset(seed=0, options={"ue_positions": ues})
+    plain = uav_mec_v0.parallel_env(backend=backend, num_uavs=1, num_ues=2).observation_space("uav_0").shape[0]
+    assert env.observation_space("uav_0").shape == (plain + 2 * 5,)
+    scale = 100.0**2 / (2 * math.pi * 20.0**2)
+    np.testing.assert_allclose(obs["uav_0"][plain : plain + 5], np.array([1, 1, 1, 0, 0]) * scale, rtol=1e-6)
+    config = env.config
+    assert config.coverage_rings == (1.0,) and MecConfig.from_dict(config.to_dict()) == config
+    with pytest.raises(ValueError, match=r"MecConfig.coverage_rings=\(\) is invalid: allowed 1 to 16 radii"):
+        MecConfig(coverage_rings=())
+    with pytest.raises(ValueError, match="MecConfig.coverage_directions=0 is invalid: allowed an integer in"):
+        MecConfig(coverage_directions=0)
+
+
 def test_both_backends_agree_with_coverage_and_cartesian():
     runs = []
     for backend in uav_mec_v0.BACKENDS:

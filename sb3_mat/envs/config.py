@@ -106,6 +106,8 @@ class MecConfig:
         ``(x_n - X_m) / L, (y_n - Y_m) / L`` (opt-in; in [-1, 1]).
     :param obs_coverage: append what the UAV would cover from probe points around it and where the
         other UAVs are (opt-in; :func:`~sb3_mat.envs.system_model.coverage_features`, docs/MODEL.md).
+    :param coverage_rings: the radii of ``obs_coverage``'s probe rings around the UAV, in units of d^max.
+    :param coverage_directions: the probes per ring (evenly spaced headings, the first east).
     :param action_encoding: ``"polar"`` (the paper: heading ``pi (a_0 + 1)``, distance
         ``d^max (a_1 + 1) / 2``) or ``"cartesian"`` (the action is the move ``(dx, dy) / d^max``,
         shortened to length 1), see docs/MODEL.md "Action and motion".
@@ -142,6 +144,8 @@ class MecConfig:
     obs_ue_positions: bool = False
     obs_relative_ues: bool = False
     obs_coverage: bool = False
+    coverage_rings: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0)
+    coverage_directions: int = 8
     action_encoding: str = "polar"
     reward_credit: str = "shared"
 
@@ -187,6 +191,18 @@ class MecConfig:
         for name in ("obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, getattr(self, name), "True or False")
+        rings = self.coverage_rings
+        if not (
+            isinstance(rings, Sequence)
+            and not isinstance(rings, str)
+            and 1 <= len(rings) <= 16
+            and all(_is_real(r) and math.isfinite(r) and 0 < r <= 100 for r in rings)
+        ):
+            _fail("coverage_rings", rings, "1 to 16 radii in (0, 100], in units of max_flight")
+        object.__setattr__(self, "coverage_rings", tuple(float(r) for r in rings))
+        d = self.coverage_directions
+        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 1 <= d <= 64:
+            _fail("coverage_directions", d, "an integer in [1, 64]")
 
     def _check_starts(self) -> None:
         starts = self.uav_starts
@@ -254,7 +270,7 @@ class MecConfig:
     def from_dict(cls, data: Mapping[str, Any]) -> MecConfig:
         """Inverse of :meth:`to_dict`."""
         data = dict(data)
-        for name in ("task_kbits", "cycles_per_bit"):
+        for name in ("task_kbits", "cycles_per_bit", "coverage_rings"):
             if name in data and data[name] is not None:
                 data[name] = tuple(data[name])
         if data.get("uav_starts") is not None:

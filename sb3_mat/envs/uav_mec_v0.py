@@ -29,7 +29,7 @@ pinned down equation by equation in the project's ``docs/MODEL.md``.
 | then, if ``obs_time`` | ``t / T`` |
 | then, if ``obs_ue_positions`` | ``x_0 / L, y_0 / L, ..., x_{N-1} / L, y_{N-1} / L`` |
 | then, if ``obs_relative_ues`` | ``(x_0 - X_m) / L, (y_0 - Y_m) / L, ...`` for every UE, in [-1, 1] |
-| then, if ``obs_coverage`` | UE counts and f^e weights within R^max of 33 probes, then other UAVs' offsets / L |
+| then, if ``obs_coverage`` | UE counts and f^e weights within R^max of 1 + rings x directions probes (33 by default), then other UAVs' offsets / L |
 
 ## Action
 
@@ -101,8 +101,8 @@ from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 
 BACKENDS = ("numba", "numpy")
-COVERAGE_RINGS = (0.5, 1.0, 2.0, 3.0)  # probe rings of obs_coverage, in units of d^max
-COVERAGE_DIRECTIONS = 8
+COVERAGE_RINGS = MecConfig.coverage_rings  # the default probe rings of obs_coverage, in units of d^max
+COVERAGE_DIRECTIONS = MecConfig.coverage_directions  # the default probes per ring
 _DRAW_BLOCK = 64
 RESET_OPTIONS = ("ue_positions",)  # the keys reset(options=...) takes
 
@@ -145,7 +145,7 @@ class raw_env(ParallelEnv):
 
         base = 2 + (c.num_uavs - 1) + c.num_ues + c.num_uavs + int(c.obs_time) + 2 * c.num_ues * int(c.obs_ue_positions)
         self._coverage_start = base + 2 * c.num_ues * int(c.obs_relative_ues)
-        probes = 1 + len(COVERAGE_RINGS) * COVERAGE_DIRECTIONS
+        probes = 1 + len(c.coverage_rings) * c.coverage_directions
         self.obs_dim = self._coverage_start + (2 * probes + 2 * (c.num_uavs - 1)) * int(c.obs_coverage)
         low = np.zeros(self.obs_dim, np.float32)
         high = np.ones(self.obs_dim, np.float32)
@@ -396,7 +396,7 @@ class raw_env(ParallelEnv):
         m = c.num_uavs
         probes = sm.coverage_features(
             self.positions, self.ue_positions, self.served, c.coverage_radius, c.side_length, c.max_flight,
-            COVERAGE_RINGS, COVERAGE_DIRECTIONS,
+            c.coverage_rings, c.coverage_directions,
         )  # fmt: skip
         others = (self.positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, M, 2): j seen from m
         return np.concatenate((probes, others[self._offdiag].reshape(m, -1)), axis=1)
@@ -480,8 +480,8 @@ def coverage_pointer(config: MecConfig) -> dict[str, Any]:
     if not config.obs_coverage:
         raise ValueError("coverage_pointer needs the coverage observation: obs_coverage=False is invalid: allowed True")
     env = raw_env(config=config, backend="numpy")
-    m, probes = config.num_uavs, 1 + len(COVERAGE_RINGS) * COVERAGE_DIRECTIONS
-    offsets = sm.coverage_points(np.zeros((1, 2)), 1.0, COVERAGE_RINGS, COVERAGE_DIRECTIONS)[0]  # units of d^max
+    m, probes = config.num_uavs, 1 + len(config.coverage_rings) * config.coverage_directions
+    offsets = sm.coverage_points(np.zeros((1, 2)), 1.0, config.coverage_rings, config.coverage_directions)[0]  # d^max
     start = env._coverage_start
     features = np.stack((start + np.arange(probes), start + probes + np.arange(probes)), axis=1)
     context = [0, 1, *range(start + 2 * probes, start + 2 * probes + 2 * (m - 1))]
