@@ -336,7 +336,7 @@ def run(
     command += f" --rl-folder {rl_folder}" if rl_folder is not None else ""
     _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted)
     if heldout:
-        anywhere = [("MAT, RL on random layouts", folder / "any")] if (folder / "any").is_dir() else []
+        anywhere = [("MAT on random layouts, from GREEDY", folder / "any")] if (folder / "any").is_dir() else []
         _heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4], anywhere)
 
 
@@ -403,7 +403,7 @@ def pretrained(
     kinds = (
         ("RL only", root / "rl" / "mat"),
         ("from demonstrations", root / "mat"),
-        ("RL on random layouts", root / "any" / "mat"),
+        ("on random layouts, from GREEDY's demonstrations", root / "any" / "mat"),
     )
     for kind, sub in kinds:
         runs = sorted(p.name for p in sub.glob("*_[0-9]*") if p.is_dir())

@@ -165,6 +165,37 @@ RL_POINTER["policy_kwargs"].update(
     net_arch={"pi": [64, 64], "qf": [128, 128]}, pointer="coverage", action_encoding="cartesian"
 )
 
+# ``rl-any``'s observation and actors, taught by GREEDY on random layouts (train it on ``UavMec-M<M>-random-v0``):
+# every demonstration episode is a new layout, GREEDY planned for it from the env's state
+# (:class:`~sb3_mat.baselines.PlannerPerLayout`), so the planner needs no S_n in the observation; cloning with the
+# moves' squared error, DART noise, 8 DAgger rounds (the imitator flies, GREEDY labels), the validated stage kept;
+# then RL at gamma 0.99 with a cloning term, as ``demo``. Measured on the held-out layouts, the cloned policy is
+# the better one (400 RL episodes lowered f^e by 0.00-0.04 in each of 5 runs), so the shipped runs validate only at
+# the start of RL and keep that policy as best_model (docs/experiments.md, "GREEDY's demonstrations").
+DEMO_ANY: dict[str, Any] = copy.deepcopy(RL_ANY)
+DEMO_ANY.update(
+    gamma=0.99,
+    learning_starts=0,
+    actor_learning_rate=1e-4,
+    demo_coef=5.0,
+    demo_loss="move",
+    noise_sigma=0.1,
+    noise_decay=1.0,
+    demonstrations={
+        "planner": "GREEDY",
+        "clean_episodes": 10,
+        "noisy_episodes": 30,
+        "noise": 0.05,
+        "pretrain_steps": 3000,
+        "pretrain_learning_rate": 1e-3,
+        "dagger_rounds": 8,
+        "dagger_episodes": 10,
+        "dagger_steps": 1000,
+        "select_episodes": 5,
+    },
+)
+DEMO_ANY_EPISODES = 400  # RL episodes after the demonstrations (over the 4 copies)
+
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
 # The fields of a preset's flat form that are not MAT keywords.
@@ -293,6 +324,7 @@ PRESETS: dict[str, Preset] = {
         "rl": RL,
         "rl-any": RL_ANY,
         "rl-pointer": RL_POINTER,
+        "demo-any": DEMO_ANY,
     }.items()
 }
 DEFAULT_PRESET = "waypoint"
@@ -325,6 +357,8 @@ def total_timesteps(episodes: int, num_uavs: int, num_slots: int = 20) -> int:
 __all__ = [
     "DEFAULT_PRESET",
     "DEMO",
+    "DEMO_ANY",
+    "DEMO_ANY_EPISODES",
     "DEMO_EPISODES",
     "ENERGY",
     "FAST",

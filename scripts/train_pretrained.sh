@@ -4,7 +4,8 @@
 #   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: the `rl` preset, reinforcement learning alone, 2000 episodes;
 #   sb3_mat/pretrained/mat/UavMec-M{3,4}-v0_{1,2,3}: waypoint actors imitating ROLLOUT (`energy` for M = 3, the default
 #     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes;
-#   sb3_mat/pretrained/any/mat/UavMec-M{3,4}-random-v0_{1,2,3}: the `rl-any` preset on random layouts, 2000 episodes.
+#   sb3_mat/pretrained/any/mat/UavMec-M{3,4}-random-v0_{1,2,3}: the `demo-any` preset on random layouts: GREEDY's
+#     demonstrations planned for every layout (480 episodes with DAgger), then 400 RL episodes (best_model: the clone).
 # Then each run keeps one model, its best_model.zip, saved policy-only (the actors alone), and the TensorBoard
 # logs are left out, to keep the repository small (docs/experiments.md says how a retrain avoids growing the
 # history: replace the files in one commit, never commit intermediate checkpoints).
@@ -13,6 +14,7 @@ cd "$(dirname "$0")/.."
 BIN=${BIN:-.venv/bin}
 RL_EPISODES=${RL_EPISODES:-2000}
 DEMO_EPISODES=${DEMO_EPISODES:-300}
+ANY_EPISODES=${ANY_EPISODES:-400}
 declare -A PRESET=([3]=energy [4]=waypoint)
 for seed in 0 1 2; do
   for m in 3 4; do
@@ -25,9 +27,9 @@ for seed in 0 1 2; do
       --folder sb3_mat/pretrained --eval-every 25 --eval-episodes 2 --threads 1 --no-progress &
   done
   wait
-  for m in 3 4; do
-    "$BIN/sb3-mat" train --env "UavMec-M$m-random-v0" --episodes "$RL_EPISODES" --seed "$seed" --preset rl-any \
-      --folder sb3_mat/pretrained/any --eval-every 25 --eval-episodes 5 --threads 1 --no-progress &
+  for m in 3 4; do  # validated once, at the start of RL: best_model.zip is the policy cloned from GREEDY
+    "$BIN/sb3-mat" train --env "UavMec-M$m-random-v0" --episodes "$ANY_EPISODES" --seed "$seed" --preset demo-any \
+      --folder sb3_mat/pretrained/any --eval-every 100000 --eval-episodes 5 --checkpoint-every 0 --threads 1 --no-progress &
   done
   wait
 done

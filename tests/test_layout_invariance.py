@@ -121,3 +121,25 @@ def test_path_stats_by_hand():
     length, reversals = module.path_stats([SimpleNamespace(trajectory=[trajectory])])
     assert length == pytest.approx(10.0 * 4 / 8)  # four 10 m moves, four of 0 m
     assert reversals == pytest.approx(2 / 3)
+
+
+def test_demo_any_round_trip_on_the_random_layout_scenario(tmp_path):
+    # train (GREEDY planned for every demonstration layout) -> evaluate on held-out layouts, at a tiny budget
+    from typer.testing import CliRunner
+
+    from sb3_mat.cli import app
+    from sb3_mat.training import train
+
+    tiny = {"num_envs": 1, "batch_size": 16, "buffer_size": 2000, "policy_kwargs": {"net_arch": [16], "share_actor": True,
+            "n_critics": 2, "waypoint_relative": True}}  # fmt: skip
+    demos = {"planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.05, "pretrain_steps": 5,
+             "pretrain_learning_rate": 1e-3, "dagger_rounds": 1, "dagger_episodes": 1, "dagger_steps": 5, "select_episodes": 1}  # fmt: skip
+    run = train("UavMec-M2-random-v0", "demo-any", 2, 0, tmp_path, eval_every=1, eval_episodes=1,
+                overrides={**tiny, "demonstrations": demos})  # fmt: skip
+    outcome = (run / "UavMec-M2-random-v0" / "demonstrations.yml").read_text()
+    assert "dagger_1" in outcome and (run / "best_model.zip").is_file()
+    command = ["evaluate", "-f", str(tmp_path), "--env", "UavMec-M2-random-v0", "--heldout", "2", "--baseline", "GREEDY"]
+    result = CliRunner().invoke(app, [*command, "--out", str(tmp_path / "out"), "--load-best"])
+    assert result.exit_code == 0, result.output
+    data = json.loads((tmp_path / "out" / "heldout_UavMec-M2-random-v0.json").read_text())
+    assert len(data["results"][f"MAT {tmp_path.name}/{run.name}"]["fairness_ue"]) == 2

@@ -121,3 +121,14 @@ def test_a_preset_is_typed_and_its_overrides_are_checked():
         Preset.from_dict("x", {"batch_size": 3})
     with pytest.raises(ValueError, match=r"waypoint_reach=0.3 does not fit the scenario: allowed d\^max / L = 0.2"):
         rl.with_overrides({"policy_kwargs": {"waypoint_reach": 0.3}}).mat_kwargs(MecConfig(num_uavs=3))
+
+
+def test_demo_any_preset_is_rl_any_taught_by_greedy_per_layout():
+    rl_any, demo_any = preset("rl-any"), preset("demo-any")
+    assert demo_any["env_kwargs"] == rl_any["env_kwargs"] and demo_any["policy_kwargs"] == rl_any["policy_kwargs"]
+    assert demo_any["demonstrations"]["planner"] == "GREEDY" and demo_any["demo_loss"] == "move"
+    assert demo_any["gamma"] == 0.99 and demo_any["demo_coef"] > 0 and demo_any["learning_starts"] == 0
+    spec = get_preset("demo-any")
+    assert spec.algorithm is MATfD and spec.waypoint
+    # 4 copies x (10 clean + 30 noisy + 8 DAgger rounds x 10) = 480 demonstration episodes, 3000 + 8 x 1000 updates
+    assert "480 more episodes" in spec.cost(400) and "11000 cloning updates" in spec.cost(400)
