@@ -154,7 +154,7 @@ def test_coverage_probes_set_by_the_config(backend):
     assert config.coverage_rings == (1.0,) and MecConfig.from_dict(config.to_dict()) == config
     with pytest.raises(ValueError, match=r"MecConfig.coverage_rings=\(\) is invalid: allowed 1 to 16 radii"):
         MecConfig(coverage_rings=())
-    with pytest.raises(ValueError, match="MecConfig.coverage_directions=0 is invalid: allowed an integer in"):
+    with pytest.raises(ValueError, match=r"MecConfig\.coverage_directions=0 is invalid: allowed an integer in"):
         MecConfig(coverage_directions=0)
 
 

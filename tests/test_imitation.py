@@ -194,10 +194,10 @@ def test_learn_from_demonstrations_plans_each_layout_of_a_random_layout_scenario
     learn_from_demonstrations(model, config, tiny_recipe(planner="GREEDY", dagger_rounds=0), seed=7)
     # The first label of copy k is GREEDY's first move on the layout of reset seed 7 + 1000 + k (the clean episodes'
     # seed), from the starts with nothing served yet.
-    m = config.num_uavs
+    starts = config.start_positions
     for k in range(2):
         greedy = GreedyPlanner(config, layout_for_seed(config, 1007 + k))
-        expected = greedy.to_actions(config.start_positions[None], greedy.plan(config.start_positions, np.zeros(config.num_ues))[None])
+        expected = greedy.to_actions(starts[None], greedy.plan(starts, np.zeros(config.num_ues))[None])
         np.testing.assert_allclose(model.demo_actions[:, k].numpy(), expected, atol=1e-6)
     assert np.abs(model.demo_actions[:, 0] - model.demo_actions[:, 1]).max() > 1e-3  # the two layouts differ
 

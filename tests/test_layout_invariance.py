@@ -133,7 +133,8 @@ def test_demo_any_round_trip_on_the_random_layout_scenario(tmp_path):
     tiny = {"num_envs": 1, "batch_size": 16, "buffer_size": 2000, "policy_kwargs": {"net_arch": [16], "share_actor": True,
             "n_critics": 2, "waypoint_relative": True}}  # fmt: skip
     demos = {"planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.05, "pretrain_steps": 5,
-             "pretrain_learning_rate": 1e-3, "dagger_rounds": 1, "dagger_episodes": 1, "dagger_steps": 5, "select_episodes": 1}  # fmt: skip
+             "pretrain_learning_rate": 1e-3, "dagger_rounds": 1, "dagger_episodes": 1, "dagger_steps": 5,
+             "select_episodes": 1}  # fmt: skip
     run = train("UavMec-M2-random-v0", "demo-any", 2, 0, tmp_path, eval_every=1, eval_episodes=1,
                 overrides={**tiny, "demonstrations": demos})  # fmt: skip
     outcome = (run / "UavMec-M2-random-v0" / "demonstrations.yml").read_text()

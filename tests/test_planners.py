@@ -143,7 +143,9 @@ def test_planner_per_layout_flies_greedy_of_each_copys_own_layout():
     paper = MecConfig(**{**RANDOM_VIEW, "obs_served": True, "obs_coverage": False, "action_encoding": "polar"})
     layouts = [layout_for_seed(paper, 3 + k) for k in range(2)]
     assert np.abs(layouts[0] - layouts[1]).max() > 1.0  # two copies, two layouts
-    expected = [run_episodes(GreedyPlanner(paper, ue), paper, 1, seed=3 + k).fairness_ue[0, -1] for k, ue in enumerate(layouts)]
+    expected = [
+        run_episodes(GreedyPlanner(paper, ue), paper, 1, seed=3 + k).fairness_ue[0, -1] for k, ue in enumerate(layouts)
+    ]
     np.testing.assert_allclose(flown, expected, atol=1e-9)
     with pytest.raises(ValueError, match="are not the current state of the env's 2 copies"):
         planner.predict(np.zeros_like(obs))

@@ -29,7 +29,7 @@ pinned down equation by equation in the project's ``docs/MODEL.md``.
 | then, if ``obs_time`` | ``t / T`` |
 | then, if ``obs_ue_positions`` | ``x_0 / L, y_0 / L, ..., x_{N-1} / L, y_{N-1} / L`` |
 | then, if ``obs_relative_ues`` | ``(x_0 - X_m) / L, (y_0 - Y_m) / L, ...`` for every UE, in [-1, 1] |
-| then, if ``obs_coverage`` | UE counts and f^e weights within R^max of 1 + rings x directions probes (33 by default), then other UAVs' offsets / L |
+| then, if ``obs_coverage`` | UE counts and f^e weights near each probe (``coverage_rings``), then other UAVs' offsets / L |
 
 ## Action
 
