@@ -1,32 +1,47 @@
 - - actor_learning_rate
-  - 0.001
+  - 0.0001
 - - batch_size
   - 128
 - - buffer_size
   - 100000
+- - demo_coef
+  - 5.0
+- - demo_loss
+  - move
+- - demonstrations
+  - planner: GREEDY
+    clean_episodes: 10
+    noisy_episodes: 30
+    noise: 0.05
+    pretrain_steps: 3000
+    pretrain_learning_rate: 0.001
+    dagger_rounds: 8
+    dagger_episodes: 10
+    dagger_steps: 1000
+    select_episodes: 5
 - - env_kwargs
   - obs_coverage: true
     obs_time: true
     action_encoding: cartesian
     obs_served: false
 - - gamma
-  - 0.95
+  - 0.99
 - - gradient_steps
   - 1
 - - learning_rate
   - 0.001
 - - learning_starts
-  - 2000
+  - 0
 - - n_timesteps
-  - 160000
+  - 32000
 - - noise_decay
-  - 0.995
+  - 1.0
 - - noise_decay_unit
   - episode
 - - noise_min_sigma
   - 0.05
 - - noise_sigma
-  - 0.3
+  - 0.1
 - - num_envs
   - 4
 - - policy_delay
@@ -47,7 +62,7 @@
     action_encoding: cartesian
     num_agents: 4
 - - preset
-  - rl-any
+  - demo-any
 - - prioritized
   - true
 - - replay_buffer_kwargs
