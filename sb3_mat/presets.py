@@ -170,7 +170,7 @@ RL_POINTER["policy_kwargs"].update(
 # (:class:`~sb3_mat.baselines.PlannerPerLayout`), so the planner needs no S_n in the observation; cloning with the
 # moves' squared error, DART noise, 8 DAgger rounds (the imitator flies, GREEDY labels), the validated stage kept;
 # then RL at gamma 0.99 with a cloning term, as ``demo``. Measured on the held-out layouts, the cloned policy is
-# the better one (400 RL episodes lowered f^e by 0.00-0.04 in each of 5 runs), so the shipped runs validate only at
+# the better one (400 RL episodes lowered f^e by 0.003-0.039 in 5 of 6 runs), so the shipped runs validate only at
 # the start of RL and keep that policy as best_model (docs/experiments.md, "GREEDY's demonstrations").
 DEMO_ANY: dict[str, Any] = copy.deepcopy(RL_ANY)
 DEMO_ANY.update(
