@@ -193,6 +193,20 @@ def test_cartesian_waypoint_actor_emits_its_moves_and_passes_gradients():
     assert actor.mlp.biases[-1].grad.abs().sum() > 0
 
 
+def test_a_plain_actors_moves_are_its_actions_read_in_its_encoding():
+    import torch as th
+
+    from sb3_mat.policies.mat_policy import MultiAgentActor
+
+    obs = th.rand(2, 3, 4)
+    cartesian = MultiAgentActor(2, 4, 2, [8], th.nn.ReLU, shared=True, action_encoding="cartesian")
+    np.testing.assert_allclose(cartesian.moves(obs).detach().numpy(), cartesian(obs).detach().numpy())
+    polar = MultiAgentActor(2, 4, 2, [8], th.nn.ReLU, shared=True)  # heading pi (a_0 + 1), distance (a_1 + 1) / 2
+    a = polar(obs).detach().numpy()
+    by_hand = 0.5 * (a[..., 1:] + 1) * np.stack((np.cos(np.pi * (a[..., 0] + 1)), np.sin(np.pi * (a[..., 0] + 1))), -1)
+    np.testing.assert_allclose(polar.moves(obs).detach().numpy(), by_hand, atol=1e-6)
+
+
 def test_noise_floor_holds_in_training():
     from sb3_mat import MAT
     from sb3_mat.envs import make_vec_env
