@@ -466,21 +466,21 @@ class PlannerPerLayout:
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         m = self.config.num_uavs
-        every = slice(None, None, m)  # one sub-env per copy: the M agents of a copy share its env
-        layouts, positions = self.env.get_attr("ue_positions")[every], self.env.get_attr("positions")[every]
-        served, flown = self.env.get_attr("served")[every], self.env.get_attr("t")[every]
+        copies = range(0, self.env.num_envs, m)  # one sub-env per copy: the M agents of a copy share its env
+        layouts, positions, served, flown = (
+            self.env.get_attr(attr, indices=copies) for attr in ("ue_positions", "positions", "served", "t")
+        )
         obs = np.asarray(observation, dtype=np.float64)
-        seen = obs[:, :2].reshape(len(positions), m, 2) * self.config.side_length
-        if obs.shape[0] != len(positions) * m or not np.allclose(seen, np.stack(positions), atol=1e-3):
+        if obs.shape[0] != self.env.num_envs or not np.allclose(
+            obs[:, :2].reshape(len(copies), m, 2) * self.config.side_length, np.stack(positions), atol=1e-3
+        ):
             raise ValueError(
                 f"{self.name} per layout: the observations (shape {obs.shape}) are not the current state of the env's "
                 f"{len(positions)} copies: pass the observations of the env it was built with"
             )
-        targets = np.stack(
-            [self._planner(k, layouts[k]).next_points(positions[k], served[k], int(flown[k])) for k in range(len(layouts))]
-        )
-        planner = self._planners[0][1]
-        return planner.to_actions(np.stack(positions), targets), state
+        planners = [self._planner(k, layout) for k, layout in enumerate(layouts)]
+        targets = np.stack([p.next_points(positions[k], served[k], int(flown[k])) for k, p in enumerate(planners)])
+        return planners[0].to_actions(np.stack(positions), targets), state
 
 
 BASELINES = {"RANDOM": RandomPolicy, "CIRCLE": CirclePolicy, "GREEDY": GreedyPlanner, "ROLLOUT": RolloutPlanner}

@@ -151,7 +151,8 @@ RL_EPISODES = 2000  # training episodes over the 4 copies
 # leaves out the paper's S_n / T block of one entry per UE (``obs_served=False``), so what a UAV sees, its own
 # position and slot, the coverage sums around it and the other UAVs, has the same size for any N and does not
 # change when the UEs are listed in another order (docs/experiments.md, "Layouts never seen"). It keeps the paper's
-# gamma 0.95, with which it was trained and measured (0.99 is not yet measured on random layouts).
+# gamma 0.95, with which it was first trained and measured (at 0.99, rl_sweep's rl-any-gamma99, f^e on held-out
+# layouts is about 0.03 higher: docs/experiments.md, "A longer horizon on random layouts").
 RL_ANY: dict[str, Any] = copy.deepcopy(RL)
 RL_ANY["env_kwargs"]["obs_served"] = False
 RL_ANY["gamma"] = 0.95
@@ -194,7 +195,6 @@ DEMO_ANY.update(
         "select_episodes": 5,
     },
 )
-DEMO_ANY_EPISODES = 400  # RL episodes after the demonstrations (over the 4 copies)
 
 DEMO_EPISODES = 1000  # RL episodes after the demonstrations (680 episodes over the 4 copies)
 
@@ -358,7 +358,6 @@ __all__ = [
     "DEFAULT_PRESET",
     "DEMO",
     "DEMO_ANY",
-    "DEMO_ANY_EPISODES",
     "DEMO_EPISODES",
     "ENERGY",
     "FAST",

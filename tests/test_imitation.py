@@ -216,3 +216,5 @@ def test_move_loss_reads_the_demonstrations_in_the_actors_encoding():
         assert model.cloning_loss().abs().max() < 1e-10
         moves = model.actor.moves(obs)
     np.testing.assert_allclose(moves.numpy(), model.demo_actions.numpy(), atol=1e-6)  # a Cartesian action is its move
+    with pytest.raises(ValueError, match="demo_loss='polar' is invalid for actors of action_encoding='cartesian'"):
+        MATfD("MlpPolicy", env, seed=0, demo_loss="polar", policy_kwargs=policy_kwargs)

@@ -236,7 +236,8 @@ class raw_env(ParallelEnv):
 
         # Offloading decision (paper eq. 31)
         options = self._options(bits, cycles)
-        z, energy = sm.offloading_decision(*self._feasible(options))
+        feasible = self._feasible(options)
+        z, energy = sm.offloading_decision(*feasible)
         if not np.isfinite(energy).all():
             distance_nm, time_local, _, time_tr, _ = options
             self._raise_infeasible(energy, time_local, time_tr, distance_nm)
@@ -250,7 +251,7 @@ class raw_env(ParallelEnv):
         fairness_ue = sm.jain_index(self.served)  # f^e_t
         reward = sm.reward(fairness_load, fairness_ue, energy, penalties)
         if c.reward_credit == "difference":
-            reward = sm.difference_rewards(*self._feasible(options), served, load, penalties)
+            reward = sm.difference_rewards(*feasible, served, load, penalties)
         total_energy = float(energy.sum())
 
         self._obs = self._observe()

@@ -55,6 +55,11 @@ class MATfD(MAT):
         if self.demo_batch_size is not None and (isinstance(self.demo_batch_size, bool) or self.demo_batch_size < 1):
             raise ValueError(f"demo_batch_size={self.demo_batch_size!r} is invalid: allowed None or an integer >= 1")
         super()._setup_model()
+        if self.demo_loss == "polar" and self.actor.action_encoding != "polar":
+            raise ValueError(
+                f"demo_loss='polar' is invalid for actors of action_encoding={self.actor.action_encoding!r}: the polar "
+                "loss compares headings; allowed 'move' or 'action'"
+            )
         self.demo_observations: th.Tensor | None = None  # (M, D, obs_dim): o_m of each demonstrated step
         self.demo_actions: th.Tensor | None = None  # (M, D, act_dim): the demonstrator's a_m there
         self._demo_losses: list[th.Tensor] = []  # the cloning loss of the RL phase's actor steps, until logged
