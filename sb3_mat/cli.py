@@ -198,6 +198,14 @@ def evaluate(
     num_ues: Annotated[
         int | None, typer.Option(help="with --heldout: layouts of this many UEs (default: as trained)", min=1)
     ] = None,
+    num_uavs: Annotated[
+        int | None,
+        typer.Option(
+            help="with --heldout: fly this many UAVs with each run's shared actor (its view must not depend on M: "
+            "obs_others='probes')",
+            min=1,
+        ),
+    ] = None,
 ) -> None:
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
     on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
@@ -214,13 +222,15 @@ def evaluate(
         raise CliError(f"--baseline {unknown} is unknown: allowed {list(BASELINE_NAMES)}")
     if num_ues is not None and not heldout:
         raise CliError(f"--num-ues {num_ues} is invalid without --heldout: allowed only with --heldout N")
+    if num_uavs is not None and not heldout:
+        raise CliError(f"--num-uavs {num_uavs} is invalid without --heldout: allowed only with --heldout N")
     if heldout:
         from sb3_mat.heldout import HELDOUT_BASELINES, evaluate_heldout
         from sb3_mat.zoo import get_model_path
 
         runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
         planners = tuple(baseline) if baseline else HELDOUT_BASELINES
-        summary = evaluate_heldout(runs, out, heldout, planners, load_best, trusted, num_ues=num_ues)
+        summary = evaluate_heldout(runs, out, heldout, planners, load_best, trusted, num_ues=num_ues, num_uavs=num_uavs)
         typer.echo(summary["table"])
         typer.echo(f"wrote {out / ('heldout_' + summary['env'] + '.json')} and figures in {out}")
         return

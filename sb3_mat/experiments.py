@@ -28,10 +28,11 @@ class CheckpointMismatch(ValueError):
     """A checkpoint that does not fit the env it is asked to act in."""
 
 
-def load_model(model_path: Path, config: MecConfig, trusted: bool = False) -> MAT:
+def load_model(model_path: Path, config: MecConfig, trusted: bool = False, trained: MecConfig | None = None) -> MAT:
     """Load a MAT checkpoint for a scenario, checking that they fit. Nothing is unpickled from the file unless
-    ``trusted`` (:func:`sb3_mat.loading.load_mat`)."""
-    env = make_vec_env(1, seed=0, config=config)
+    ``trusted`` (:func:`sb3_mat.loading.load_mat`). ``trained``: the scenario the checkpoint was trained on, when its
+    number of UAVs differs from ``config``'s: its shared actor then flies ``config``'s UAVs (:meth:`MAT.with_agents`)."""
+    env = make_vec_env(1, seed=0, config=trained or config)
     try:
         model = load_mat(model_path, env, device="cpu", trusted=trusted)
     except (UnsafeCheckpoint, CorruptCheckpoint):
@@ -41,7 +42,12 @@ def load_model(model_path: Path, config: MecConfig, trusted: bool = False) -> MA
     except Exception as err:
         raise CheckpointMismatch(f"{model_path} cannot be loaded as a MAT model: {err}") from err
     if model.num_agents != config.num_uavs:
-        raise CheckpointMismatch(f"{model_path} was trained for {model.num_agents} UAVs, the env has {config.num_uavs}")
+        if trained is None:
+            raise CheckpointMismatch(f"{model_path} was trained for {model.num_agents} UAVs, the env has {config.num_uavs}")
+        try:
+            return model.with_agents(make_vec_env(1, seed=0, config=config))
+        except ValueError as err:
+            raise CheckpointMismatch(f"{model_path} cannot fly M={config.num_uavs} UAVs: {err}") from None
     return model
 
 
@@ -111,7 +117,7 @@ def demonstration_episodes(run: Path) -> int | None:
 # in these fly the same scenario, and the baselines fly it in the paper's encoding.
 VIEW_FIELDS = (
     "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "coverage_rings",
-    "coverage_directions", "action_encoding", "reward_credit", "fairness_exponent",
+    "coverage_directions", "action_encoding", "reward_credit", "fairness_exponent", "obs_others",
 )  # fmt: skip
 
 

@@ -35,6 +35,7 @@ def fly_heldout(
     trusted: bool = False,
     num_ues: int | None = None,
     labels: Sequence[str] | None = None,
+    num_uavs: int | None = None,
 ) -> tuple[dict[str, list[EpisodeMetrics]], MecConfig]:
     """One episode of each run and each baseline (RANDOM always) on each layout of ``seeds``: the per-layout results
     by label, and the scenario as the baselines fly it. Arguments as :func:`evaluate_heldout`'s."""
@@ -42,15 +43,20 @@ def fly_heldout(
     base: MecConfig | None = None
     for i, run in enumerate(tqdm(runs, desc="held-out layouts: runs", unit="run", leave=False, disable=None)):
         name = run_env_name(run)
-        config = load_env_config(run, name).replace(ue_layout="random", **({"num_ues": num_ues} if num_ues else {}))
+        trained = load_env_config(run, name).replace(ue_layout="random")
+        config = trained.replace(**({"num_ues": num_ues} if num_ues else {}))
+        if num_uavs and num_uavs != trained.num_uavs:  # the default starts of M UAVs
+            config = config.replace(num_uavs=num_uavs, uav_starts=None)
         if base is None:
             base = paper_view(config)
         elif physics(config) != physics(base):
             raise CheckpointMismatch(f"{run} was trained for another scenario than {runs[0]}")
         try:
-            model = load_model(run / ("best_model.zip" if load_best else f"{name}.zip"), config, trusted=trusted)
+            model = load_model(
+                run / ("best_model.zip" if load_best else f"{name}.zip"), config, trusted=trusted, trained=trained
+            )
         except CheckpointMismatch as err:
-            if not num_ues:
+            if not num_ues or config.num_uavs != trained.num_uavs:
                 raise
             raise CheckpointMismatch(
                 f"{run} cannot fly layouts of N={num_ues} UEs: its observation's size depends on N (the paper's S_n / T "
@@ -75,19 +81,22 @@ def evaluate_heldout(
     num_ues: int | None = None,
     labels: Sequence[str] | None = None,
     across: int | None = None,
+    num_uavs: int | None = None,
 ) -> dict[str, Any]:
     """Fly ``runs`` and the ``baselines`` on the first ``layouts`` held-out layouts; write ``heldout_<env>.json``, a
     markdown table (per layout, then mean ± 95% interval over the layouts) and trajectory figures of the first
     ``figures`` layouts. RANDOM always flies, for the energy ratio. ``num_ues`` flies layouts of another size N than
-    the runs were trained on (an observation whose size depends on N cannot: a clear error). ``labels`` name the runs'
+    the runs were trained on (an observation whose size depends on N cannot: a clear error), ``num_uavs`` another
+    number of UAVs M (a shared actor whose observation does not depend on M, ``obs_others="probes"``). ``labels`` name the runs'
     kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>"). ``across`` (an index into ``runs``) also
     draws that run on the first four layouts side by side, ``heldout_<env>_across.png``."""
     if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
         raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")
     seeds = HELDOUT_LAYOUT_SEEDS[:layouts]
-    results, base = fly_heldout(runs, seeds, baselines, load_best, trusted, num_ues, labels)
+    results, base = fly_heldout(runs, seeds, baselines, load_best, trusted, num_ues, labels, num_uavs)
     random_energy = np.array([r.total_energy[0] for r in results["RANDOM"]])
     tag = env_id(base.num_uavs, random_layout=True) + (f"-N{base.num_ues}" if num_ues else "")
+    tag += "-swapped" if num_uavs else ""
     rows: dict[str, dict[str, list[float]]] = {}
     for label, per_layout in results.items():
         rows[label] = {

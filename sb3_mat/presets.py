@@ -165,6 +165,15 @@ RL["env_kwargs"]["fairness_exponent"] = 2.0
 RL_ANY: dict[str, Any] = copy.deepcopy(_RL_PLAIN)
 RL_ANY["env_kwargs"]["obs_served"] = False
 RL_ANY["gamma"] = 0.95
+# The ``rl`` preset's learner for any layout and any number of UAVs (train it on ``UavMec-M<M>-random-v0``): no S_n
+# block (``obs_served=False``) and the other UAVs seen as sums over the probe points (``obs_others="probes"``: how
+# crowded each probe is by the other UAVs, and the own load's f^u weight) instead of one entry per UAV, and a shared
+# actor that sees no agent id (``actor_agent_id=False``): nothing it sees or holds depends on N or M, so a policy
+# trained with 3 UAVs flies 4 (``sb3-mat evaluate --heldout 20 --num-uavs 4``; docs/experiments.md, "Any number of
+# UAVs").
+RL_ANY_M: dict[str, Any] = copy.deepcopy(RL)
+RL_ANY_M["env_kwargs"].update(obs_served=False, obs_others="probes")
+RL_ANY_M["policy_kwargs"]["actor_agent_id"] = False
 # ``rl-any`` with pointer actors over the coverage observation's probe points (``policy_kwargs`` ``pointer``, filled
 # in from the scenario by Preset.mat_kwargs): one small network scores each probe from its two sums, its offset, the
 # slot and the other UAVs' offsets, and the UAV flies toward the softmax-weighted mean of the probes.
@@ -332,6 +341,7 @@ PRESETS: dict[str, Preset] = {
         "rl-plain": _RL_PLAIN,
         "rl-any": RL_ANY,
         "rl-pointer": RL_POINTER,
+        "rl-any-m": RL_ANY_M,
         "demo-any": DEMO_ANY,
     }.items()
 }

@@ -24,15 +24,21 @@ def main() -> None:
     parser.add_argument("--layouts", type=int, default=len(HELDOUT_LAYOUT_SEEDS), help="how many held-out layouts")
     parser.add_argument("--baseline", nargs="+", default=list(HELDOUT_BASELINES), help="planners built per layout")
     parser.add_argument("--num-ues", type=int, default=None, help="fly layouts of this many UEs (default: as trained)")
+    parser.add_argument(
+        "--num-uavs", type=int, default=None, help="fly this many UAVs with each run's shared actor (default: as trained)"
+    )
     parser.add_argument("--out", type=Path, default=Path("results"), help="folder for the JSON and the figures")
     args = parser.parse_args()
     if not 1 <= args.layouts <= len(HELDOUT_LAYOUT_SEEDS):
         parser.error(f"--layouts {args.layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)}")
     if args.num_ues is not None and args.num_ues < 1:
         parser.error(f"--num-ues {args.num_ues} is invalid: allowed an integer >= 1")
+    if args.num_uavs is not None and args.num_uavs < 1:
+        parser.error(f"--num-uavs {args.num_uavs} is invalid: allowed an integer >= 1")
     try:
         summary = evaluate_heldout(
-            args.runs, args.out, args.layouts, args.baseline, load_best=args.model == "best", num_ues=args.num_ues
+            args.runs, args.out, args.layouts, args.baseline, load_best=args.model == "best", num_ues=args.num_ues,
+            num_uavs=args.num_uavs,
         )
     except (ValueError, FileNotFoundError) as err:
         parser.exit(2, f"error: {err}\n")

@@ -115,8 +115,12 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # rl-center learning a reward that weights fairness more: f^u (f^e)^k / mean(E) (fairness_exponent k)
     "rl-center-fe2": ("rl-plain", {"reward_centering": 1e-3, "env_kwargs": {"fairness_exponent": 2.0}}),
     "rl-center-fe3": ("rl-plain", {"reward_centering": 1e-3, "env_kwargs": {"fairness_exponent": 3.0}}),
+    # the rl preset with two gradient steps per env step: runs learned about as much per update whatever the episodes
+    "rl-utd2": ("rl", {"gradient_steps": 2}),
     # the rl preset seeing no per-UE block, for the random-layout scenarios (rl-any's view with rl's learner)
     "rl-any-center": ("rl", {"env_kwargs": {"obs_served": False}}),
+    # rl-any-center seeing the other UAVs as sums over the probe points, with no agent id: flies any M
+    "rl-any-m": ("rl-any-m", {}),
 }
 
 

@@ -19,6 +19,7 @@ from sb3_mat.envs.geometry import ACTION_ENCODINGS
 PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
 UE_LAYOUTS = ("fixed", "random")
 REWARD_CREDITS = ("shared", "difference")
+OBS_OTHERS = ("list", "probes")
 # The range each field may take: wide around the paper's values (several orders of magnitude for the
 # physical constants), and narrow enough that both backends stay finite and agree on every quantity they
 # compute (tests/test_config_bounds.py draws configs across these ranges). (low, high), both included.
@@ -114,6 +115,10 @@ class MecConfig:
     :param reward_credit: ``"shared"`` (the paper's eq. 26: every agent gets the team's reward) or
         ``"difference"`` (each agent gets the team's reward minus what it would have been without that UAV this
         slot, its difference reward; opt-in, see docs/MODEL.md "Difference rewards").
+    :param obs_others: how a UAV sees the other UAVs: ``"list"`` (the paper's distances to each and the M loads, and
+        with ``obs_coverage`` each one's offset) or ``"probes"`` (opt-in, needs ``obs_coverage``): for every probe
+        point how crowded it is by the other UAVs, and the own load's f^u weight, so that nothing in the observation
+        depends on M or on the order of the UAVs (docs/MODEL.md, "Other UAVs as probe sums").
     :param fairness_exponent: the power of f^e in the reward, ``f^u (f^e)^k / mean(E)`` (1: the paper's eq. 26;
         opt-in, a learner's objective that weights fairness more, see docs/MODEL.md "Fairness and reward").
     """
@@ -150,6 +155,7 @@ class MecConfig:
     coverage_directions: int = 8
     action_encoding: str = "polar"
     reward_credit: str = "shared"
+    obs_others: str = "list"
     fairness_exponent: float = 1.0
 
     def __post_init__(self) -> None:
@@ -191,6 +197,10 @@ class MecConfig:
             _fail("action_encoding", self.action_encoding, f"one of {ACTION_ENCODINGS}")
         if self.reward_credit not in REWARD_CREDITS:
             _fail("reward_credit", self.reward_credit, f"one of {REWARD_CREDITS}")
+        if self.obs_others not in OBS_OTHERS:
+            _fail("obs_others", self.obs_others, f"one of {OBS_OTHERS}")
+        if self.obs_others == "probes" and not self.obs_coverage:
+            _fail("obs_others", self.obs_others, "'list' when obs_coverage=False ('probes' sums over the coverage probes)")
         k = self.fairness_exponent
         if isinstance(k, bool) or not isinstance(k, (int, float, np.floating)) or not (np.isfinite(k) and 0 < k <= 10):
             _fail("fairness_exponent", k, "a number in (0, 10]")
@@ -288,4 +298,4 @@ def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
-__all__ = ["ACTION_ENCODINGS", "BOUNDS", "PAPER_UAV_STARTS", "UE_LAYOUTS", "MecConfig", "default_uav_starts"]
+__all__ = ["ACTION_ENCODINGS", "BOUNDS", "OBS_OTHERS", "PAPER_UAV_STARTS", "UE_LAYOUTS", "MecConfig", "default_uav_starts"]

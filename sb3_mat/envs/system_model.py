@@ -84,6 +84,27 @@ def coverage_features(
     return np.concatenate((counts, weights), axis=-1)
 
 
+def crowding(
+    positions: np.ndarray,
+    coverage_radius: float,
+    max_flight: float,
+    rings: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0),
+    directions: int = 8,
+) -> np.ndarray:
+    """How crowded each UAV's probe points are by the other UAVs: shape (M, P).
+
+    For UAV ``m``'s probe ``q`` (:func:`coverage_points`), ``sum_{j != m} max(0, 1 - |q - p_j| / (2 R^max))``: 1 for
+    another UAV at ``q``, falling linearly to 0 where two coverage disks no longer overlap. A sum over the other
+    UAVs, so it has the same size for any M and does not change when the UAVs are listed in another order.
+    """
+    points = coverage_points(positions, max_flight, rings, directions)  # (M, P, 2)
+    gap = np.sqrt(((points[:, :, None, :] - positions[None, None, :, :]) ** 2).sum(axis=-1))  # (M, P, M)
+    near = np.maximum(0.0, 1.0 - gap / (2.0 * coverage_radius))
+    m = len(positions)
+    near[np.arange(m), :, np.arange(m)] = 0.0  # a UAV does not crowd itself
+    return near.sum(axis=-1)
+
+
 def move_uavs(
     positions: np.ndarray,
     alpha: np.ndarray,
@@ -256,6 +277,7 @@ __all__ = [
     "action_to_motion",
     "coverage_features",
     "coverage_points",
+    "crowding",
     "decode_actions",
     "difference_rewards",
     "encode_moves",

@@ -146,15 +146,23 @@ class raw_env(ParallelEnv):
         base = 2 + (c.num_uavs - 1) + c.num_ues + c.num_uavs + int(c.obs_time) + 2 * c.num_ues * int(c.obs_ue_positions)
         self._coverage_start = base + 2 * c.num_ues * int(c.obs_relative_ues)
         probes = 1 + len(c.coverage_rings) * c.coverage_directions
-        self.obs_dim = self._coverage_start + (2 * probes + 2 * (c.num_uavs - 1)) * int(c.obs_coverage)
+        m, n, start = c.num_uavs, c.num_ues, self._coverage_start
+        crowd = probes + 1 if c.obs_others == "probes" else 0  # crowding per probe, then the own load's f^u weight
+        self.obs_dim = start + (2 * probes + 2 * (m - 1) + crowd) * int(c.obs_coverage)
         low = np.zeros(self.obs_dim, np.float32)
         high = np.ones(self.obs_dim, np.float32)
         low[base:] = -1.0  # relative UE and UAV positions
-        # coverage sums: counts in [0, N / disk mean], Jain weights can be negative
-        low[self._coverage_start : self._coverage_start + 2 * probes] = -np.inf
-        high[self._coverage_start : self._coverage_start + 2 * probes] = np.inf
-        # obs_served=False: the S_n / T block is left out of what the agents see (the kernels still write it)
-        self._view = None if c.obs_served else np.r_[0 : c.num_uavs + 1, c.num_uavs + 1 + c.num_ues : self.obs_dim]
+        # coverage sums: counts in [0, N / disk mean], Jain weights can be negative; crowding and the load weight too
+        for first, size in ((start, 2 * probes), (start + 2 * probes + 2 * (m - 1), crowd)):
+            low[first : first + size], high[first : first + size] = -np.inf, np.inf
+        # The kernels write every block; the view leaves out what the config hides: the S_n / T block
+        # (obs_served=False), and with obs_others="probes" each block of one entry per UAV.
+        hidden = np.zeros(self.obs_dim, bool)
+        hidden[m + 1 : m + 1 + n] = not c.obs_served
+        if crowd:
+            hidden[2 : m + 1] = hidden[m + 1 + n : m + 1 + n + m] = True  # distances, loads
+            hidden[start + 2 * probes : start + 2 * probes + 2 * (m - 1)] = True  # the other UAVs' offsets
+        self._view = np.flatnonzero(~hidden) if hidden.any() else None
         if self._view is not None:
             low, high = low[self._view], high[self._view]
         obs_space = spaces.Box(low, high, dtype=np.float32)
@@ -394,7 +402,8 @@ class raw_env(ParallelEnv):
         return obs
 
     def _coverage(self) -> np.ndarray:
-        """The ``obs_coverage`` block (M, 2 P + 2 (M - 1)): the probe sums, then the other UAVs' relative positions."""
+        """The ``obs_coverage`` block (M, 2 P + 2 (M - 1)): the probe sums, then the other UAVs' relative positions;
+        with ``obs_others="probes"`` then each probe's crowding by the other UAVs and the own load's f^u weight."""
         c = self.config
         m = c.num_uavs
         probes = sm.coverage_features(
@@ -402,7 +411,13 @@ class raw_env(ParallelEnv):
             c.coverage_rings, c.coverage_directions,
         )  # fmt: skip
         others = (self.positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, M, 2): j seen from m
-        return np.concatenate((probes, others[self._offdiag].reshape(m, -1)), axis=1)
+        parts = [probes, others[self._offdiag].reshape(m, -1)]
+        if c.obs_others == "probes":
+            parts.append(
+                sm.crowding(self.positions, c.coverage_radius, c.max_flight, c.coverage_rings, c.coverage_directions)
+            )
+            parts.append(sm.jain_gradient_weights(self.load)[:, None])
+        return np.concatenate(parts, axis=1)
 
     def _stack_actions(self, actions: dict[str, Any]) -> np.ndarray:
         """The live agents' actions as one float32/float64 array (M, 2); a clear error for anything else."""
@@ -478,7 +493,8 @@ class raw_env(ParallelEnv):
 def coverage_pointer(config: MecConfig) -> dict[str, Any]:
     """The ``pointer`` of a pointer actor (:class:`~sb3_mat.policies.networks.MultiAgentActor`) over the probe points
     of the coverage observation: each probe's offset in units of d^max, its two sums (UE count and f^e weight) as
-    its features, and the own position, the slot (if observed) and the other UAVs' offsets as the context; indices
+    its features, and the own position, the slot (if observed) and the other UAVs' offsets as the context (with
+    ``obs_others="probes"``: each probe's crowding as a third feature, the own load's weight instead); indices
     into the observation the scenario's view gives (``obs_coverage`` must be on)."""
     if not config.obs_coverage:
         raise ValueError("coverage_pointer needs the coverage observation: obs_coverage=False is invalid: allowed True")
@@ -486,8 +502,14 @@ def coverage_pointer(config: MecConfig) -> dict[str, Any]:
     m, probes = config.num_uavs, 1 + len(config.coverage_rings) * config.coverage_directions
     offsets = sm.coverage_points(np.zeros((1, 2)), 1.0, config.coverage_rings, config.coverage_directions)[0]  # d^max
     start = env._coverage_start
-    features = np.stack((start + np.arange(probes), start + probes + np.arange(probes)), axis=1)
-    context = [0, 1, *range(start + 2 * probes, start + 2 * probes + 2 * (m - 1))]
+    columns = [start + np.arange(probes), start + probes + np.arange(probes)]
+    others = start + 2 * probes + 2 * (m - 1)  # with obs_others="probes": the crowding block, then the load weight
+    if config.obs_others == "probes":  # each probe's crowding is a third feature, the own load's weight context
+        columns.append(others + np.arange(probes))
+        context = [0, 1, others + probes]
+    else:
+        context = [0, 1, *range(start + 2 * probes, others)]
+    features = np.stack(columns, axis=1)
     if config.obs_time:
         context.append(m + 1 + config.num_ues + m)  # t / T follows the load block
     visible = np.arange(env.obs_dim) if env._view is None else env._view

@@ -407,6 +407,42 @@ class MAT(SavingMixin, DDPG):
         joint = th.where(own, actions[:, :, None, :], data.actions.view(m, b, m, -1))
         return joint.reshape(m, b, -1), pre_squash
 
+    def with_agents(self, env: GymEnv) -> MAT:
+        """This model's shared actor acting for ``env``'s agents, however many: a new MAT (for ``predict``, or
+        to train on) whose actor and target actor hold this one's weights; its critics are new.
+
+        Needs ``policy_kwargs`` ``share_actor=True`` and ``actor_agent_id=False`` (the actor's weights then do not
+        depend on M) and the same per-agent observation and action spaces (an observation whose size does not
+        depend on M).
+        """
+        policy = self.policy
+        if not (policy.share_actor and not policy.actor_agent_id):
+            raise ValueError(
+                f"with_agents needs one shared actor that sees no agent id: share_actor={policy.share_actor}, "
+                f"actor_agent_id={policy.actor_agent_id} is invalid: allowed share_actor=True, actor_agent_id=False"
+            )
+        new = MAT(
+            type(policy),
+            env,
+            buffer_size=1,
+            learning_starts=0,
+            prioritized=False,
+            policy_kwargs={k: v for k, v in self.policy_kwargs.items() if k != "num_agents"},
+            device=self.device,
+        )
+        for space in ("observation_space", "action_space"):
+            theirs, ours = getattr(new, space), getattr(self, space)
+            if theirs != ours:
+                same_shape = getattr(theirs, "shape", None) == getattr(ours, "shape", None)
+                raise ValueError(
+                    f"env's {space} of shape {getattr(theirs, 'shape', theirs)} is invalid for this model: allowed "
+                    f"shape {getattr(ours, 'shape', ours)}{' with the same bounds' if same_shape else ''} (an "
+                    "observation whose size depends on M cannot serve another number of agents)"
+                )
+        new.policy.actor.load_state_dict(policy.actor.state_dict())
+        new.policy.actor_target.load_state_dict(policy.actor_target.state_dict())
+        return new
+
     def _decaying_noises(self) -> list[DecayingNormalNoise]:
         noise = self.action_noise
         noises = noise.noises if isinstance(noise, VectorizedActionNoise) else [noise]

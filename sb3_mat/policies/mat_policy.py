@@ -51,6 +51,9 @@ class MATPolicy(BasePolicy):
         mapping of ``offsets`` (K, 2), ``features`` (K, F) and ``context`` (C,) observation indices; for uav_mec_v0's
         coverage observation, :func:`sb3_mat.envs.uav_mec_v0.coverage_pointer` gives it (the ``rl-pointer`` preset).
     :param critic_layer_norm: layer norm on the critics' hidden layers (:class:`BatchedMLP`).
+    :param actor_agent_id: a shared actor sees a one-hot agent id beside the observation (True); False: it sees the
+        observation alone, so one actor fits any number of agents when the observation's size does not depend on M
+        (:func:`transplant_actor`).
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -77,6 +80,7 @@ class MATPolicy(BasePolicy):
         waypoint_relative: bool = False,
         critic_layer_norm: bool = False,
         pointer: dict[str, Any] | None = None,
+        actor_agent_id: bool = True,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -120,6 +124,8 @@ class MATPolicy(BasePolicy):
                     f"pointer is invalid with waypoint_reach={waypoint_reach!r} or periodic_actions={periodic_actions!r}: "
                     "allowed a pointer actor alone"
                 )
+        if not isinstance(actor_agent_id, (bool, np.bool_)):
+            raise ValueError(f"actor_agent_id={actor_agent_id!r} is invalid: allowed True or False")
         if action_encoding not in ACTION_ENCODINGS:
             raise ValueError(f"action_encoding={action_encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
         if net_arch is None:
@@ -142,6 +148,7 @@ class MATPolicy(BasePolicy):
         self.waypoint_relative = bool(waypoint_relative)
         self.critic_layer_norm = bool(critic_layer_norm)
         self.pointer = pointer
+        self.actor_agent_id = bool(actor_agent_id)
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -154,6 +161,7 @@ class MATPolicy(BasePolicy):
             action_encoding,
             waypoint_relative,
             pointer,
+            self.actor_agent_id,
         )
         self._critic_args = (
             num_agents,
@@ -194,6 +202,7 @@ class MATPolicy(BasePolicy):
             waypoint_relative=self.waypoint_relative,
             critic_layer_norm=self.critic_layer_norm,
             pointer=self.pointer,
+            actor_agent_id=self.actor_agent_id,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )

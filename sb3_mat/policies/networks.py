@@ -129,6 +129,8 @@ class MultiAgentActor(nn.Module):
         flies toward the softmax-weighted mean of the offsets, at most 1 (the longest move), and the move is
         written in ``action_encoding``. The same weights score every point, so the actor ranks points by what
         they hold wherever they lie (attention over candidates, as pointer networks, Vinyals et al. 2015).
+    :param agent_id: a shared network sees the one-hot agent id (True); False: the observation alone, so its weights
+        do not depend on M.
     """
 
     agent_ids: th.Tensor
@@ -151,9 +153,11 @@ class MultiAgentActor(nn.Module):
         action_encoding: str = "polar",
         waypoint_relative: bool = False,
         pointer: dict | None = None,
+        agent_id: bool = True,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
+        self.agent_id = shared and agent_id
         self.action_encoding = action_encoding
         self.waypoint_relative = waypoint_relative
         self.shared = shared
@@ -170,7 +174,7 @@ class MultiAgentActor(nn.Module):
             in_dim, out_dim = obs_dim, action_dim
         self.mlp = BatchedMLP(
             1 if shared else num_agents,
-            in_dim + (num_agents if shared else 0),
+            in_dim + (num_agents if self.agent_id else 0),
             net_arch,
             out_dim,
             activation_fn,
@@ -182,7 +186,7 @@ class MultiAgentActor(nn.Module):
         self.register_buffer("periodic_mask", mask, persistent=False)
 
     def _inputs(self, obs: th.Tensor) -> th.Tensor:
-        if self.shared:
+        if self.agent_id:
             return th.cat((obs, self.agent_ids[:, None, :].expand(-1, obs.shape[1], -1)), dim=-1)
         return obs
 
@@ -223,7 +227,7 @@ class MultiAgentActor(nn.Module):
             self.offsets.expand(m, b, k, 2),
             obs[..., self.context_index][:, :, None, :].expand(m, b, k, -1),
         ]
-        if self.shared:
+        if self.agent_id:
             parts.append(self.agent_ids[:, None, None, :].expand(m, b, k, -1))
         x = th.cat(parts, dim=-1)
         return self.mlp(x.reshape(1 if self.shared else m, -1, x.shape[-1])).reshape(m, b, k)
