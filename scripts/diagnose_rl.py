@@ -16,6 +16,10 @@ For each run folder given:
   return from each slot, and how much of it the critic must fit: the spread (std over the visited states) of
   the returns, the same for rewards less their mean (reward centering), and the mean action gap
   ``|Q(s, a_own) - Q(s, a_hover)|``. A gap that is a small share of the spread is hard for a critic to rank.
+* **Who is served.** On its own episodes and on GREEDY's: the served counts ``S_n`` at T (mean, least, most),
+  the share of UEs never served, which UEs those are (index and position, m), and the f^e at T the policy would
+  have had if each never-served UE had been served as often as the mean of the others: how much of the gap to
+  GREEDY is UEs that the policy never reaches.
 
     python scripts/diagnose_rl.py runs/sweep/fast/mat/UavMec-M3-v0_1 runs/sweep/rl/mat/UavMec-M3-v0_1
 """
@@ -82,8 +86,31 @@ def critic_ranking(model, states: np.ndarray, greedy: np.ndarray, encoding: str)
     }
 
 
-def actor_saturation(model, config, episodes: int) -> tuple[float, float, float]:
-    """(share of saturated pre-squash outputs, share of refused moves, f^e at T) on the policy's own episodes."""
+def served_counts(served: np.ndarray, ue_positions: np.ndarray) -> dict[str, object]:
+    """The served counts S_n at T of E episodes (E, N): their spread, the UEs never served in any episode, and f^e at
+    T with each never-served UE given the mean count of the others."""
+
+    def jain(x: np.ndarray) -> np.ndarray:
+        return x.sum(axis=1) ** 2 / (x.shape[1] * (x * x).sum(axis=1))
+
+    filled = served.astype(np.float64)
+    for row in filled:
+        row[row == 0] = row[row > 0].mean() if (row > 0).any() else 0.0
+    never = np.flatnonzero((served == 0).all(axis=0))
+    return {
+        "fe": float(jain(served).mean()),
+        "mean": float(served.mean()),
+        "least": float(served.min(axis=1).mean()),
+        "most": float(served.max(axis=1).mean()),
+        "never_share": float((served == 0).mean()),
+        "never": ", ".join(f"{n} ({ue_positions[n, 0]:.0f}, {ue_positions[n, 1]:.0f})" for n in never) or "none",
+        "fe_filled": float(jain(filled).mean()),
+    }
+
+
+def actor_saturation(model, config, episodes: int) -> tuple[float, float, float, np.ndarray]:
+    """(share of saturated pre-squash outputs, share of refused moves, f^e at T, S_n at T (E, N)) on the policy's own
+    episodes."""
     metrics = run_episodes(model, config, episodes, seed=0)
     env = uav_mec_v0.parallel_env(config=config)
     seen = []
@@ -99,7 +126,7 @@ def actor_saturation(model, config, episodes: int) -> tuple[float, float, float]
         out = model.actor.mlp(model.actor._inputs(obs_t))  # raw outputs, before tanh or sigmoid
     saturated = float((out.abs() > 3.0).float().mean())
     refused = float(metrics.penalties.sum() / (episodes * config.num_slots * config.num_uavs))
-    return saturated, refused, float(metrics.fairness_ue[:, -1].mean())
+    return saturated, refused, float(metrics.fairness_ue[:, -1].mean()), metrics.served
 
 
 def value_scale(model, config, episodes: int) -> dict[str, float]:
@@ -156,14 +183,18 @@ def main() -> None:
         "| saturated | refused |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    scales = []
+    scales, served = [], []
     for run in args.runs:
         env_id = run_env_name(run)
         config = load_env_config(run, env_id)
         model = load_model(run / (f"{env_id}.zip" if args.model == "final" else "best_model.zip"), config)
         states, greedy = greedy_states(config, args.episodes)
         rank = critic_ranking(model, states, greedy, config.action_encoding)
-        saturated, refused, fe = actor_saturation(model, config, args.episodes)
+        saturated, refused, fe, counts = actor_saturation(model, config, args.episodes)
+        served.append((str(run), served_counts(counts, layout_of(config))))
+        planner = make_baseline("GREEDY", config, layout_of(config), seed=0)
+        greedy_served = run_episodes(planner, config, args.episodes, seed=0).served
+        served.append((f"GREEDY on {env_id}", served_counts(greedy_served, layout_of(config))))
         print(
             f"| {run} | {fe:.3f} | {rank['greedy_over_hover']:.2f} | {rank['greedy_over_policy']:.2f} | "
             f"{rank['gap_greedy_hover']:+.3f} | {rank['gap_greedy_policy']:+.3f} | {saturated:.2f} | {refused:.2f} |"
@@ -179,6 +210,16 @@ def main() -> None:
             f"| {run} | {gamma:g} | {v['reward_min']:.2f}-{v['reward_max']:.2f} | {v['return_first']:.1f} / "
             f"{v['return_last']:.1f} | {v['spread']:.2f} | {v['spread_centered']:.2f} | {v['gap']:.3f} | "
             f"{v['gap'] / v['spread']:.3f} | {v['gap'] / v['spread_centered']:.3f} |"
+        )
+    print(
+        "\n| policy | f^e at T | served per UE (mean / least / most) | UEs never served | never served (index (x, y)) "
+        "| f^e, never-served UEs at the mean count |"
+    )
+    print("|---|---|---|---|---|---|")
+    for label, c in dict(served).items():  # GREEDY once per scenario
+        print(
+            f"| {label} | {c['fe']:.3f} | {c['mean']:.2f} / {c['least']:.1f} / {c['most']:.1f} | {c['never_share']:.3f} "
+            f"| {c['never']} | {c['fe_filled']:.3f} |"
         )
 
 
