@@ -79,6 +79,9 @@ class MAT(SavingMixin, DDPG):
     :param noise_decay: its decay factor (the paper: 0.9995).
     :param noise_decay_unit: ``"step"`` or ``"episode"``: what the decay counts.
     :param noise_min_sigma: the floor of the default noise's sigma (0: none, as the paper).
+    :param noise_correlation: rho in [0, 1) of the default noise: 0 is white (the paper); rho > 0 correlates it in
+        time, an AR(1) (Ornstein-Uhlenbeck) process of the same sigma that starts anew each episode
+        (:class:`~sb3_mat.noise.DecayingNormalNoise`).
     :param prioritized: prioritized replay with one sum tree per agent; False: uniform joint sampling.
     :param replay_buffer_class: overrides ``prioritized`` when given.
     :param replay_buffer_kwargs: e.g. ``alpha``, ``beta``, ``epsilon``, ``beta_anneal_steps``.
@@ -134,6 +137,7 @@ class MAT(SavingMixin, DDPG):
         noise_decay: float = 1.0,
         noise_decay_unit: str = "step",
         noise_min_sigma: float = 0.0,
+        noise_correlation: float = 0.0,
         prioritized: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
@@ -198,6 +202,7 @@ class MAT(SavingMixin, DDPG):
         self.noise_decay = noise_decay
         self.noise_decay_unit = noise_decay_unit
         self.noise_min_sigma = noise_min_sigma
+        self.noise_correlation = noise_correlation
         self.prioritized = prioritized
         if num_agents is None and self.env is not None:
             num_agents = getattr(self.env, "num_agents", None)
@@ -255,7 +260,12 @@ class MAT(SavingMixin, DDPG):
             # SB3 gives each of the n_envs sub-envs its own copy (VectorizedActionNoise).
             action_dim = int(np.prod(self.action_space.shape))  # type: ignore[arg-type]
             self.action_noise = DecayingNormalNoise(
-                action_dim, self.noise_sigma, self.noise_decay, self.noise_decay_unit, self.noise_min_sigma
+                action_dim,
+                self.noise_sigma,
+                self.noise_decay,
+                self.noise_decay_unit,
+                self.noise_min_sigma,
+                self.noise_correlation,
             )
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
