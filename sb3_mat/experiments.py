@@ -117,7 +117,7 @@ def demonstration_episodes(run: Path) -> int | None:
 # in these fly the same scenario, and the baselines fly it in the paper's encoding.
 VIEW_FIELDS = (
     "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "coverage_rings",
-    "coverage_directions", "action_encoding", "reward_credit", "fairness_exponent", "obs_others",
+    "coverage_directions", "action_encoding", "reward_credit", "fairness_exponent", "obs_others", "random_starts",
 )  # fmt: skip
 
 
@@ -136,7 +136,7 @@ def score_run(run: Path, env_name: str, episodes: int, trusted: bool = False) ->
     f^e and f^u at T, UE energy and its ratio to RANDOM's, and the return per agent of the paper's reward (eq. 26,
     whatever reward the run learnt from), on the same seeded episodes (reset seeds 0, 1, ...)."""
     # The reward does not change what a policy sees or does: flown with the paper's, the episodes are the run's own.
-    config = load_env_config(run, env_name).replace(fairness_exponent=1.0, reward_credit="shared")
+    config = load_env_config(run, env_name).as_evaluated().replace(fairness_exponent=1.0, reward_credit="shared")
     base = paper_view(config)
     random = run_episodes(make_baseline("RANDOM", base, np.zeros((0, 2)), seed=0), base, episodes, seed=0, name="RANDOM")
     reference = float(random.total_energy.mean())
@@ -257,7 +257,7 @@ def evaluate_groups(
         curves[label] = []
         for exp_id in exp_ids:
             run, model_path = get_model_path(folder, env_name, exp_id, load_best=load_best)
-            run_config = load_env_config(run, env_name)
+            run_config = load_env_config(run, env_name).as_evaluated()
             if config is not None and run_config != config:
                 raise CheckpointMismatch(f"{run} was trained on another scenario than the other runs of {label!r}")
             if base is not None and physics(run_config) != physics(base):

@@ -43,7 +43,7 @@ def fly_heldout(
     base: MecConfig | None = None
     for i, run in enumerate(tqdm(runs, desc="held-out layouts: runs", unit="run", leave=False, disable=None)):
         name = run_env_name(run)
-        trained = load_env_config(run, name).replace(ue_layout="random")
+        trained = load_env_config(run, name).as_evaluated().replace(ue_layout="random")
         config = trained.replace(**({"num_ues": num_ues} if num_ues else {}))
         if num_uavs and num_uavs != trained.num_uavs:  # the default starts of M UAVs
             config = config.replace(num_uavs=num_uavs, uav_starts=None)

@@ -119,6 +119,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-utd2": ("rl", {"gradient_steps": 2}),
     # the rl preset exploring with noise correlated in time (AR(1), rho 0.8: a direction kept for about 5 slots)
     "rl-ou": ("rl", {"noise_correlation": 0.8}),
+    # the rl preset with exploring starts: half the training episodes start the UAVs anywhere (evaluation: the paper's)
+    "rl-es": ("rl", {"env_kwargs": {"random_starts": 0.5}}),
     # the rl preset seeing no per-UE block, for the random-layout scenarios (rl-any's view with rl's learner)
     "rl-any-center": ("rl", {"env_kwargs": {"obs_served": False}}),
     # rl-any-center seeing the other UAVs as sums over the probe points, with no agent id: flies any M

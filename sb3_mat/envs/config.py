@@ -119,6 +119,9 @@ class MecConfig:
         with ``obs_coverage`` each one's offset) or ``"probes"`` (opt-in, needs ``obs_coverage``): for every probe
         point how crowded it is by the other UAVs, and the own load's f^u weight, so that nothing in the observation
         depends on M or on the order of the UAVs (docs/MODEL.md, "Other UAVs as probe sums").
+    :param random_starts: the probability that a reset draws the UAVs' start positions uniformly over the area (at
+        least R^u apart) instead of ``uav_starts`` (0: never, the paper). A training distribution, exploring starts:
+        validation and evaluation fly ``uav_starts`` (:meth:`as_evaluated`).
     :param fairness_exponent: the power of f^e in the reward, ``f^u (f^e)^k / mean(E)`` (1: the paper's eq. 26;
         opt-in, a learner's objective that weights fairness more, see docs/MODEL.md "Fairness and reward").
     """
@@ -156,6 +159,7 @@ class MecConfig:
     action_encoding: str = "polar"
     reward_credit: str = "shared"
     obs_others: str = "list"
+    random_starts: float = 0.0
     fairness_exponent: float = 1.0
 
     def __post_init__(self) -> None:
@@ -201,6 +205,9 @@ class MecConfig:
             _fail("obs_others", self.obs_others, f"one of {OBS_OTHERS}")
         if self.obs_others == "probes" and not self.obs_coverage:
             _fail("obs_others", self.obs_others, "'list' when obs_coverage=False ('probes' sums over the coverage probes)")
+        p = self.random_starts
+        if isinstance(p, bool) or not isinstance(p, (int, float, np.floating)) or not 0 <= p <= 1:
+            _fail("random_starts", p, "a probability in [0, 1]")
         k = self.fairness_exponent
         if isinstance(k, bool) or not isinstance(k, (int, float, np.floating)) or not (np.isfinite(k) and 0 < k <= 10):
             _fail("fairness_exponent", k, "a number in (0, 10]")
@@ -267,6 +274,10 @@ class MecConfig:
         if config is None:
             return cls.from_kwargs(**fields)
         return config.replace(**fields) if fields else config
+
+    def as_evaluated(self) -> MecConfig:
+        """The scenario as validation and evaluation fly it: every episode from ``uav_starts`` (``random_starts`` 0)."""
+        return self if self.random_starts == 0 else self.replace(random_starts=0.0)
 
     def replace(self, **changes: Any) -> MecConfig:
         """A copy with ``changes`` applied (validated like a new config)."""

@@ -211,6 +211,8 @@ class raw_env(ParallelEnv):
             self.ue_positions = self._fixed_layout.copy()
         self.agents = self.possible_agents[:]
         self.positions = self._starts.copy()
+        if c.random_starts > 0 and self._rng.random() < c.random_starts:  # exploring starts (training only)
+            self.positions = self._random_starts()
         self.served = np.zeros(c.num_ues)
         self.load = np.zeros(c.num_uavs)
         self.t = 0
@@ -223,6 +225,15 @@ class raw_env(ParallelEnv):
         if self.render_mode == "human":
             self.render()
         return observations, infos
+
+    def _random_starts(self) -> np.ndarray:
+        """M start positions drawn uniformly over the area from the env's RNG, redrawn until at least R^u apart."""
+        c = self.config
+        while True:
+            positions = self._rng.uniform(0.0, c.side_length, (c.num_uavs, 2))
+            gap = sm.pairwise_distance(positions)[self._offdiag]
+            if c.num_uavs == 1 or gap.min() >= c.min_separation:
+                return positions
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         c = self.config
