@@ -186,7 +186,7 @@ def main() -> None:
     scales, served = [], []
     for run in args.runs:
         env_id = run_env_name(run)
-        config = load_env_config(run, env_id)
+        config = load_env_config(run, env_id).as_evaluated()
         model = load_model(run / (f"{env_id}.zip" if args.model == "final" else "best_model.zip"), config)
         states, greedy = greedy_states(config, args.episodes)
         rank = critic_ranking(model, states, greedy, config.action_encoding)
