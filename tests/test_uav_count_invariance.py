@@ -160,3 +160,12 @@ def test_coverage_pointer_with_probe_view_scores_crowding_and_sees_the_load_weig
     np.testing.assert_allclose(context[:2], env.positions[2] / 100, rtol=1e-6)
     assert context[2] == pytest.approx(coverage[-1], rel=1e-6) and context[3] == pytest.approx(1 / 20)
     assert len(context) == 4  # position, load weight, t / T: nothing per UAV
+
+
+def test_num_uavs_needs_heldout_on_the_command_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from sb3_mat.cli import app
+
+    result = CliRunner().invoke(app, ["evaluate", "-f", str(tmp_path), "--num-uavs", "4"])
+    assert result.exit_code == 2 and "--num-uavs 4 is invalid without --heldout: allowed only with --heldout N" in result.output
