@@ -364,7 +364,8 @@ def run(
     _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted, curve_folders=paper)
     if heldout:
         anywhere = [("MAT on random layouts, from GREEDY", folder / "any")] if (folder / "any").is_dir() else []
-        _heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4], anywhere)
+        any_m = [("MAT on random layouts, RL only, any M", folder / "anym")] if (folder / "anym").is_dir() else []
+        _heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4], anywhere, any_m)
 
 
 def _heldout_report(
@@ -376,31 +377,40 @@ def _heldout_report(
     trusted: bool,
     uav_counts: list[int],
     anywhere: list[tuple[str, Path]] | None = None,
+    any_m: list[tuple[str, Path]] | None = None,
 ) -> None:
     """The latest ``seeds`` runs of each folder and scenario on ``layouts`` held-out UE layouts, against GREEDY
     planned per layout: printed, and appended to the report. ``anywhere`` holds folders of runs trained on the
-    random-layout scenarios (``UavMec-M<M>-random-v0``); the first of their runs is also drawn on several layouts."""
+    random-layout scenarios (``UavMec-M<M>-random-v0``); the first of their runs is also drawn on several layouts.
+    ``any_m`` holds such folders whose runs fly any number of UAVs (``rl-any-m``): where one has no run of a
+    scenario's M, its runs of another M of ``uav_counts`` fly it."""
     from sb3_mat.envs.registration import env_id
     from sb3_mat.heldout import evaluate_heldout
     from sb3_mat.zoo import ALGO, get_latest_run_id
 
-    kinds = [("MAT", folders, False)] if isinstance(folders, Path) else [(*kind, False) for kind in folders]
-    kinds += [(label, path, True) for label, path in anywhere or []]
+    kinds = [("MAT", folders, False, False)] if isinstance(folders, Path) else [(*k, False, False) for k in folders]
+    kinds += [(label, path, True, False) for label, path in anywhere or []]
+    kinds += [(label, path, True, True) for label, path in any_m or []]
     sections = []
     for m in uav_counts:
         runs: list[Path] = []
         labels: list[str] = []
         across: int | None = None
-        for label, path, random_layout in kinds:
+        for label, path, random_layout, other_m in kinds:
             name = env_id(m, random_layout=random_layout)
             latest = get_latest_run_id(path / ALGO, name)
+            for trained_m in [k for k in uav_counts if k != m] if other_m and not latest else []:
+                name = env_id(trained_m, random_layout=True)  # runs of another M fly this one
+                if latest := get_latest_run_id(path / ALGO, name):
+                    break
             ids = _latest_ids(latest, seeds)
             if random_layout and across is None and ids:
                 across = len(runs)
             runs += [path / ALGO / f"{name}_{i}" for i in ids]
             labels += [label] * len(ids)
         summary = evaluate_heldout(
-            runs, out / "heldout", layouts, ("GREEDY",), load_best, trusted, figures=1, labels=labels, across=across
+            runs, out / "heldout", layouts, ("GREEDY",), load_best, trusted, figures=1, labels=labels, across=across,
+            num_uavs=m,
         )
         typer.echo(f"\n{summary['table']}")
         figure = f"heldout/heldout_{summary['env']}_layout0.png"

@@ -63,6 +63,8 @@ def fly_heldout(
                 f"block holds one entry per UE), {str(err).splitlines()[-1].strip()}"
             ) from None
         label = f"{labels[i]} ({run.name})" if labels else f"MAT {run.parent.parent.name}/{run.name}"
+        if config.num_uavs != trained.num_uavs:
+            label += f", trained with M = {trained.num_uavs}"
         results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)
     assert base is not None
     for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
@@ -96,7 +98,6 @@ def evaluate_heldout(
     results, base = fly_heldout(runs, seeds, baselines, load_best, trusted, num_ues, labels, num_uavs)
     random_energy = np.array([r.total_energy[0] for r in results["RANDOM"]])
     tag = env_id(base.num_uavs, random_layout=True) + (f"-N{base.num_ues}" if num_ues else "")
-    tag += "-swapped" if num_uavs else ""
     rows: dict[str, dict[str, list[float]]] = {}
     for label, per_layout in results.items():
         rows[label] = {

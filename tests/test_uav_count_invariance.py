@@ -121,9 +121,9 @@ def test_a_run_on_three_uavs_flies_four_on_held_out_layouts(tmp_path):
     run = train("UavMec-M3-random-v0", "rl-any-m", episodes=8, folder=tmp_path, eval_every=1, eval_episodes=1,
                 threads=1, checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
     summary = evaluate_heldout([run], tmp_path / "held", layouts=1, baselines=("GREEDY",), num_uavs=4, figures=1)
-    assert summary["env"] == "UavMec-M4-random-v0-swapped"
-    data = json.loads((tmp_path / "held" / "heldout_UavMec-M4-random-v0-swapped.json").read_text())
-    flown = data["results"][f"MAT {tmp_path.name}/{run.name}"]
+    assert summary["env"] == "UavMec-M4-random-v0"
+    data = json.loads((tmp_path / "held" / "heldout_UavMec-M4-random-v0.json").read_text())
+    flown = data["results"][f"MAT {tmp_path.name}/{run.name}, trained with M = 3"]
     assert len(flown["fairness_ue"]) == 1 and 0 < flown["fairness_ue"][0] <= 1
     # GREEDY flies the 4-UAV scenario: the same figure as planning it from scratch
     from sb3_mat.baselines import GreedyPlanner
@@ -169,3 +169,19 @@ def test_num_uavs_needs_heldout_on_the_command_line(tmp_path):
 
     result = CliRunner().invoke(app, ["evaluate", "-f", str(tmp_path), "--num-uavs", "4"])
     assert result.exit_code == 2 and "--num-uavs 4 is invalid without --heldout: allowed only with --heldout N" in result.output
+
+
+def test_run_flies_any_m_runs_on_the_scenarios_they_were_not_trained_for(tmp_path):
+    from sb3_mat.cli import _heldout_report
+    from sb3_mat.training import train
+
+    root = tmp_path / "anym"
+    train("UavMec-M2-random-v0", "rl-any-m", episodes=8, folder=root, eval_every=1, eval_episodes=1, threads=1,
+          checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    (tmp_path / "report.md").write_text("# report\n")
+    _heldout_report([], tmp_path, 1, 1, True, False, [2, 3], any_m=[("MAT, any M", root)])
+    report = (tmp_path / "report.md").read_text()
+    assert "## Layouts never seen: UavMec-M2-random-v0" in report and "| MAT, any M (UavMec-M2-random-v0_1) |" in report
+    # the M = 3 section: the same run, flying 3 UAVs
+    assert "## Layouts never seen: UavMec-M3-random-v0" in report
+    assert "| MAT, any M (UavMec-M2-random-v0_1), trained with M = 2 |" in report
