@@ -409,7 +409,15 @@ def _heldout_report(
             runs += [path / ALGO / f"{name}_{i}" for i in ids]
             labels += [label] * len(ids)
         summary = evaluate_heldout(
-            runs, out / "heldout", layouts, ("GREEDY",), load_best, trusted, figures=1, labels=labels, across=across,
+            runs,
+            out / "heldout",
+            layouts,
+            ("GREEDY",),
+            load_best,
+            trusted,
+            figures=1,
+            labels=labels,
+            across=across,
             num_uavs=m,
         )
         typer.echo(f"\n{summary['table']}")

@@ -89,9 +89,9 @@ def evaluate_heldout(
     markdown table (per layout, then mean ± 95% interval over the layouts) and trajectory figures of the first
     ``figures`` layouts. RANDOM always flies, for the energy ratio. ``num_ues`` flies layouts of another size N than
     the runs were trained on (an observation whose size depends on N cannot: a clear error), ``num_uavs`` another
-    number of UAVs M (a shared actor whose observation does not depend on M, ``obs_others="probes"``). ``labels`` name the runs'
-    kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>"). ``across`` (an index into ``runs``) also
-    draws that run on the first four layouts side by side, ``heldout_<env>_across.png``."""
+    number of UAVs M (a shared actor whose observation does not depend on M, ``obs_others="probes"``). ``labels``
+    name the runs' kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>"). ``across`` (an index into
+    ``runs``) also draws that run on the first four layouts side by side, ``heldout_<env>_across.png``."""
     if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
         raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")
     seeds = HELDOUT_LAYOUT_SEEDS[:layouts]

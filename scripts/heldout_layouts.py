@@ -37,7 +37,12 @@ def main() -> None:
         parser.error(f"--num-uavs {args.num_uavs} is invalid: allowed an integer >= 1")
     try:
         summary = evaluate_heldout(
-            args.runs, args.out, args.layouts, args.baseline, load_best=args.model == "best", num_ues=args.num_ues,
+            args.runs,
+            args.out,
+            args.layouts,
+            args.baseline,
+            load_best=args.model == "best",
+            num_ues=args.num_ues,
             num_uavs=args.num_uavs,
         )
     except (ValueError, FileNotFoundError) as err:

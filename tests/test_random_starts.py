@@ -42,8 +42,9 @@ def test_evaluation_flies_the_paper_starts(tmp_path):
     from sb3_mat.experiments import load_model, score_run
     from sb3_mat.training import train
 
+    overrides = {"learning_starts": 20, "env_kwargs": {**_rl_view(), "random_starts": 1.0}}
     run = train("UavMec-M2-v0", "rl", episodes=8, folder=tmp_path, eval_every=1, eval_episodes=1, threads=1,
-                checkpoint_every=0, overrides={"learning_starts": 20, "env_kwargs": {**_rl_view(), "random_starts": 1.0}})  # fmt: skip
+                checkpoint_every=0, overrides=overrides)  # fmt: skip
     config = MecConfig.from_kwargs(num_uavs=2, **{**_rl_view(), "random_starts": 1.0})
     assert config.as_evaluated() == config.replace(random_starts=0.0) and config.as_evaluated().random_starts == 0
     scored = score_run(run, "UavMec-M2-v0", episodes=2)
@@ -63,5 +64,6 @@ def _rl_view():
 
 @pytest.mark.parametrize("value", [-0.1, 1.5, True, "half"])
 def test_bad_random_starts_is_a_one_line_error(value):
-    with pytest.raises(ValueError, match=f"MecConfig.random_starts={value!r} is invalid: allowed a probability in \\[0, 1\\]"):
+    allowed = "allowed a probability in \\[0, 1\\]"
+    with pytest.raises(ValueError, match=f"MecConfig.random_starts={value!r} is invalid: {allowed}"):
         MecConfig(random_starts=value)

@@ -59,7 +59,8 @@ def test_the_probe_view_is_the_list_view_without_its_per_uav_blocks_plus_crowdin
 def test_the_observation_size_does_not_depend_on_m():
     sizes = {m: uav_mec_v0.parallel_env(num_uavs=m, **VIEW).observation_space("uav_0").shape for m in (2, 3, 4, 6)}
     assert len(set(sizes.values())) == 1, sizes
-    listed = {m: uav_mec_v0.parallel_env(num_uavs=m, **{**VIEW, "obs_others": "list"}).observation_space("uav_0").shape for m in (3, 4)}
+    view = {**VIEW, "obs_others": "list"}
+    listed = {m: uav_mec_v0.parallel_env(num_uavs=m, **view).observation_space("uav_0").shape for m in (3, 4)}
     assert listed[3] != listed[4]
 
 
@@ -101,14 +102,15 @@ def test_with_agents_refuses_what_cannot_fly_another_m():
         with_id.with_agents(make_vec_env(1, seed=0, num_uavs=4, **VIEW))
     listed = {**VIEW, "obs_others": "list"}
     model = MAT("MlpPolicy", make_vec_env(1, seed=0, num_uavs=3, **listed), learning_starts=10, policy_kwargs=SMALL)
-    with pytest.raises(ValueError, match=r"observation_space of shape \(82,\) is invalid for this model: allowed shape \(78,\)"):
+    message = r"observation_space of shape \(82,\) is invalid for this model: allowed shape \(78,\)"
+    with pytest.raises(ValueError, match=message):
         model.with_agents(make_vec_env(1, seed=0, num_uavs=4, **listed))
 
 
 def test_config_errors_name_the_field():
     with pytest.raises(ValueError, match=r"MecConfig.obs_others='grid' is invalid: allowed one of \('list', 'probes'\)"):
         MecConfig(obs_others="grid")
-    with pytest.raises(ValueError, match="MecConfig.obs_others='probes' is invalid: allowed 'list' when obs_coverage=False"):
+    with pytest.raises(ValueError, match=r"MecConfig.obs_others='probes' is invalid: allowed 'list' when obs_coverage=False"):
         MecConfig(obs_others="probes")
     with pytest.raises(ValueError, match="actor_agent_id='no' is invalid: allowed True or False"):
         MAT("MlpPolicy", make_vec_env(1, seed=0, num_uavs=2), policy_kwargs={"actor_agent_id": "no"})
@@ -168,7 +170,8 @@ def test_num_uavs_needs_heldout_on_the_command_line(tmp_path):
     from sb3_mat.cli import app
 
     result = CliRunner().invoke(app, ["evaluate", "-f", str(tmp_path), "--num-uavs", "4"])
-    assert result.exit_code == 2 and "--num-uavs 4 is invalid without --heldout: allowed only with --heldout N" in result.output
+    assert result.exit_code == 2
+    assert "--num-uavs 4 is invalid without --heldout: allowed only with --heldout N" in result.output
 
 
 def test_run_flies_any_m_runs_on_the_scenarios_they_were_not_trained_for(tmp_path):

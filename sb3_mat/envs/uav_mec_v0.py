@@ -424,9 +424,7 @@ class raw_env(ParallelEnv):
         others = (self.positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, M, 2): j seen from m
         parts = [probes, others[self._offdiag].reshape(m, -1)]
         if c.obs_others == "probes":
-            parts.append(
-                sm.crowding(self.positions, c.coverage_radius, c.max_flight, c.coverage_rings, c.coverage_directions)
-            )
+            parts.append(sm.crowding(self.positions, c.coverage_radius, c.max_flight, c.coverage_rings, c.coverage_directions))
             parts.append(sm.jain_gradient_weights(self.load)[:, None])
         return np.concatenate(parts, axis=1)
 
