@@ -1,0 +1,6 @@
+- - n_timesteps
+  - 180000
+- - status
+  - finished
+- - timesteps
+  - 180000
