@@ -115,8 +115,6 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # rl-center learning a reward that weights fairness more: f^u (f^e)^k / mean(E) (fairness_exponent k)
     "rl-center-fe2": ("rl-plain", {"reward_centering": 1e-3, "env_kwargs": {"fairness_exponent": 2.0}}),
     "rl-center-fe3": ("rl-plain", {"reward_centering": 1e-3, "env_kwargs": {"fairness_exponent": 3.0}}),
-    # the rl preset with two gradient steps per env step: runs learned about as much per update whatever the episodes
-    "rl-utd2": ("rl", {"gradient_steps": 2}),
     # the rl preset exploring with noise correlated in time (AR(1), rho 0.8: a direction kept for about 5 slots)
     "rl-ou": ("rl", {"noise_correlation": 0.8}),
     # the rl preset with exploring starts: half the training episodes start the UAVs anywhere (evaluation: the paper's)
