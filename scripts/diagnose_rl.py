@@ -89,22 +89,18 @@ def critic_ranking(model, states: np.ndarray, greedy: np.ndarray, encoding: str)
 def served_counts(served: np.ndarray, ue_positions: np.ndarray) -> dict[str, object]:
     """The served counts S_n at T of E episodes (E, N): their spread, the UEs never served in any episode, and f^e at
     T with each never-served UE given the mean count of the others."""
-
-    def jain(x: np.ndarray) -> np.ndarray:
-        return x.sum(axis=1) ** 2 / (x.shape[1] * (x * x).sum(axis=1))
-
     filled = served.astype(np.float64)
     for row in filled:
         row[row == 0] = row[row > 0].mean() if (row > 0).any() else 0.0
     never = np.flatnonzero((served == 0).all(axis=0))
     return {
-        "fe": float(jain(served).mean()),
+        "fe": float(sm.jain_index(served.astype(np.float64)).mean()),
         "mean": float(served.mean()),
         "least": float(served.min(axis=1).mean()),
         "most": float(served.max(axis=1).mean()),
         "never_share": float((served == 0).mean()),
         "never": ", ".join(f"{n} ({ue_positions[n, 0]:.0f}, {ue_positions[n, 1]:.0f})" for n in never) or "none",
-        "fe_filled": float(jain(filled).mean()),
+        "fe_filled": float(sm.jain_index(filled).mean()),
     }
 
 
@@ -192,9 +188,11 @@ def main() -> None:
         rank = critic_ranking(model, states, greedy, config.action_encoding)
         saturated, refused, fe, counts = actor_saturation(model, config, args.episodes)
         served.append((str(run), served_counts(counts, layout_of(config))))
-        planner = make_baseline("GREEDY", config, layout_of(config), seed=0)
-        greedy_served = run_episodes(planner, config, args.episodes, seed=0).served
-        served.append((f"GREEDY on {env_id}", served_counts(greedy_served, layout_of(config))))
+        label = f"GREEDY on {env_id}"
+        if label not in dict(served):  # once per scenario
+            planner = make_baseline("GREEDY", config, layout_of(config), seed=0)
+            greedy_served = run_episodes(planner, config, args.episodes, seed=0).served
+            served.append((label, served_counts(greedy_served, layout_of(config))))
         print(
             f"| {run} | {fe:.3f} | {rank['greedy_over_hover']:.2f} | {rank['greedy_over_policy']:.2f} | "
             f"{rank['gap_greedy_hover']:+.3f} | {rank['gap_greedy_policy']:+.3f} | {saturated:.2f} | {refused:.2f} |"
@@ -216,7 +214,7 @@ def main() -> None:
         "| f^e, never-served UEs at the mean count |"
     )
     print("|---|---|---|---|---|---|")
-    for label, c in dict(served).items():  # GREEDY once per scenario
+    for label, c in served:
         print(
             f"| {label} | {c['fe']:.3f} | {c['mean']:.2f} / {c['least']:.1f} / {c['most']:.1f} | {c['never_share']:.3f} "
             f"| {c['never']} | {c['fe_filled']:.3f} |"
