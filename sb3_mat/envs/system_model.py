@@ -67,15 +67,18 @@ def coverage_features(
     max_flight: float,
     rings: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0),
     directions: int = 8,
+    points: np.ndarray | None = None,
 ) -> np.ndarray:
     """What each UAV would cover from a few points around it: shape (M, 2 P), P = 1 + len(rings) directions.
 
     For every probe point ``q`` of :func:`coverage_points`, two sums over the UEs within ``R^max`` of
     ``q``: their count (each covered UE offloads, which lowers the UE energy) and their
     :func:`jain_gradient_weights` (how covering them changes f^e), both divided by ``N pi R^max^2 / L^2``,
-    the count a disk holds on average under a uniform layout. Counts first (P values), then weights.
+    the count a disk holds on average under a uniform layout. Counts first (P values), then weights. ``points``: the
+    probes (M, P, 2) when the caller has them already.
     """
-    points = coverage_points(positions, max_flight, rings, directions)  # (M, P, 2)
+    if points is None:
+        points = coverage_points(positions, max_flight, rings, directions)  # (M, P, 2)
     d2 = ((points[:, :, None, :] - ue_positions[None, None, :, :]) ** 2).sum(axis=-1)  # (M, P, N)
     inside = (d2 <= coverage_radius * coverage_radius).astype(np.float64)
     scale = side_length * side_length / (len(ue_positions) * np.pi * coverage_radius * coverage_radius)
@@ -90,14 +93,17 @@ def crowding(
     max_flight: float,
     rings: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0),
     directions: int = 8,
+    points: np.ndarray | None = None,
 ) -> np.ndarray:
     """How crowded each UAV's probe points are by the other UAVs: shape (M, P).
 
     For UAV ``m``'s probe ``q`` (:func:`coverage_points`), ``sum_{j != m} max(0, 1 - |q - p_j| / (2 R^max))``: 1 for
     another UAV at ``q``, falling linearly to 0 where two coverage disks no longer overlap. A sum over the other
     UAVs, so it has the same size for any M and does not change when the UAVs are listed in another order.
+    ``points``: the probes (M, P, 2) when the caller has them already.
     """
-    points = coverage_points(positions, max_flight, rings, directions)  # (M, P, 2)
+    if points is None:
+        points = coverage_points(positions, max_flight, rings, directions)  # (M, P, 2)
     gap = np.sqrt(((points[:, :, None, :] - positions[None, None, :, :]) ** 2).sum(axis=-1))  # (M, P, M)
     near = np.maximum(0.0, 1.0 - gap / (2.0 * coverage_radius))
     m = len(positions)

@@ -417,14 +417,15 @@ class raw_env(ParallelEnv):
         with ``obs_others="probes"`` then each probe's crowding by the other UAVs and the own load's f^u weight."""
         c = self.config
         m = c.num_uavs
+        points = sm.coverage_points(self.positions, c.max_flight, c.coverage_rings, c.coverage_directions)  # (M, P, 2)
         probes = sm.coverage_features(
             self.positions, self.ue_positions, self.served, c.coverage_radius, c.side_length, c.max_flight,
-            c.coverage_rings, c.coverage_directions,
+            points=points,
         )  # fmt: skip
         others = (self.positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, M, 2): j seen from m
         parts = [probes, others[self._offdiag].reshape(m, -1)]
-        if c.obs_others == "probes":
-            parts.append(sm.crowding(self.positions, c.coverage_radius, c.max_flight, c.coverage_rings, c.coverage_directions))
+        if c.obs_others == "probes":  # the same probe points
+            parts.append(sm.crowding(self.positions, c.coverage_radius, c.max_flight, points=points))
             parts.append(sm.jain_gradient_weights(self.load)[:, None])
         return np.concatenate(parts, axis=1)
 
