@@ -319,6 +319,10 @@ class Preset:
             from sb3_mat.envs.uav_mec_v0 import coverage_pointer
 
             policy["pointer"] = coverage_pointer(config)
+        if policy.get("critic_probes") == "coverage":
+            from sb3_mat.envs.uav_mec_v0 import coverage_probes
+
+            policy["critic_probes"] = coverage_probes(config)
         reach = policy.get("waypoint_reach")
         if reach is not None and abs(reach - config.max_flight / config.side_length) > 1e-9:
             raise ValueError(

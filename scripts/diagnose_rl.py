@@ -20,6 +20,14 @@ For each run folder given:
   the share of UEs never served, which UEs those are (index and position, m), and the f^e at T the policy would
   have had if each never-served UE had been served as often as the mean of the others: how much of the gap to
   GREEDY is UEs that the policy never reaches.
+* **True values of one-step deviations** (``--deviations E``, E episodes; 0 skips it, the slowest table). On the
+  policy's own episodes, every other slot: each agent in turn plays its own move, a hover, GREEDY's move or one
+  of 8 uniform random moves, and then everyone follows the policy to T; the discounted return from that slot is
+  the true ``Q^pi(s, a)`` of the move (the env replays the episode exactly, from its reset seed). It prints how
+  often the own move is the best of those 11, how much the best one gains (in units of the policy's own return
+  from the slot), and how well the critic's ``Q_m`` ranks the 11 (Spearman's rho, per state). Deviations that pay,
+  unseen by the critic, put the fault in the value; a policy whose own move is the best of them is at a local
+  optimum that only a joint change, or exploration, leaves.
 
     python scripts/diagnose_rl.py runs/sweep/fast/mat/UavMec-M3-v0_1 runs/sweep/rl/mat/UavMec-M3-v0_1
 """
@@ -168,18 +176,85 @@ def value_scale(model, config, episodes: int) -> dict[str, float]:
     }
 
 
+def deviation_values(model, config, episodes: int, every: int = 2, random_moves: int = 8) -> dict[str, float]:
+    """Monte Carlo values of one agent's one-step deviations from the policy, against the critic's ranking of them."""
+    from scipy import stats
+
+    m, slots, gamma = config.num_uavs, config.num_slots, model.gamma
+    env = uav_mec_v0.parallel_env(config=config)
+    agents = env.possible_agents
+    hover = sm.encode_moves(np.zeros(2), config.action_encoding).astype(np.float32)
+    rng = np.random.default_rng(0)
+
+    def fly(seed: int, prefix: list[np.ndarray], start: int, agent: int | None = None, move: np.ndarray | None = None):
+        """The prefix's moves, then the policy from slot ``start`` (``agent`` playing ``move`` there): the discounted
+        return from ``start``, the observations there and the env's state there."""
+        obs, _ = env.reset(seed=seed)
+        total, seen = 0.0, None
+        for t in range(slots):
+            stacked = np.stack([obs[a] for a in agents]).astype(np.float32)
+            if t < start:
+                action = prefix[t]
+            else:
+                action = np.array(model.predict(stacked, deterministic=True)[0])
+                if t == start:
+                    seen = (stacked, action.copy(), env.positions.copy(), env.served.copy())
+                    if agent is not None:
+                        action[agent] = move
+            obs, reward, *_ = env.step(dict(zip(agents, action, strict=True)))
+            if t >= start:
+                total += gamma ** (t - start) * float(reward[agents[0]])
+        return total, seen
+
+    own_best, gains, rhos, greedy_better, critic_agrees = [], [], [], [], []
+    for e in range(episodes):
+        obs, _ = env.reset(seed=e)
+        planner = make_baseline("GREEDY", config, env.ue_positions.copy(), seed=0)
+        prefix = []
+        for _ in range(slots):
+            stacked = np.stack([obs[a] for a in agents]).astype(np.float32)
+            prefix.append(np.array(model.predict(stacked, deterministic=True)[0]))
+            obs, *_ = env.step(dict(zip(agents, prefix[-1], strict=True)))
+        for t in range(0, slots, every):
+            base, (stacked, action, positions, served) = fly(e, prefix, t)
+            greedy = planner.to_actions(positions[None], planner.plan_batch(positions[None], served[None])[0])
+            for k in range(m):
+                moves = [action[k], hover, greedy[k], *rng.uniform(-1, 1, (random_moves, 2)).astype(np.float32)]
+                true = np.array([base] + [fly(e, prefix, t, k, move)[0] for move in moves[1:]])
+                joint = np.repeat(action[None], len(moves), axis=0)
+                joint[:, k] = moves
+                with th.no_grad():
+                    state = th.as_tensor(stacked.reshape(1, 1, -1)).expand(m, len(moves), -1)
+                    q = model.critic.q1_forward(state, th.as_tensor(joint.reshape(1, len(moves), -1)).expand(m, -1, -1))
+                q = q[k, :, 0].numpy()
+                own_best.append(true.argmax() == 0)
+                gains.append((true.max() - base) / abs(base))
+                rhos.append(stats.spearmanr(true, q).statistic)
+                greedy_better.append(true[2] > true[0])
+                critic_agrees.append((q[2] > q[0]) == (true[2] > true[0]))
+    return {
+        "own_best": float(np.mean(own_best)),
+        "gain": float(np.mean(gains)),
+        "greedy_better": float(np.mean(greedy_better)),
+        "critic_agrees": float(np.mean(critic_agrees)),
+        "rho": float(np.nanmean(rhos)),
+        "cases": len(gains),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders (<folder>/mat/<env>_<N>)")
     parser.add_argument("--episodes", type=int, default=5, help="GREEDY episodes and policy episodes")
     parser.add_argument("--model", default="final", choices=["final", "best"], help="which checkpoint")
+    parser.add_argument("--deviations", type=int, default=1, help="episodes of the one-step deviations table (0: skip)")
     args = parser.parse_args()
     print(
         "| run | f^e at T | Q(greedy) > Q(hover) | Q(greedy) > Q(own) | gap greedy-hover | gap greedy-own "
         "| saturated | refused |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    scales, served = [], []
+    scales, served, deviations = [], [], []
     for run in args.runs:
         env_id = run_env_name(run)
         config = load_env_config(run, env_id).as_evaluated()
@@ -198,6 +273,8 @@ def main() -> None:
             f"{rank['gap_greedy_hover']:+.3f} | {rank['gap_greedy_policy']:+.3f} | {saturated:.2f} | {refused:.2f} |"
         )
         scales.append((run, model.gamma, value_scale(model, config, args.episodes)))
+        if args.deviations > 0:
+            deviations.append((run, deviation_values(model, config, args.deviations)))
     print(
         "\n| run | gamma | reward per slot (scaled) | return from slot 1 / slot T | spread of returns | "
         "spread, rewards centered | action gap own - hover | gap / spread | gap / centered spread |"
@@ -219,6 +296,18 @@ def main() -> None:
             f"| {label} | {c['fe']:.3f} | {c['mean']:.2f} / {c['least']:.1f} / {c['most']:.1f} | {c['never_share']:.3f} "
             f"| {c['never']} | {c['fe_filled']:.3f} |"
         )
+
+    if deviations:
+        print(
+            "\n| run | (state, agent) cases | own move the best of 11 (true) | gain of the best / own return | GREEDY's "
+            "move better than own (true) | critic agrees on that | Spearman(critic, true) over the 11 |"
+        )
+        print("|---|---|---|---|---|---|---|")
+        for run, d in deviations:
+            print(
+                f"| {run} | {d['cases']} | {d['own_best']:.2f} | {d['gain']:.3f} | {d['greedy_better']:.2f} | "
+                f"{d['critic_agrees']:.2f} | {d['rho']:.2f} |"
+            )
 
 
 if __name__ == "__main__":

@@ -119,6 +119,12 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-ou": ("rl", {"noise_correlation": 0.8}),
     # the rl preset with exploring starts: half the training episodes start the UAVs anywhere (evaluation: the paper's)
     "rl-es": ("rl", {"env_kwargs": {"random_starts": 0.5}}),
+    # the rl preset whose actors regress onto the best of 16 actions the critic scores around theirs (action_search)
+    "rl-search": ("rl", {"action_search": 16, "action_search_sigma": 1.0}),
+    # the rl preset whose actors climb the critics over the joint action together (FACMAC's centralised gradient)
+    "rl-joint": ("rl", {"policy_gradient": "joint"}),
+    # the rl preset whose critics also see the coverage sums where each UAV's move ends (critic_probes)
+    "rl-reach": ("rl", {"policy_kwargs": {"critic_probes": "coverage"}}),
     # the rl preset seeing no per-UE block, for the random-layout scenarios (rl-any's view with rl's learner)
     "rl-any-center": ("rl", {"env_kwargs": {"obs_served": False}}),
     # rl-any-center seeing the other UAVs as sums over the probe points, with no agent id: flies any M

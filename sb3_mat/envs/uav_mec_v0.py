@@ -531,6 +531,20 @@ def coverage_pointer(config: MecConfig) -> dict[str, Any]:
     }
 
 
+def coverage_probes(config: MecConfig, bandwidth: float = 0.25) -> dict[str, Any]:
+    """The ``critic_probes`` of MAT's critics (:class:`~sb3_mat.policies.MATPolicy`) over the coverage observation's
+    probe points: the points within one longest move of the UAV (the own point and the rings up to d^max), their
+    features as the pointer actor's (:func:`coverage_pointer`), and the kernel's ``bandwidth`` in units of d^max."""
+    pointer = coverage_pointer(config)
+    offsets = np.asarray(pointer["offsets"])
+    near = np.flatnonzero(np.hypot(offsets[:, 0], offsets[:, 1]) <= 1.0 + 1e-9)
+    return {
+        "offsets": offsets[near].tolist(),
+        "features": [pointer["features"][i] for i in near],
+        "bandwidth": bandwidth,
+    }
+
+
 def parallel_env(
     render_mode: str | None = None, config: MecConfig | None = None, backend: str = "numba", **fields: Any
 ) -> raw_env:

@@ -22,6 +22,7 @@ from sb3_mat.noise import DecayingNormalNoise
 from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic
 
 SelfMAT = TypeVar("SelfMAT", bound="MAT")
+POLICY_GRADIENTS = ("per-agent", "joint")
 # the replay buffer's arguments that MAT fills in itself, not replay_buffer_kwargs
 _BUFFER_ARGUMENTS = {
     "self",
@@ -100,6 +101,22 @@ class MAT(SavingMixin, DDPG):
         large constant ``r_bar / (1 - gamma)``. It changes no policy's ranking when every episode has the same
         length, or when episodes end only by time limits (bootstrapped); with true ends at varying times it
         does (a constant per step then pays for longer or shorter episodes).
+    :param action_search: K > 0 replaces the actor's gradient step with a search (0: off, as the paper). For each
+        sample the critic scores the actor's action and K - 1 actions around it, ``clip(pi_m(o_m) + s_k N(0, I), -1,
+        1)`` with stds ``s_k`` spread evenly up to ``action_search_sigma`` (the other agents keep the batch's
+        actions), and the actor regresses onto the best of them: ``|pi_m(o_m) - a*|^2``, zero where its own scores
+        best. The gradient of Q climbs to the nearest of Q's local maxima and stays there; the search looks past it
+        (the sampled argmax of QT-Opt, Kalashnikov et al. 2018, distilled into the actor as in Greedy Actor-Critic,
+        Neumann et al. 2023, and GRAC, Shao et al. 2020).
+    :param action_search_sigma: the largest std of the searched actions around the actor's, in the action space's
+        units.
+    :param action_search_ascent: the weight of MADDPG's ascent ``-Q_m(pi_m) / mean|Q_m|`` kept beside the search's
+        regression (Q's scale taken out, as in TD3+BC, Fujimoto and Gu 2021); 0: the search alone.
+    :param policy_gradient: ``"per-agent"`` (MADDPG, the paper): agent m's actor step scores its own actor's action
+        with the batch's actions of the other agents. ``"joint"``: every agent's action comes from its current actor,
+        and each critic's gradient reaches every actor, so the actors climb the critics over the joint action
+        together (the centralised policy gradient of FACMAC, Peng et al. 2021): a change that pays only when several
+        agents move at once can be found, where MADDPG's step holds the others to what they did.
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
@@ -148,6 +165,10 @@ class MAT(SavingMixin, DDPG):
         action_reg: float = 0.0,
         n_steps: int = 1,
         reward_centering: float = 0.0,
+        action_search: int = 0,
+        action_search_sigma: float = 0.3,
+        action_search_ascent: float = 0.0,
+        policy_gradient: str = "per-agent",
         num_agents: int | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -193,6 +214,10 @@ class MAT(SavingMixin, DDPG):
         self.action_reg = action_reg
         self.n_steps = n_steps
         self.reward_centering = reward_centering
+        self.action_search = action_search
+        self.action_search_sigma = action_search_sigma
+        self.action_search_ascent = action_search_ascent
+        self.policy_gradient = policy_gradient
         self.reward_average: list[float] | None = None  # r_bar per agent (reward_centering), set by the first update
         self.save_optimizers = True
         self.save_critics = True
@@ -232,6 +257,16 @@ class MAT(SavingMixin, DDPG):
                 f"reward_centering={beta!r} with n_steps={self.n_steps!r} needs gamma < 1 (got {self.gamma!r}): the "
                 "steps an n-step reward sums are read from its discount gamma^k"
             )
+        if self.policy_gradient not in POLICY_GRADIENTS:
+            raise ValueError(f"policy_gradient={self.policy_gradient!r} is invalid: allowed one of {POLICY_GRADIENTS}")
+        k = self.action_search
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0 or k == 1:
+            raise ValueError(f"action_search={k!r} is invalid: allowed 0 (off) or an integer >= 2 (actions scored per sample)")
+        for name, least in (("action_search_sigma", "> 0"), ("action_search_ascent", ">= 0")):
+            value = getattr(self, name)
+            number = not isinstance(value, bool) and isinstance(value, (int, float)) and np.isfinite(value)
+            if not (number and (value > 0 if least == "> 0" else value >= 0)):
+                raise ValueError(f"{name}={value!r} is invalid: allowed a finite number {least}")
         if self.replay_buffer_class is None:
             self.replay_buffer_class = PrioritizedMultiAgentReplayBuffer if self.prioritized else MultiAgentReplayBuffer
         if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
@@ -320,9 +355,19 @@ class MAT(SavingMixin, DDPG):
 
     def actor_loss(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
         """The actors' losses (M,) on ``data``: MADDPG's ``-Q_m(s, a_1, .., pi_m(o_m), .., a_M)``, plus ``action_reg``
-        times the mean squared output before tanh. The hook to override for another actor objective."""
-        q, pre_squash = self._actor_q(data)
-        loss = -q.mean(dim=(1, 2))
+        times the mean squared output before tanh; with ``action_search``, the squared distance to the searched action
+        (plus ``action_search_ascent`` times the ascent, Q's scale taken out). The hook to override for another actor
+        objective."""
+        if self.action_search > 0:
+            joint, pre_squash = self._actor_joint_action(data)
+            best = self._searched_actions(data, joint)
+            loss = ((self._own_actions(joint) - best) ** 2).sum(dim=-1).mean(dim=1)
+            if self.action_search_ascent > 0:
+                q = self.critic.q1_forward(data.observations, joint)
+                loss = loss - self.action_search_ascent * q.mean(dim=(1, 2)) / q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
+        else:
+            q, pre_squash = self._actor_q(data)
+            loss = -q.mean(dim=(1, 2))
         if self.action_reg > 0:
             loss = loss + self.action_reg * (pre_squash**2).mean(dim=(1, 2))
         return loss
@@ -332,6 +377,28 @@ class MAT(SavingMixin, DDPG):
         outputs before tanh (M, B, act)."""
         joint, pre_squash = self._actor_joint_action(data)
         return self.critic.q1_forward(data.observations, joint), pre_squash
+
+    def _own_actions(self, joint: th.Tensor) -> th.Tensor:
+        """Agent m's own action (M, B, act) out of the joint actions (M, B, M * act) of each agent's batch."""
+        m, b = joint.shape[0], joint.shape[1]
+        agents = th.arange(m, device=joint.device)
+        return joint.view(m, b, m, -1)[agents, :, agents]
+
+    def _searched_actions(self, data: MultiAgentReplayBufferSamples, joint: th.Tensor) -> th.Tensor:
+        """``action_search``: for each agent's sample, the best by ``Q_m`` of its actor's action (candidate 0) and
+        ``K - 1`` actions around it, (M, B, act)."""
+        m, b, k = joint.shape[0], joint.shape[1], self.action_search
+        with th.no_grad():
+            own = self._own_actions(joint.detach())  # (M, B, act)
+            act = own.shape[-1]
+            stds = th.linspace(0.0, self.action_search_sigma, k, device=own.device)  # candidate 0: the actor's own
+            candidates = (own[:, :, None, :] + th.randn(m, b, k, act, device=own.device) * stds[:, None]).clamp(-1, 1)
+            joints = joint.detach().view(m, b, 1, m, act).repeat(1, 1, k, 1, 1)
+            for i in range(m):
+                joints[i, :, :, i] = candidates[i]
+            q = self.critic.q1_candidates(data.observations, joints.view(m, b, k, m * act))  # (M, B, K)
+            index = q.argmax(dim=-1)
+            return th.gather(candidates, 2, index[:, :, None, None].expand(m, b, 1, act))[:, :, 0]
 
     def _actor_step(self, loss: th.Tensor, logs: dict[str, list[th.Tensor]]) -> None:
         """One actor update on the per-agent losses (M,); the critics' weights get no gradient from it."""
@@ -404,13 +471,19 @@ class MAT(SavingMixin, DDPG):
         self.reward_average = batch_mean.tolist()
 
     def _actor_joint_action(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
-        """The joint action for agent m's actor step: ``pi_m(o_m)`` in agent m's slot, the batch's actions elsewhere.
+        """The joint action for agent m's actor step: ``pi_m(o_m)`` in agent m's slot, the batch's actions elsewhere
+        (with ``policy_gradient="joint"``: every agent's current ``pi_j(o_j)``).
 
-        Only agent m's own action depends on its actor, so Q_m's gradient reaches actor m alone. Returns the
-        joint actions (M, B, M * act) and the actor outputs before tanh (M, B, act).
+        Per agent, only agent m's own action depends on its actor, so Q_m's gradient reaches actor m alone. Returns
+        the joint actions (M, B, M * act) and agent m's actor outputs before tanh (M, B, act).
         """
         m, b = self.num_agents, data.observations.shape[1]
         agents = th.arange(m, device=self.device)
+        if self.policy_gradient == "joint":  # every agent's current action, in every agent's batch
+            every_obs = data.observations.view(m, b, m, -1).permute(2, 0, 1, 3).reshape(m, m * b, -1)
+            actions, pre_squash = self.actor.forward_pre_squash(every_obs)  # (M_agent, M_batch * B, act)
+            joint = actions.view(m, m, b, -1).permute(1, 2, 0, 3)  # (M_batch, B, M_agent, act)
+            return joint.reshape(m, b, -1), pre_squash.view(m, m, b, -1)[agents, agents]
         own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]  # (M, 1, M, 1): agent m's slot
         own_obs = data.observations.view(m, b, m, -1)[agents, :, agents]  # (M, B, obs): o_m from agent m's batch
         actions, pre_squash = self.actor.forward_pre_squash(own_obs)

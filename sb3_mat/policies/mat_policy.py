@@ -51,6 +51,10 @@ class MATPolicy(BasePolicy):
         mapping of ``offsets`` (K, 2), ``features`` (K, F) and ``context`` (C,) observation indices; for uav_mec_v0's
         coverage observation, :func:`sb3_mat.envs.uav_mec_v0.coverage_pointer` gives it (the ``rl-pointer`` preset).
     :param critic_layer_norm: layer norm on the critics' hidden layers (:class:`BatchedMLP`).
+    :param critic_probes: None, or the critics also see what each agent's move reaches (:class:`MultiAgentCritic`'s
+        ``probes``): a mapping of ``offsets`` (K, 2) in units of the longest move, ``features`` (K, F) observation
+        indices and ``bandwidth``, h > 0 in the same units; the actions' ``action_encoding`` is the policy's. For
+        uav_mec_v0's coverage observation, :func:`sb3_mat.envs.uav_mec_v0.coverage_probes` gives it.
     :param actor_agent_id: a shared actor sees a one-hot agent id beside the observation (True); False: it sees the
         observation alone, so one actor fits any number of agents when the observation's size does not depend on M
         (:func:`transplant_actor`).
@@ -81,6 +85,7 @@ class MATPolicy(BasePolicy):
         critic_layer_norm: bool = False,
         pointer: dict[str, Any] | None = None,
         actor_agent_id: bool = True,
+        critic_probes: dict[str, Any] | None = None,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -124,6 +129,8 @@ class MATPolicy(BasePolicy):
                     f"pointer is invalid with waypoint_reach={waypoint_reach!r} or periodic_actions={periodic_actions!r}: "
                     "allowed a pointer actor alone"
                 )
+        if critic_probes is not None:
+            critic_probes = _check_probes(critic_probes, int(observation_space.shape[0]), action_dim)
         if not isinstance(actor_agent_id, (bool, np.bool_)):
             raise ValueError(f"actor_agent_id={actor_agent_id!r} is invalid: allowed True or False")
         if action_encoding not in ACTION_ENCODINGS:
@@ -149,6 +156,7 @@ class MATPolicy(BasePolicy):
         self.critic_layer_norm = bool(critic_layer_norm)
         self.pointer = pointer
         self.actor_agent_id = bool(actor_agent_id)
+        self.critic_probes = critic_probes
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -172,6 +180,7 @@ class MATPolicy(BasePolicy):
             share_critic,
             n_critics,
             bool(critic_layer_norm),
+            None if critic_probes is None else {**critic_probes, "action_encoding": action_encoding},
         )
         self._build(lr_schedule)
 
@@ -203,6 +212,7 @@ class MATPolicy(BasePolicy):
             critic_layer_norm=self.critic_layer_norm,
             pointer=self.pointer,
             actor_agent_id=self.actor_agent_id,
+            critic_probes=self.critic_probes,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
@@ -226,6 +236,28 @@ class MATPolicy(BasePolicy):
         self.actor.train(mode)
         self.critic.train(mode)
         self.training = mode
+
+
+def _check_probes(probes: Any, obs_dim: int, action_dim: int) -> dict[str, Any]:
+    """The critics' probe geometry as plain lists, checked: offsets (K, 2), features (K, F) indices of the
+    observation, and a bandwidth > 0."""
+    if not isinstance(probes, dict) or set(probes) != {"offsets", "features", "bandwidth"}:
+        raise ValueError(f"critic_probes={probes!r} is invalid: allowed None or a mapping with offsets, features and bandwidth")
+    offsets = np.asarray(probes["offsets"], dtype=np.float64)
+    features = np.asarray(probes["features"])
+    k = len(offsets)
+    if action_dim != 2 or offsets.shape != (k, 2) or k < 1 or not np.isfinite(offsets).all():
+        raise ValueError(f"critic_probes offsets of shape {offsets.shape} are invalid: allowed (K, 2), K >= 1, for a 2-d action")
+    ok = features.ndim == 2 and features.shape[0] == k and features.size > 0 and np.issubdtype(features.dtype, np.integer)
+    if not ok or not ((features >= 0) & (features < obs_dim)).all():
+        raise ValueError(
+            f"critic_probes features of shape {features.shape} are invalid: allowed integer indices in 0..{obs_dim - 1}, "
+            f"one row per offset ({k})"
+        )
+    h = probes["bandwidth"]
+    if isinstance(h, bool) or not isinstance(h, (int, float)) or not (np.isfinite(h) and h > 0):
+        raise ValueError(f"critic_probes bandwidth={h!r} is invalid: allowed a finite number > 0")
+    return {"offsets": offsets.tolist(), "features": features.tolist(), "bandwidth": float(h)}
 
 
 MlpPolicy = MATPolicy

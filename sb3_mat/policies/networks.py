@@ -77,12 +77,27 @@ class BatchedMLP(nn.Module):
 
     def forward(self, x: th.Tensor, side: th.Tensor | None = None) -> th.Tensor:
         """``x`` (G or any number of groups, B, in) [and ``side`` (.., B, side_dim)] -> (.., B, out)."""
+        if self.side_dim:
+            assert side is not None
+            x = self._affine(x, self.weights[0], self.biases[0]) + self._affine(side, self.side_weight, None)
+        else:
+            x = self._affine(x, self.weights[0], self.biases[0])
+        return self._after_first(x)
+
+    def forward_sides(self, x: th.Tensor, sides: th.Tensor) -> th.Tensor:
+        """The network on ``x`` (.., B, in) with each of ``K`` side inputs ``sides`` (.., B, K, side_dim) -> (.., B, K,
+        out): the same as :meth:`forward` on ``x`` repeated K times, with ``x``'s share of the first layer computed once."""
+        b, k = sides.shape[-3], sides.shape[-2]
+        first = self._affine(x, self.weights[0], self.biases[0])  # (.., B, H)
+        side = self._affine(sides.reshape(*sides.shape[:-3], b * k, sides.shape[-1]), self.side_weight, None)
+        out = self._after_first((first[..., None, :] + side.view(*side.shape[:-2], b, k, -1)).flatten(-3, -2))
+        return out.view(*out.shape[:-2], b, k, -1)
+
+    def _after_first(self, x: th.Tensor) -> th.Tensor:
+        """The rest of the network from the first layer's affine output."""
         last = len(self.weights) - 1
         for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
-            if i == 0 and self.side_dim:
-                assert side is not None
-                x = self._affine(x, weight, bias) + self._affine(side, self.side_weight, None)
-            else:
+            if i > 0:
                 x = self._affine(x, weight, bias)
             if i < last:
                 if self.layer_norm:
@@ -261,9 +276,16 @@ class MultiAgentCritic(nn.Module):
     :param shared: one network for all agents, with a one-hot agent id appended to its input.
     :param n_critics: critics per agent (2 for the TD3 variant).
     :param layer_norm: layer norm on the hidden layers (:class:`BatchedMLP`).
+    :param probes: None, or the critics also see what each agent's move reaches: a mapping of ``offsets`` (K, 2),
+        points around an agent in units of its longest move, ``features`` (K, F), for each point the indices of the
+        agent's observation that describe it, ``bandwidth`` h, and ``action_encoding``, how actions write moves. For
+        each agent's move ``d`` the critic gets the points' features weighted by ``softmax_k(-|offset_k - d|^2 / 2 h^2)``:
+        what lies where the move ends, read off the observation and smooth in the action, beside the joint action.
     """
 
     agent_ids: th.Tensor
+    offsets: th.Tensor
+    feature_index: th.Tensor
     optimizer: th.optim.Optimizer
 
     def __init__(
@@ -276,17 +298,43 @@ class MultiAgentCritic(nn.Module):
         shared: bool,
         n_critics: int = 1,
         layer_norm: bool = False,
+        probes: dict | None = None,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
         self.shared = shared
         in_dim = state_dim + (num_agents if shared else 0)
         groups = 1 if shared else num_agents
+        side_dim = joint_action_dim
+        self.probes = probes is not None
+        if probes is not None:
+            self.register_buffer("offsets", th.as_tensor(probes["offsets"], dtype=th.float32), persistent=False)
+            self.register_buffer("feature_index", th.as_tensor(probes["features"], dtype=th.long), persistent=False)
+            self.bandwidth = float(probes["bandwidth"])
+            self.action_encoding = probes["action_encoding"]
+            side_dim += num_agents * self.feature_index.shape[1]
         self.q_networks = nn.ModuleList(
-            BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=joint_action_dim, layer_norm=layer_norm)
+            BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=side_dim, layer_norm=layer_norm)
             for _ in range(n_critics)
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
+
+    def reached(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
+        """With ``probes``: the features (..., M * F) where each agent's move ends, from the joint state (..., M * obs)
+        and the joint action (..., M * act); the leading dimensions broadcast."""
+        m = self.num_agents
+        obs = state.view(*state.shape[:-1], m, -1)
+        features = obs[..., self.feature_index]  # (..., M, K, F)
+        moves = decode_moves_t(joint_action.view(*joint_action.shape[:-1], m, -1), self.action_encoding)  # (..., M, 2)
+        dist2 = ((moves[..., None, :] - self.offsets) ** 2).sum(dim=-1)  # (..., M, K)
+        weights = th.softmax(-dist2 / (2 * self.bandwidth**2), dim=-1)
+        return (weights[..., None] * features).sum(dim=-2).flatten(-2)
+
+    def _side(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
+        if not self.probes:
+            return joint_action
+        reached = self.reached(state, joint_action)
+        return th.cat((joint_action, reached.expand(*joint_action.shape[:-1], -1)), dim=-1)
 
     def _state_input(self, state: th.Tensor) -> th.Tensor:
         if self.shared:
@@ -298,12 +346,18 @@ class MultiAgentCritic(nn.Module):
 
         The input of each Q_m is ``[s, a]`` (plus the one-hot id of m when shared).
         """
-        x = self._state_input(state)
-        return tuple(q(x, joint_action) for q in self.q_networks)
+        x, side = self._state_input(state), self._side(state, joint_action)
+        return tuple(q(x, side) for q in self.q_networks)
 
     def q1_forward(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
         """The first critic only (for the actor update), (M, B, 1)."""
-        return self.q_networks[0](self._state_input(state), joint_action)
+        return self.q_networks[0](self._state_input(state), self._side(state, joint_action))
+
+    def q1_candidates(self, state: th.Tensor, joint_actions: th.Tensor) -> th.Tensor:
+        """The first critic on each of ``K`` joint actions per state: ``state`` (M, B, state_dim), ``joint_actions``
+        (M, B, K, joint_action_dim) -> (M, B, K); the state's share of the first layer is computed once."""
+        side = self._side(state[:, :, None], joint_actions)
+        return self.q_networks[0].forward_sides(self._state_input(state), side)[..., 0]
 
 
 __all__ = ["BatchedMLP", "MultiAgentActor", "MultiAgentCritic"]
