@@ -125,10 +125,15 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-joint": ("rl", {"policy_gradient": "joint"}),
     # the rl preset whose critics also see the coverage sums where each UAV's move ends (critic_probes)
     "rl-reach": ("rl", {"policy_kwargs": {"critic_probes": "coverage"}}),
+    # the rl preset with one critic for all agents (share_critic, with an agent id): the agents share the reward, so
+    # their critics estimate one team value, and a shared one learns it from every agent's samples
+    "rl-shared-critic": ("rl", {"policy_kwargs": {"share_critic": True}}),
     # the rl preset seeing no per-UE block, for the random-layout scenarios (rl-any's view with rl's learner)
     "rl-any-center": ("rl", {"env_kwargs": {"obs_served": False}}),
     # rl-any-center seeing the other UAVs as sums over the probe points, with no agent id: flies any M
     "rl-any-m": ("rl-any-m", {}),
+    # rl-any-m whose critics also see the probe features where each move ends (critic_probes; the actor is unchanged)
+    "rl-any-m-reach": ("rl-any-m", {"policy_kwargs": {"critic_probes": "coverage"}}),
 }
 
 
