@@ -176,35 +176,40 @@ def value_scale(model, config, episodes: int) -> dict[str, float]:
     }
 
 
+def replayed_return(model, env, seed: int, prefix: list[np.ndarray], start: int, agent: int | None = None, move=None):
+    """Reset ``env`` with ``seed``, fly the ``prefix`` joint actions before slot ``start``, then the policy from there,
+    ``agent`` playing ``move`` in slot ``start`` instead of its own: the discounted return from ``start`` (one agent's
+    reward: shared), and the observations, joint action, UAV positions and S_n at ``start``."""
+    obs, _ = env.reset(seed=seed)
+    agents, total, seen = env.possible_agents, 0.0, None
+    for t in range(env.config.num_slots):
+        stacked = np.stack([obs[a] for a in agents]).astype(np.float32)
+        if t < start:
+            action = prefix[t]
+        else:
+            action = np.array(model.predict(stacked, deterministic=True)[0])
+            if t == start:
+                seen = (stacked, action.copy(), env.positions.copy(), env.served.copy())
+                if agent is not None:
+                    action[agent] = move
+        obs, reward, *_ = env.step(dict(zip(agents, action, strict=True)))
+        if t >= start:
+            total += model.gamma ** (t - start) * float(reward[agents[0]])
+    return total, seen
+
+
 def deviation_values(model, config, episodes: int, every: int = 2, random_moves: int = 8) -> dict[str, float]:
     """Monte Carlo values of one agent's one-step deviations from the policy, against the critic's ranking of them."""
     from scipy import stats
 
-    m, slots, gamma = config.num_uavs, config.num_slots, model.gamma
+    m, slots = config.num_uavs, config.num_slots
     env = uav_mec_v0.parallel_env(config=config)
     agents = env.possible_agents
     hover = sm.encode_moves(np.zeros(2), config.action_encoding).astype(np.float32)
     rng = np.random.default_rng(0)
 
-    def fly(seed: int, prefix: list[np.ndarray], start: int, agent: int | None = None, move: np.ndarray | None = None):
-        """The prefix's moves, then the policy from slot ``start`` (``agent`` playing ``move`` there): the discounted
-        return from ``start``, the observations there and the env's state there."""
-        obs, _ = env.reset(seed=seed)
-        total, seen = 0.0, None
-        for t in range(slots):
-            stacked = np.stack([obs[a] for a in agents]).astype(np.float32)
-            if t < start:
-                action = prefix[t]
-            else:
-                action = np.array(model.predict(stacked, deterministic=True)[0])
-                if t == start:
-                    seen = (stacked, action.copy(), env.positions.copy(), env.served.copy())
-                    if agent is not None:
-                        action[agent] = move
-            obs, reward, *_ = env.step(dict(zip(agents, action, strict=True)))
-            if t >= start:
-                total += gamma ** (t - start) * float(reward[agents[0]])
-        return total, seen
+    def fly(seed, prefix, start, agent=None, move=None):
+        return replayed_return(model, env, seed, prefix, start, agent, move)
 
     own_best, gains, rhos, greedy_better, critic_agrees = [], [], [], [], []
     for e in range(episodes):

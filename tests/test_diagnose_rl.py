@@ -1,0 +1,48 @@
+"""scripts/diagnose_rl.py's true deviation values rest on the env replaying an episode exactly from its reset seed."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sb3_mat import MAT
+from sb3_mat.envs import MecConfig, make_vec_env, uav_mec_v0
+from sb3_mat.evaluation import run_episodes
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "diagnose_rl.py"
+
+
+@pytest.fixture(scope="module")
+def diagnose():
+    spec = importlib.util.spec_from_file_location("diagnose_rl", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_replayed_returns_are_the_episodes_own(diagnose):
+    config = MecConfig(num_uavs=2, num_ues=10, obs_coverage=True, obs_time=True, action_encoding="cartesian")
+    model = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), seed=0, gamma=0.9, policy_kwargs={"net_arch": [16]})
+    flown = run_episodes(model, config, 1, seed=3)  # the evaluator's own episode, reset seed 3
+    rewards = flown.reward[0]
+    env = uav_mec_v0.parallel_env(config=config)
+    prefix = list(model.predict(np.zeros((2, env.obs_dim), np.float32))[0][None].repeat(config.num_slots, 0))
+    # From slot 0 the prefix is unused: the replay is the policy's episode, its return discounted by hand.
+    total, (_, action, positions, served) = diagnose.replayed_return(model, env, 3, prefix, 0)
+    assert total == pytest.approx(sum(0.9**t * r for t, r in enumerate(rewards)), rel=1e-9)
+    np.testing.assert_allclose(positions, flown.trajectory[0, 0])
+    assert served.sum() == 0
+    # Replacing an agent's move by its own is no change; another move is one.
+    same, _ = diagnose.replayed_return(model, env, 3, prefix, 0, agent=1, move=action[1])
+    other, _ = diagnose.replayed_return(model, env, 3, prefix, 0, agent=1, move=-action[1])
+    assert same == total and other != total
+    # From slot 5, after the policy's own first moves (flown here), the replay gives the episode's return from slot 5.
+    obs, _ = env.reset(seed=3)
+    own = []
+    for _ in range(5):
+        own.append(model.predict(np.stack([obs[a] for a in env.possible_agents]), deterministic=True)[0])
+        obs, *_ = env.step(dict(zip(env.possible_agents, own[-1], strict=True)))
+    later, (_, _, positions, _) = diagnose.replayed_return(model, env, 3, own, 5)
+    assert later == pytest.approx(sum(0.9 ** (t - 5) * rewards[t] for t in range(5, config.num_slots)), rel=1e-9)
+    np.testing.assert_allclose(positions, flown.trajectory[0, 5])
