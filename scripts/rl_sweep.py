@@ -128,6 +128,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # the rl preset with one critic for all agents (share_critic, with an agent id): the agents share the reward, so
     # their critics estimate one team value, and a shared one learns it from every agent's samples
     "rl-shared-critic": ("rl", {"policy_kwargs": {"share_critic": True}}),
+    "rl-shared-critic-fe3": ("rl", {"policy_kwargs": {"share_critic": True}, "env_kwargs": {"fairness_exponent": 3.0}}),
     # the rl preset seeing no per-UE block, for the random-layout scenarios (rl-any's view with rl's learner)
     "rl-any-center": ("rl", {"env_kwargs": {"obs_served": False}}),
     # rl-any-center seeing the other UAVs as sums over the probe points, with no agent id: flies any M
