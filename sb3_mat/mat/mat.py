@@ -364,7 +364,9 @@ class MAT(SavingMixin, DDPG):
             loss = ((self._own_actions(joint) - best) ** 2).sum(dim=-1).mean(dim=1)
             if self.action_search_ascent > 0:
                 q = self.critic.q1_forward(data.observations, joint)
-                loss = loss - self.action_search_ascent * q.mean(dim=(1, 2)) / q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
+                loss = loss - self.action_search_ascent * q.mean(dim=(1, 2)) / q.abs().mean(dim=(1, 2)).detach().clamp_min(
+                    1e-8
+                )
         else:
             q, pre_squash = self._actor_q(data)
             loss = -q.mean(dim=(1, 2))

@@ -129,8 +129,7 @@ class MATPolicy(BasePolicy):
                     f"pointer is invalid with waypoint_reach={waypoint_reach!r} or periodic_actions={periodic_actions!r}: "
                     "allowed a pointer actor alone"
                 )
-        if critic_probes is not None:
-            critic_probes = _check_probes(critic_probes, int(observation_space.shape[0]), action_dim)
+        critic_probes = _check_probes(critic_probes, int(observation_space.shape[0]), action_dim)
         if not isinstance(actor_agent_id, (bool, np.bool_)):
             raise ValueError(f"actor_agent_id={actor_agent_id!r} is invalid: allowed True or False")
         if action_encoding not in ACTION_ENCODINGS:
@@ -238,28 +237,6 @@ class MATPolicy(BasePolicy):
         self.training = mode
 
 
-def _check_probes(probes: Any, obs_dim: int, action_dim: int) -> dict[str, Any]:
-    """The critics' probe geometry as plain lists, checked: offsets (K, 2), features (K, F) indices of the
-    observation, and a bandwidth > 0."""
-    if not isinstance(probes, dict) or set(probes) != {"offsets", "features", "bandwidth"}:
-        raise ValueError(f"critic_probes={probes!r} is invalid: allowed None or a mapping with offsets, features and bandwidth")
-    offsets = np.asarray(probes["offsets"], dtype=np.float64)
-    features = np.asarray(probes["features"])
-    k = len(offsets)
-    if action_dim != 2 or offsets.shape != (k, 2) or k < 1 or not np.isfinite(offsets).all():
-        raise ValueError(f"critic_probes offsets of shape {offsets.shape} are invalid: allowed (K, 2), K >= 1, for a 2-d action")
-    ok = features.ndim == 2 and features.shape[0] == k and features.size > 0 and np.issubdtype(features.dtype, np.integer)
-    if not ok or not ((features >= 0) & (features < obs_dim)).all():
-        raise ValueError(
-            f"critic_probes features of shape {features.shape} are invalid: allowed integer indices in 0..{obs_dim - 1}, "
-            f"one row per offset ({k})"
-        )
-    h = probes["bandwidth"]
-    if isinstance(h, bool) or not isinstance(h, (int, float)) or not (np.isfinite(h) and h > 0):
-        raise ValueError(f"critic_probes bandwidth={h!r} is invalid: allowed a finite number > 0")
-    return {"offsets": offsets.tolist(), "features": features.tolist(), "bandwidth": float(h)}
-
-
 MlpPolicy = MATPolicy
 
 __all__ = [
@@ -271,22 +248,43 @@ __all__ = [
 ]
 
 
-def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any]:
-    """A pointer actor's geometry as plain lists, checked: offsets (K, 2), features (K, F) and context (C,)
-    indices of the observation."""
-    if not isinstance(pointer, dict) or set(pointer) != {"offsets", "features", "context"}:
-        raise ValueError(f"pointer={pointer!r} is invalid: allowed None or a mapping with offsets, features and context")
-    offsets = np.asarray(pointer["offsets"], dtype=np.float64)
-    features = np.asarray(pointer["features"])
-    context = np.asarray(pointer["context"])
+def _check_points(name: str, mapping: Any, keys: tuple[str, ...], obs_dim: int, action_dim: int) -> tuple[np.ndarray, ...]:
+    """Candidate points around an agent, checked: ``mapping`` (named ``name``) has exactly ``keys``, ``offsets``
+    (K, 2) and ``features`` (K, F) indices of the observation (and ``context`` (C,) indices, if a key). Returns the
+    offsets, the features and the context (empty without one) as arrays."""
+    if not isinstance(mapping, dict) or set(mapping) != set(keys):
+        listed = ", ".join(keys[:-1]) + f" and {keys[-1]}"
+        raise ValueError(f"{name}={mapping!r} is invalid: allowed None or a mapping with {listed}")
+    offsets = np.asarray(mapping["offsets"], dtype=np.float64)
     k = len(offsets)
     if action_dim != 2 or offsets.shape != (k, 2) or k < 1 or not np.isfinite(offsets).all():
-        raise ValueError(f"pointer offsets of shape {offsets.shape} are invalid: allowed (K, 2), K >= 1, for a 2-d action")
-    for name, index, ndim in (("features", features, 2), ("context", context, 1)):
+        raise ValueError(f"{name} offsets of shape {offsets.shape} are invalid: allowed (K, 2), K >= 1, for a 2-d action")
+    indices = {"features": np.asarray(mapping["features"]), "context": np.asarray(mapping.get("context", []), dtype=int)}
+    for part, index in indices.items():
+        ndim = 2 if part == "features" else 1
         ok = index.ndim == ndim and (ndim == 1 or index.shape[0] == k) and np.issubdtype(index.dtype, np.integer)
         if not ok or (index.size and not ((index >= 0) & (index < obs_dim)).all()):
             raise ValueError(
-                f"pointer {name} of shape {index.shape} is invalid: allowed integer indices in 0..{obs_dim - 1}"
+                f"{name} {part} of shape {index.shape} are invalid: allowed integer indices in 0..{obs_dim - 1}"
                 + (f", one row per offset ({k})" if ndim == 2 else "")
             )
+    return offsets, indices["features"], indices["context"]
+
+
+def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any]:
+    """A pointer actor's geometry as plain lists, checked: offsets (K, 2), features (K, F) and context (C,)
+    indices of the observation."""
+    offsets, features, context = _check_points("pointer", pointer, ("offsets", "features", "context"), obs_dim, action_dim)
     return {"offsets": offsets.tolist(), "features": features.tolist(), "context": context.tolist()}
+
+
+def _check_probes(probes: Any, obs_dim: int, action_dim: int) -> dict[str, Any] | None:
+    """The critics' probe geometry as plain lists, checked (None stays None): offsets (K, 2), features (K, F) indices
+    of the observation, and a bandwidth > 0."""
+    if probes is None:
+        return None
+    offsets, features, _ = _check_points("critic_probes", probes, ("offsets", "features", "bandwidth"), obs_dim, action_dim)
+    h = probes["bandwidth"]
+    if isinstance(h, bool) or not isinstance(h, (int, float)) or not (np.isfinite(h) and h > 0):
+        raise ValueError(f"critic_probes bandwidth={h!r} is invalid: allowed a finite number > 0")
+    return {"offsets": offsets.tolist(), "features": features.tolist(), "bandwidth": float(h)}
