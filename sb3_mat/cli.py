@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import functools
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -368,6 +369,30 @@ def run(
         _heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4], anywhere, any_m)
 
 
+@dataclass(frozen=True)
+class _Kind:
+    """One kind of run in the held-out report: its label, its logs folder, whether it trained on random layouts, and
+    whether its runs fly any number of UAVs (then a scenario's M it has no run of is flown by its runs of another M)."""
+
+    label: str
+    folder: Path
+    random_layout: bool = False
+    any_m: bool = False
+
+    def latest(self, m: int, uav_counts: list[int]) -> tuple[str, int]:
+        """The scenario id of this kind's runs that fly M = ``m``, and its latest run number (0: none)."""
+        from sb3_mat.envs.registration import env_id
+        from sb3_mat.zoo import ALGO, get_latest_run_id
+
+        name = env_id(m, random_layout=self.random_layout)
+        latest = get_latest_run_id(self.folder / ALGO, name)
+        for trained in [k for k in uav_counts if k != m] if self.any_m and not latest else []:
+            name = env_id(trained, random_layout=True)
+            if latest := get_latest_run_id(self.folder / ALGO, name):
+                break
+        return name, latest
+
+
 def _heldout_report(
     folders: Path | list[tuple[str, Path]],
     out: Path,
@@ -384,30 +409,24 @@ def _heldout_report(
     random-layout scenarios (``UavMec-M<M>-random-v0``); the first of their runs is also drawn on several layouts.
     ``any_m`` holds such folders whose runs fly any number of UAVs (``rl-any-m``): where one has no run of a
     scenario's M, its runs of another M of ``uav_counts`` fly it."""
-    from sb3_mat.envs.registration import env_id
     from sb3_mat.heldout import evaluate_heldout
-    from sb3_mat.zoo import ALGO, get_latest_run_id
+    from sb3_mat.zoo import ALGO
 
-    kinds = [("MAT", folders, False, False)] if isinstance(folders, Path) else [(*k, False, False) for k in folders]
-    kinds += [(label, path, True, False) for label, path in anywhere or []]
-    kinds += [(label, path, True, True) for label, path in any_m or []]
+    kinds = [_Kind("MAT", folders)] if isinstance(folders, Path) else [_Kind(*k) for k in folders]
+    kinds += [_Kind(label, path, random_layout=True) for label, path in anywhere or []]
+    kinds += [_Kind(label, path, random_layout=True, any_m=True) for label, path in any_m or []]
     sections = []
     for m in uav_counts:
         runs: list[Path] = []
         labels: list[str] = []
         across: int | None = None
-        for label, path, random_layout, other_m in kinds:
-            name = env_id(m, random_layout=random_layout)
-            latest = get_latest_run_id(path / ALGO, name)
-            for trained_m in [k for k in uav_counts if k != m] if other_m and not latest else []:
-                name = env_id(trained_m, random_layout=True)  # runs of another M fly this one
-                if latest := get_latest_run_id(path / ALGO, name):
-                    break
+        for kind in kinds:
+            name, latest = kind.latest(m, uav_counts)
             ids = _latest_ids(latest, seeds)
-            if random_layout and across is None and ids:
+            if kind.random_layout and across is None and ids:
                 across = len(runs)
-            runs += [path / ALGO / f"{name}_{i}" for i in ids]
-            labels += [label] * len(ids)
+            runs += [kind.folder / ALGO / f"{name}_{i}" for i in ids]
+            labels += [kind.label] * len(ids)
         summary = evaluate_heldout(
             runs,
             out / "heldout",

@@ -208,9 +208,6 @@ def deviation_values(model, config, episodes: int, every: int = 2, random_moves:
     hover = sm.encode_moves(np.zeros(2), config.action_encoding).astype(np.float32)
     rng = np.random.default_rng(0)
 
-    def fly(seed, prefix, start, agent=None, move=None):
-        return replayed_return(model, env, seed, prefix, start, agent, move)
-
     own_best, gains, rhos, greedy_better, critic_agrees = [], [], [], [], []
     for e in range(episodes):
         obs, _ = env.reset(seed=e)
@@ -221,11 +218,11 @@ def deviation_values(model, config, episodes: int, every: int = 2, random_moves:
             prefix.append(np.array(model.predict(stacked, deterministic=True)[0]))
             obs, *_ = env.step(dict(zip(agents, prefix[-1], strict=True)))
         for t in range(0, slots, every):
-            base, (stacked, action, positions, served) = fly(e, prefix, t)
+            base, (stacked, action, positions, served) = replayed_return(model, env, e, prefix, t)
             greedy = planner.to_actions(positions[None], planner.plan_batch(positions[None], served[None])[0])
             for k in range(m):
                 moves = [action[k], hover, greedy[k], *rng.uniform(-1, 1, (random_moves, 2)).astype(np.float32)]
-                true = np.array([base] + [fly(e, prefix, t, k, move)[0] for move in moves[1:]])
+                true = np.array([base] + [replayed_return(model, env, e, prefix, t, k, move)[0] for move in moves[1:]])
                 joint = np.repeat(action[None], len(moves), axis=0)
                 joint[:, k] = moves
                 with th.no_grad():

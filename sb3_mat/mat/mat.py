@@ -361,12 +361,11 @@ class MAT(SavingMixin, DDPG):
         if self.action_search > 0:
             joint, pre_squash = self._actor_joint_action(data)
             best = self._searched_actions(data, joint)
-            loss = ((self._own_actions(joint) - best) ** 2).sum(dim=-1).mean(dim=1)
+            loss = ((self._own_blocks(joint) - best) ** 2).sum(dim=-1).mean(dim=1)
             if self.action_search_ascent > 0:
                 q = self.critic.q1_forward(data.observations, joint)
-                loss = loss - self.action_search_ascent * q.mean(dim=(1, 2)) / q.abs().mean(dim=(1, 2)).detach().clamp_min(
-                    1e-8
-                )
+                scale = q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
+                loss = loss - self.action_search_ascent * q.mean(dim=(1, 2)) / scale
         else:
             q, pre_squash = self._actor_q(data)
             loss = -q.mean(dim=(1, 2))
@@ -380,8 +379,9 @@ class MAT(SavingMixin, DDPG):
         joint, pre_squash = self._actor_joint_action(data)
         return self.critic.q1_forward(data.observations, joint), pre_squash
 
-    def _own_actions(self, joint: th.Tensor) -> th.Tensor:
-        """Agent m's own action (M, B, act) out of the joint actions (M, B, M * act) of each agent's batch."""
+    def _own_blocks(self, joint: th.Tensor) -> th.Tensor:
+        """Agent m's own block (M, B, d) out of each agent's batch of joint rows (M, B, M * d): its action out of joint
+        actions, its observation out of joint states."""
         m, b = joint.shape[0], joint.shape[1]
         agents = th.arange(m, device=joint.device)
         return joint.view(m, b, m, -1)[agents, :, agents]
@@ -391,7 +391,7 @@ class MAT(SavingMixin, DDPG):
         ``K - 1`` actions around it, (M, B, act)."""
         m, b, k = joint.shape[0], joint.shape[1], self.action_search
         with th.no_grad():
-            own = self._own_actions(joint.detach())  # (M, B, act)
+            own = self._own_blocks(joint.detach())  # (M, B, act)
             act = own.shape[-1]
             stds = th.linspace(0.0, self.action_search_sigma, k, device=own.device)  # candidate 0: the actor's own
             candidates = (own[:, :, None, :] + th.randn(m, b, k, act, device=own.device) * stds[:, None]).clamp(-1, 1)
@@ -487,7 +487,7 @@ class MAT(SavingMixin, DDPG):
             joint = actions.view(m, m, b, -1).permute(1, 2, 0, 3)  # (M_batch, B, M_agent, act)
             return joint.reshape(m, b, -1), pre_squash.view(m, m, b, -1)[agents, agents]
         own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]  # (M, 1, M, 1): agent m's slot
-        own_obs = data.observations.view(m, b, m, -1)[agents, :, agents]  # (M, B, obs): o_m from agent m's batch
+        own_obs = self._own_blocks(data.observations)  # (M, B, obs): o_m from agent m's batch
         actions, pre_squash = self.actor.forward_pre_squash(own_obs)
         joint = th.where(own, actions[:, :, None, :], data.actions.view(m, b, m, -1))
         return joint.reshape(m, b, -1), pre_squash
