@@ -357,7 +357,8 @@ class MultiAgentCritic(nn.Module):
         """The first critic on each of ``K`` joint actions per state: ``state`` (M, B, state_dim), ``joint_actions``
         (M, B, K, joint_action_dim) -> (M, B, K); the state's share of the first layer is computed once."""
         side = self._side(state[:, :, None], joint_actions)
-        return self.q_networks[0].forward_sides(self._state_input(state), side)[..., 0]
+        first: BatchedMLP = self.q_networks[0]  # type: ignore[assignment]  # ModuleList items are Modules
+        return first.forward_sides(self._state_input(state), side)[..., 0]
 
 
 __all__ = ["BatchedMLP", "MultiAgentActor", "MultiAgentCritic"]
