@@ -12,7 +12,7 @@ wall time of one run. Runs go ``--jobs`` at a time in worker processes (one torc
     python scripts/rl_sweep.py --env UavMec-M3-v0 --variants rl --seeds 0 1 2 --episodes 1000
     python scripts/rl_sweep.py --list        # the variants
 
-Results: ``<folder>/sweep_<env>.json`` (every run) and a markdown table on stdout.
+Results: ``<folder>/sweep_<env>.json`` (every run, rewritten as each run ends) and a markdown table on stdout.
 """
 
 from __future__ import annotations
@@ -129,12 +129,15 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # their critics estimate one team value, and a shared one learns it from every agent's samples
     "rl-shared-critic": ("rl", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-fe3": ("rl", {"policy_kwargs": {"share_critic": True}, "env_kwargs": {"fairness_exponent": 3.0}}),
+    "rl-shared-critic-fe4": ("rl", {"policy_kwargs": {"share_critic": True}, "env_kwargs": {"fairness_exponent": 4.0}}),
     # the rl preset seeing no per-UE block, for the random-layout scenarios (rl-any's view with rl's learner)
     "rl-any-center": ("rl", {"env_kwargs": {"obs_served": False}}),
     # rl-any-center seeing the other UAVs as sums over the probe points, with no agent id: flies any M
     "rl-any-m": ("rl-any-m", {}),
     # rl-any-m whose critics also see the probe features where each move ends (critic_probes; the actor is unchanged)
     "rl-any-m-reach": ("rl-any-m", {"policy_kwargs": {"critic_probes": "coverage"}}),
+    # rl-any-m with one critic for all agents (share_critic; the actor and its view are unchanged, so it flies any M)
+    "rl-any-m-shared-critic": ("rl-any-m", {"policy_kwargs": {"share_critic": True}}),
 }
 
 
@@ -240,6 +243,10 @@ def main() -> None:
         for v in args.variants
         for s in args.seeds
     ]
+    reference = random_energy(args.env, args.eval_episodes)
+    out = Path(args.folder) / f"sweep_{args.env}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    previous = json.loads(out.read_text())["rows"] if out.is_file() else []
     rows: list[dict[str, Any]] = []
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         for row in pool.map(_run, *zip(*jobs, strict=True)):
@@ -249,11 +256,10 @@ def main() -> None:
                 f"energy {row['energy_j']:.3f} J, {row['wall_s']:.0f} s ({row['run']})",
                 flush=True,
             )
-    reference = random_energy(args.env, args.eval_episodes)
-    out = Path(args.folder) / f"sweep_{args.env}.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    previous = json.loads(out.read_text())["rows"] if out.is_file() else []
-    json.dump({"env": args.env, "random_energy_j": reference, "rows": previous + rows}, out.open("w"), indent=2)
+            # after every run, so that a sweep stopped partway keeps the runs it finished (written whole, then renamed)
+            partial = out.with_suffix(".json.tmp")
+            partial.write_text(json.dumps({"env": args.env, "random_energy_j": reference, "rows": previous + rows}, indent=2))
+            partial.replace(out)
     print(f"\n{args.env}, {args.episodes} training episodes, RANDOM energy {reference:.3f} J\n")
     print(table(rows, reference))
 
