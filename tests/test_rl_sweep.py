@@ -28,9 +28,7 @@ def test_overrides_merge_the_mappings_entry_by_entry(rl_sweep):
     # an entry set to None removes it (variant E drops the critics' layer norm and the time feature)
     _, e = rl_sweep.overrides_of("E")
     assert "critic_layer_norm" not in e["policy_kwargs"] and "obs_time" not in e["env_kwargs"]
-    assert e["gamma"] == 0.95 and set(e["policy_kwargs"]) == set(preset("rl-plain")["policy_kwargs"]) - {
-        "critic_layer_norm"
-    }
+    assert e["gamma"] == 0.95 and set(e["policy_kwargs"]) == set(preset("rl-plain")["policy_kwargs"]) - {"critic_layer_norm"}
     # a variant that changes neither mapping leaves them to the preset
     assert set(rl_sweep.overrides_of("rl-search")[1]) == {"action_search", "action_search_sigma"}
 
