@@ -66,24 +66,30 @@ def greedy_states(config, episodes: int) -> tuple[np.ndarray, np.ndarray]:
     return np.array(states, np.float32), np.array(actions, np.float32)
 
 
+def critic_q(model, states: np.ndarray, joints: np.ndarray) -> np.ndarray:
+    """Each agent's first critic on joint actions, shape (M, S): ``states`` (S, M, obs) are the agents'
+    observations, and agent k's critic scores ``joints[k]`` (joints: (M, S, M, action))."""
+    m, s = joints.shape[:2]
+    with th.no_grad():
+        state = th.as_tensor(np.ascontiguousarray(states, np.float32)).reshape(1, s, -1).expand(m, -1, -1)
+        action = th.as_tensor(np.ascontiguousarray(joints, np.float32)).reshape(m, s, -1)
+        return model.critic.q1_forward(state, action).squeeze(-1).numpy()
+
+
 def critic_ranking(model, states: np.ndarray, greedy: np.ndarray, encoding: str) -> dict[str, float]:
     m = model.num_agents
-    s, obs_dim = states.shape[0], states.shape[2]
     hover = np.broadcast_to(sm.encode_moves(np.zeros(2), encoding).astype(np.float32), (2,))
     with th.no_grad():
-        obs_t = th.as_tensor(states)
-        own = model.actor(obs_t.transpose(0, 1)).transpose(0, 1).numpy()  # (S, M, 2)
-        joint_state = obs_t.reshape(1, s, m * obs_dim).expand(m, -1, -1)
-        scores = {}
-        for name in ("greedy", "hover", "policy"):
-            joint = np.broadcast_to(greedy, (m, s, m, 2)).copy()
-            for k in range(m):
-                if name == "hover":
-                    joint[k, :, k] = hover
-                elif name == "policy":
-                    joint[k, :, k] = own[:, k]
-            q = model.critic.q1_forward(joint_state, th.as_tensor(joint.reshape(m, s, m * 2)))
-            scores[name] = q.squeeze(-1).numpy()  # (M, S)
+        own = model.actor(th.as_tensor(states).transpose(0, 1)).transpose(0, 1).numpy()  # (S, M, 2)
+    scores = {}
+    for name in ("greedy", "hover", "policy"):
+        joint = np.broadcast_to(greedy, (m, *greedy.shape)).copy()  # (M, S, M, 2)
+        for k in range(m):
+            if name == "hover":
+                joint[k, :, k] = hover
+            elif name == "policy":
+                joint[k, :, k] = own[:, k]
+        scores[name] = critic_q(model, states, joint)  # (M, S)
     scale = np.abs(scores["greedy"]).mean()
     return {
         "greedy_over_hover": float((scores["greedy"] > scores["hover"]).mean()),
@@ -145,15 +151,12 @@ def value_scale(model, config, episodes: int) -> dict[str, float]:
         for t in range(slots):
             stacked = np.stack([obs[a] for a in env.possible_agents]).astype(np.float32)
             action, _ = model.predict(stacked, deterministic=True)
-            with th.no_grad():
-                joint_state = th.as_tensor(stacked.reshape(1, 1, -1)).expand(m, 1, -1)
-                own = th.as_tensor(np.asarray(action, np.float32)).reshape(1, 1, m, 2).repeat(m, 1, 1, 1)
-                hovered = own.clone()
-                for k in range(m):
-                    hovered[k, 0, k] = th.as_tensor(hover)
-                q_own = model.critic.q1_forward(joint_state, own.view(m, 1, -1))
-                q_hover = model.critic.q1_forward(joint_state, hovered.view(m, 1, -1))
-            gaps.append((q_own - q_hover).abs().mean().item())
+            own = np.broadcast_to(np.asarray(action, np.float32), (m, 1, m, 2)).copy()
+            hovered = own.copy()
+            for k in range(m):
+                hovered[k, 0, k] = hover
+            q_own, q_hover = critic_q(model, stacked[None], own), critic_q(model, stacked[None], hovered)
+            gaps.append(float(np.abs(q_own - q_hover).mean()))
             obs, reward, *_ = env.step(dict(zip(env.possible_agents, action, strict=True)))
             rewards[e, t] = reward[env.possible_agents[0]] * scale
 
@@ -225,10 +228,8 @@ def deviation_values(model, config, episodes: int, every: int = 2, random_moves:
                 true = np.array([base] + [replayed_return(model, env, e, prefix, t, k, move)[0] for move in moves[1:]])
                 joint = np.repeat(action[None], len(moves), axis=0)
                 joint[:, k] = moves
-                with th.no_grad():
-                    state = th.as_tensor(stacked.reshape(1, 1, -1)).expand(m, len(moves), -1)
-                    q = model.critic.q1_forward(state, th.as_tensor(joint.reshape(1, len(moves), -1)).expand(m, -1, -1))
-                q = q[k, :, 0].numpy()
+                states = np.broadcast_to(stacked, (len(moves), *stacked.shape))
+                q = critic_q(model, states, np.broadcast_to(joint, (m, *joint.shape)))[k]
                 own_best.append(true.argmax() == 0)
                 gains.append((true.max() - base) / abs(base))
                 rhos.append(stats.spearmanr(true, q).statistic)
