@@ -132,11 +132,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-shared-critic-fe4": ("rl", {"policy_kwargs": {"share_critic": True}, "env_kwargs": {"fairness_exponent": 4.0}}),
     # rl-shared-critic with two gradient steps per env step (the replay ratio doubled)
     "rl-shared-critic-g2": ("rl", {"policy_kwargs": {"share_critic": True}, "gradient_steps": 2}),
-    # rl-shared-critic with a wider critic ([256, 256] against the preset's [128, 128]; the actor is unchanged)
-    "rl-shared-critic-q256": (
-        "rl",
-        {"policy_kwargs": {"share_critic": True, "net_arch": {"pi": [256, 256], "qf": [256, 256]}}},
-    ),
+    # rl-shared-critic with exploring starts (rl-es): the UAVs start anywhere at half the training resets
+    "rl-shared-critic-es": ("rl", {"policy_kwargs": {"share_critic": True}, "env_kwargs": {"random_starts": 0.5}}),
     # the rl preset seeing no per-UE block, for the random-layout scenarios (rl-any's view with rl's learner)
     "rl-any-center": ("rl", {"env_kwargs": {"obs_served": False}}),
     # rl-any-center seeing the other UAVs as sums over the probe points, with no agent id: flies any M
