@@ -106,6 +106,8 @@ def evaluate_heldout(
             "energy_ratio": (np.array([r.total_energy[0] for r in per_layout]) / random_energy).tolist(),
             "penalties": [float(r.penalties.sum()) for r in per_layout],
         }
+        for key, values in served_summary(np.concatenate([r.served for r in per_layout])).items():
+            rows[label][key] = values.tolist()
     table = heldout_table(rows, seeds, tag)
     out.mkdir(parents=True, exist_ok=True)
     summary = {
@@ -130,6 +132,30 @@ def evaluate_heldout(
     return summary
 
 
+SERVED_COLUMNS = {
+    "served_per_ue": "serves per UE",
+    "least_served": "least-served UE",
+    "never_served": "UEs never served",
+    "served_cv": "spread of S_n (std / mean)",
+}
+
+
+def served_summary(served: np.ndarray) -> dict[str, np.ndarray]:
+    """Who is served, per layout, from the served counts S_n at T (layouts, N): the mean count, the least count, the
+    share of UEs never served and the coefficient of variation (population std / mean) of the counts. f^e at T is
+    Jain's index of S_n, ``1 / (1 + cv^2)``, so the spread is what it measures; the others tell whether a low f^e
+    comes from UEs left out or from uneven service."""
+    counts = np.asarray(served, dtype=np.float64)
+    mean = counts.mean(axis=1)
+    cv = np.divide(counts.std(axis=1), mean, out=np.zeros_like(mean), where=mean > 0)
+    return {
+        "served_per_ue": mean,
+        "least_served": counts.min(axis=1),
+        "never_served": (counts == 0).mean(axis=1),
+        "served_cv": cv,
+    }
+
+
 def heldout_table(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int], tag: str) -> str:
     """f^e at T per layout (one column each), then the means ± 95% intervals over the layouts."""
     head = "| policy | " + " | ".join(f"layout {s - seeds[0]}" for s in seeds) + " |"
@@ -146,7 +172,16 @@ def heldout_table(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int],
             "{:.3f} ± {:.3f}".format(*mean_ci(np.array(row[k]))) for k in ("fairness_ue", "fairness_load", "energy_ratio")
         )
         lines.append(f"| {label} | {cells} | {np.mean(row['penalties']):.2f} |")
+    served = [label for label, row in rows.items() if "served_cv" in row]
+    if served:
+        lines += [
+            f"\nWho is served: the served counts S_n at T, mean over the {len(seeds)} layouts\n",
+            "| policy | " + " | ".join(SERVED_COLUMNS.values()) + " |",
+            "|---" * (len(SERVED_COLUMNS) + 1) + "|",
+        ]
+        for label in served:
+            lines.append(f"| {label} | " + " | ".join(f"{np.mean(rows[label][k]):.3f}" for k in SERVED_COLUMNS) + " |")
     return "\n".join(lines)
 
 
-__all__ = ["HELDOUT_BASELINES", "evaluate_heldout", "fly_heldout", "heldout_table"]
+__all__ = ["HELDOUT_BASELINES", "evaluate_heldout", "fly_heldout", "heldout_table", "served_summary"]

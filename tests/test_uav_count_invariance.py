@@ -134,7 +134,13 @@ def test_a_run_on_three_uavs_flies_four_on_held_out_layouts(tmp_path):
     config = MecConfig(num_uavs=4, ue_layout="random")
     layout = layout_for_seed(config, HELDOUT_LAYOUT_SEEDS[0])
     own = run_episodes(GreedyPlanner(config, layout, seed=0), config, 1, seed=HELDOUT_LAYOUT_SEEDS[0])
-    assert data["results"]["GREEDY"]["fairness_ue"][0] == pytest.approx(own.fairness_ue[0, -1])
+    greedy = data["results"]["GREEDY"]
+    assert greedy["fairness_ue"][0] == pytest.approx(own.fairness_ue[0, -1])
+    # who is served, from GREEDY's own S_n: its mean and least, and f^e at T is Jain's index 1 / (1 + cv^2)
+    assert greedy["served_per_ue"][0] == pytest.approx(own.served[0].mean())
+    assert greedy["least_served"][0] == own.served[0].min()
+    assert greedy["fairness_ue"][0] == pytest.approx(1 / (1 + greedy["served_cv"][0] ** 2))
+    assert "Who is served" in summary["table"]
     # a run whose view lists the UAVs cannot: a clear error
     from sb3_mat.experiments import CheckpointMismatch
 
@@ -188,3 +194,13 @@ def test_run_flies_any_m_runs_on_the_scenarios_they_were_not_trained_for(tmp_pat
     # the M = 3 section: the same run, flying 3 UAVs
     assert "## Layouts never seen: UavMec-M3-random-v0" in report
     assert "| MAT, any M (UavMec-M2-random-v0_1), trained with M = 2 |" in report
+
+
+def test_served_summary_by_hand():
+    from sb3_mat.heldout import served_summary
+
+    out = served_summary(np.array([[0, 2, 4, 6], [3, 3, 3, 3], [0, 0, 0, 0]]))
+    # layout 0: mean 3, least 0, one of four never served, population std sqrt(5): cv sqrt(5) / 3
+    assert out["served_per_ue"].tolist() == [3, 3, 0] and out["least_served"].tolist() == [0, 3, 0]
+    assert out["never_served"].tolist() == [0.25, 0, 1]
+    assert out["served_cv"] == pytest.approx([np.sqrt(5) / 3, 0, 0])  # nobody served: no spread, not a division by 0
