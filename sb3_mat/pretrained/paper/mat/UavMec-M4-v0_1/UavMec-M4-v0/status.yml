@@ -1,0 +1,6 @@
+- - n_timesteps
+  - 240000
+- - status
+  - finished
+- - timesteps
+  - 240000
