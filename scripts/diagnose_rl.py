@@ -45,6 +45,7 @@ from sb3_mat.envs import system_model as sm
 from sb3_mat.envs import uav_mec_v0
 from sb3_mat.evaluation import run_episodes
 from sb3_mat.experiments import layout_of, load_model
+from sb3_mat.heldout import served_summary
 from sb3_mat.zoo import load_env_config, run_env_name
 
 
@@ -107,12 +108,13 @@ def served_counts(served: np.ndarray, ue_positions: np.ndarray) -> dict[str, obj
     for row in filled:
         row[row == 0] = row[row > 0].mean() if (row > 0).any() else 0.0
     never = np.flatnonzero((served == 0).all(axis=0))
+    summary = served_summary(served)  # per episode, as the held-out report gives them per layout
     return {
         "fe": float(sm.jain_index(served.astype(np.float64)).mean()),
-        "mean": float(served.mean()),
-        "least": float(served.min(axis=1).mean()),
+        "mean": float(summary["served_per_ue"].mean()),
+        "least": float(summary["least_served"].mean()),
         "most": float(served.max(axis=1).mean()),
-        "never_share": float((served == 0).mean()),
+        "never_share": float(summary["never_served"].mean()),
         "never": ", ".join(f"{n} ({ue_positions[n, 0]:.0f}, {ue_positions[n, 1]:.0f})" for n in never) or "none",
         "fe_filled": float(sm.jain_index(filled).mean()),
     }
