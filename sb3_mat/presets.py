@@ -319,6 +319,10 @@ class Preset:
             from sb3_mat.envs.uav_mec_v0 import coverage_pointer
 
             policy["pointer"] = coverage_pointer(config)
+        if policy.get("set_encoder") == "nearest_ues":
+            from sb3_mat.envs.uav_mec_v0 import nearest_ue_encoder
+
+            policy["set_encoder"] = nearest_ue_encoder(config)
         if policy.get("critic_probes") == "coverage":
             from sb3_mat.envs.uav_mec_v0 import coverage_probes
 

@@ -142,6 +142,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-m-reach": ("rl-any-m", {"policy_kwargs": {"critic_probes": "coverage"}}),
     # rl-any-m with one critic for all agents (share_critic; the actor and its view are unchanged, so it flies any M)
     "rl-any-m-shared-critic": ("rl-any-m", {"policy_kwargs": {"share_critic": True}}),
+    # rl-any-m whose actor also sees the 16 nearest UEs as a set of tokens (obs_nearest_ues), through a DeepSets
+    # encoder (set_encoder): exact positions, S_n and who else covers them, for any N and M
+    "rl-any-m-ues": ("rl-any-m", {"env_kwargs": {"obs_nearest_ues": 16}, "policy_kwargs": {"set_encoder": "nearest_ues"}}),
 }
 
 

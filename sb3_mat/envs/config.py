@@ -122,6 +122,10 @@ class MecConfig:
     :param random_starts: the probability that a reset draws the UAVs' start positions uniformly over the area (at
         least R^u apart) instead of ``uav_starts`` (0: never, the paper). A training distribution, exploring starts:
         validation and evaluation fly ``uav_starts`` (:meth:`as_evaluated`).
+    :param obs_nearest_ues: append, for the K nearest UEs of the observing UAV (K = this, 0: none), nearest first, what
+        it can tell of each: its offset ``(x_n - X_m) / L, (y_n - Y_m) / L``, ``S_n / T``, its f^e weight (the
+        coverage sums' ``w_n``) and whether another UAV covers it now (1 or 0): a set of K tokens whose size does not
+        depend on N, for a permutation-invariant encoder (``policy_kwargs`` ``set_encoder``, docs/MODEL.md).
     :param fairness_exponent: the power of f^e in the reward, ``f^u (f^e)^k / mean(E)`` (1: the paper's eq. 26;
         opt-in, a learner's objective that weights fairness more, see docs/MODEL.md "Fairness and reward").
     """
@@ -161,6 +165,7 @@ class MecConfig:
     obs_others: str = "list"
     random_starts: float = 0.0
     fairness_exponent: float = 1.0
+    obs_nearest_ues: int = 0
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -226,6 +231,9 @@ class MecConfig:
         d = self.coverage_directions
         if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 1 <= d <= 64:
             _fail("coverage_directions", d, "an integer in [1, 64]")
+        k_ues = self.obs_nearest_ues
+        if isinstance(k_ues, bool) or not isinstance(k_ues, (int, np.integer)) or not 0 <= k_ues <= self.num_ues:
+            _fail("obs_nearest_ues", k_ues, f"an integer in [0, {self.num_ues}] (num_ues)")
 
     def _check_starts(self) -> None:
         starts = self.uav_starts

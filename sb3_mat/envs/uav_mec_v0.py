@@ -30,6 +30,8 @@ pinned down equation by equation in the project's ``docs/MODEL.md``.
 | then, if ``obs_ue_positions`` | ``x_0 / L, y_0 / L, ..., x_{N-1} / L, y_{N-1} / L`` |
 | then, if ``obs_relative_ues`` | ``(x_0 - X_m) / L, (y_0 - Y_m) / L, ...`` for every UE, in [-1, 1] |
 | then, if ``obs_coverage`` | UE counts and f^e weights near each probe (``coverage_rings``), then other UAVs' offsets / L |
+| then, if ``obs_nearest_ues`` (K) | the K nearest UEs, nearest first, 5 each: offset / L (2), ``S_n / T``, f^e |
+| | weight, covered by another UAV (1 or 0) |
 
 ## Action
 
@@ -65,7 +67,7 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 ``energy_coeff``, ``energy_exponent``, ``g0``, ``G0``, ``slot_duration``, ``task_kbits``,
 ``cycles_per_bit``, ``ue_cpu_hz``, ``penalty``, ``uav_starts``, ``ue_layout``,
 ``layout_seed``, ``obs_time``, ``obs_ue_positions``, ``obs_relative_ues``, ``obs_coverage``,
-``action_encoding``). ``reset(seed, options)`` takes
+``obs_nearest_ues``, ``action_encoding``). ``reset(seed, options)`` takes
 ``options={"ue_positions": array (N, 2)}`` to place the UEs explicitly.
 
 ## Version history
@@ -103,6 +105,7 @@ from sb3_mat.envs.config import MecConfig
 BACKENDS = ("numba", "numpy")
 COVERAGE_RINGS = MecConfig.coverage_rings  # the default probe rings of obs_coverage, in units of d^max
 COVERAGE_DIRECTIONS = MecConfig.coverage_directions  # the default probes per ring
+NEAREST_FEATURES = 5  # per token of obs_nearest_ues: offset (2), S_n / T, f^e weight, covered by another UAV
 _DRAW_BLOCK = 64
 RESET_OPTIONS = ("ue_positions",)  # the keys reset(options=...) takes
 
@@ -148,13 +151,18 @@ class raw_env(ParallelEnv):
         probes = 1 + len(c.coverage_rings) * c.coverage_directions
         m, n, start = c.num_uavs, c.num_ues, self._coverage_start
         crowd = probes + 1 if c.obs_others == "probes" else 0  # crowding per probe, then the own load's f^u weight
-        self.obs_dim = start + (2 * probes + 2 * (m - 1) + crowd) * int(c.obs_coverage)
+        self._nearest_start = start + (2 * probes + 2 * (m - 1) + crowd) * int(c.obs_coverage)
+        self.obs_dim = self._nearest_start + NEAREST_FEATURES * c.obs_nearest_ues
         low = np.zeros(self.obs_dim, np.float32)
         high = np.ones(self.obs_dim, np.float32)
         low[base:] = -1.0  # relative UE and UAV positions
         # coverage sums: counts in [0, N / disk mean], Jain weights can be negative; crowding and the load weight too
         for first, size in ((start, 2 * probes), (start + 2 * probes + 2 * (m - 1), crowd)):
             low[first : first + size], high[first : first + size] = -np.inf, np.inf
+        tokens = self._nearest_start + NEAREST_FEATURES * np.arange(c.obs_nearest_ues)
+        low[tokens + 2] = 0.0  # S_n / T
+        low[tokens + 3], high[tokens + 3] = -np.inf, np.inf  # the f^e weight w_n
+        low[tokens + 4] = 0.0  # covered by another UAV
         # The kernels write every block; the view leaves out what the config hides: the S_n / T block
         # (obs_served=False), and with obs_others="probes" each block of one entry per UAV.
         hidden = np.zeros(self.obs_dim, bool)
@@ -302,7 +310,9 @@ class raw_env(ParallelEnv):
         self._state = state
         self.positions, self.served, self.load, self._obs = positions, state[2 * m : 2 * m + n], state[2 * m + n :], obs
         if c.obs_coverage:
-            obs[:, self._coverage_start :] = self._coverage()
+            obs[:, self._coverage_start : self._nearest_start] = self._coverage()
+        if c.obs_nearest_ues:
+            obs[:, self._nearest_start :] = self._nearest_ues()
         self.t += 1
         rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]
         if c.fairness_exponent != 1:  # the kernel computes the paper's reward: f^e to the power 1
@@ -409,8 +419,32 @@ class raw_env(ParallelEnv):
             relative = (self.ue_positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, N, 2)
             obs[:, k : k + 2 * c.num_ues] = relative.reshape(m, -1)
         if c.obs_coverage:
-            obs[:, self._coverage_start :] = self._coverage()
+            obs[:, self._coverage_start : self._nearest_start] = self._coverage()
+        if c.obs_nearest_ues:
+            obs[:, self._nearest_start :] = self._nearest_ues()
         return obs
+
+    def _nearest_ues(self) -> np.ndarray:
+        """The ``obs_nearest_ues`` block (M, 5 K): for each UAV its K nearest UEs, nearest first, each as its offset
+        ``/ L``, ``S_n / T``, its f^e weight ``w_n`` and whether another UAV is within R^max of it (1 or 0)."""
+        c = self.config
+        offsets = self.ue_positions[None, :, :] - self.positions[:, None, :]  # (M, N, 2)
+        distance = np.hypot(offsets[..., 0], offsets[..., 1])
+        covered = distance <= c.coverage_radius  # (M, N)
+        by_others = (covered.sum(axis=0)[None, :] - covered) > 0  # another UAV covers n
+        order = np.argsort(distance, axis=1, kind="stable")[:, : c.obs_nearest_ues]  # (M, K)
+        weights = sm.jain_gradient_weights(self.served)
+        rows = np.arange(c.num_uavs)[:, None]
+        tokens = np.concatenate(
+            (
+                offsets[rows, order] / c.side_length,
+                (self.served[order] / c.num_slots)[..., None],
+                weights[order][..., None],
+                by_others[rows, order][..., None],
+            ),
+            axis=-1,
+        )  # (M, K, 5)
+        return tokens.reshape(c.num_uavs, -1)
 
     def _coverage(self) -> np.ndarray:
         """The ``obs_coverage`` block (M, 2 P + 2 (M - 1)): the probe sums, then the other UAVs' relative positions;
@@ -531,6 +565,26 @@ def coverage_pointer(config: MecConfig) -> dict[str, Any]:
     }
 
 
+def nearest_ue_encoder(config: MecConfig, hidden: tuple[int, ...] = (64, 64)) -> dict[str, Any]:
+    """The ``set_encoder`` of MAT's actors (:class:`~sb3_mat.policies.MATPolicy`) over the ``obs_nearest_ues`` tokens:
+    each of the K nearest UEs is one token of its 5 features, every other entry of the observation is the context,
+    and the offsets are scaled to units of d^max; indices into the observation the scenario's view gives."""
+    if not config.obs_nearest_ues:
+        raise ValueError("nearest_ue_encoder needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
+    env = raw_env(config=config, backend="numpy")
+    visible = np.arange(env.obs_dim) if env._view is None else env._view
+    where = {int(full): i for i, full in enumerate(visible)}  # full index -> index in what the agent sees
+    first = env._nearest_start
+    tokens = first + np.arange(config.obs_nearest_ues * NEAREST_FEATURES).reshape(-1, NEAREST_FEATURES)
+    reach = config.side_length / config.max_flight  # offsets / L -> offsets / d^max
+    return {
+        "tokens": [[where[int(i)] for i in row] for row in tokens],
+        "context": [where[int(i)] for i in visible if i < first],
+        "hidden": list(hidden),
+        "scale": [reach, reach, 1.0, 1.0, 1.0],
+    }
+
+
 def coverage_probes(config: MecConfig, bandwidth: float = 0.25) -> dict[str, Any]:
     """The ``critic_probes`` of MAT's critics (:class:`~sb3_mat.policies.MATPolicy`) over the coverage observation's
     probe points: the points within one longest move of the UAV (the own point and the rings up to d^max), their
@@ -557,4 +611,4 @@ def env(render_mode: str | None = None, config: MecConfig | None = None, backend
     return parallel_to_aec(parallel_env(render_mode=render_mode, config=config, backend=backend, **fields))
 
 
-__all__ = ["BACKENDS", "InfeasibleTaskError", "env", "parallel_env", "raw_env"]
+__all__ = ["BACKENDS", "InfeasibleTaskError", "env", "nearest_ue_encoder", "parallel_env", "raw_env"]

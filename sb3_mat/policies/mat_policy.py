@@ -58,6 +58,11 @@ class MATPolicy(BasePolicy):
     :param actor_agent_id: a shared actor sees a one-hot agent id beside the observation (True); False: it sees the
         observation alone, so one actor fits any number of agents when the observation's size does not depend on M
         (:func:`transplant_actor`).
+    :param set_encoder: None, or the actors see their observation through a permutation-invariant encoder of a set of
+        tokens in it (:class:`~sb3_mat.policies.networks.SetEncoder`, DeepSets): a mapping of ``tokens`` (K, F) and
+        ``context`` (C,) observation indices, ``hidden`` widths of the token network (default [64, 64]) and an
+        optional ``scale`` (F,) of the token features. For uav_mec_v0's ``obs_nearest_ues`` tokens,
+        :func:`sb3_mat.envs.uav_mec_v0.nearest_ue_encoder` gives it. The critics see the joint state as it is.
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -86,6 +91,7 @@ class MATPolicy(BasePolicy):
         pointer: dict[str, Any] | None = None,
         actor_agent_id: bool = True,
         critic_probes: dict[str, Any] | None = None,
+        set_encoder: dict[str, Any] | None = None,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -130,6 +136,7 @@ class MATPolicy(BasePolicy):
                     "allowed a pointer actor alone"
                 )
         critic_probes = _check_probes(critic_probes, int(observation_space.shape[0]), action_dim)
+        set_encoder = _check_set_encoder(set_encoder, int(observation_space.shape[0]), pointer is not None)
         if not isinstance(actor_agent_id, (bool, np.bool_)):
             raise ValueError(f"actor_agent_id={actor_agent_id!r} is invalid: allowed True or False")
         if action_encoding not in ACTION_ENCODINGS:
@@ -156,6 +163,7 @@ class MATPolicy(BasePolicy):
         self.pointer = pointer
         self.actor_agent_id = bool(actor_agent_id)
         self.critic_probes = critic_probes
+        self.set_encoder = set_encoder
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -169,6 +177,7 @@ class MATPolicy(BasePolicy):
             waypoint_relative,
             pointer,
             self.actor_agent_id,
+            set_encoder,
         )
         self._critic_args = (
             num_agents,
@@ -212,6 +221,7 @@ class MATPolicy(BasePolicy):
             pointer=self.pointer,
             actor_agent_id=self.actor_agent_id,
             critic_probes=self.critic_probes,
+            set_encoder=self.set_encoder,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
@@ -276,6 +286,43 @@ def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any
     indices of the observation."""
     offsets, features, context = _check_points("pointer", pointer, ("offsets", "features", "context"), obs_dim, action_dim)
     return {"offsets": offsets.tolist(), "features": features.tolist(), "context": context.tolist()}
+
+
+def _check_set_encoder(encoder: Any, obs_dim: int, pointer: bool = False) -> dict[str, Any] | None:
+    """A set encoder's mapping as plain lists, checked (None stays None): tokens (K, F) and context (C,) indices of
+    the observation, ``hidden`` widths (default [64, 64]) and an optional finite ``scale`` (F,); not with a pointer
+    actor."""
+    if encoder is None:
+        return None
+    if pointer:
+        raise ValueError("set_encoder is invalid with a pointer actor (pointer): allowed one of the two")
+    allowed = {"tokens", "context", "hidden", "scale"}
+    if not isinstance(encoder, dict) or not {"tokens", "context"} <= set(encoder) <= allowed:
+        raise ValueError(
+            f"set_encoder={encoder!r} is invalid: allowed None or a mapping with tokens and context (and hidden, scale)"
+        )
+    tokens = np.asarray(encoder["tokens"])
+    context = np.asarray(encoder["context"], dtype=int).reshape(-1) if len(encoder["context"]) else np.zeros(0, int)
+    for part, index, ndim in (("tokens", tokens, 2), ("context", context, 1)):
+        ok = index.ndim == ndim and index.shape[0] >= (1 if ndim == 2 else 0) and np.issubdtype(index.dtype, np.integer)
+        if not ok or (index.size and not ((index >= 0) & (index < obs_dim)).all()):
+            shape = "(K, F), K >= 1," if ndim == 2 else "(C,)"
+            raise ValueError(
+                f"set_encoder {part} of shape {index.shape} are invalid: allowed {shape} integer indices in 0..{obs_dim - 1}"
+            )
+    hidden = encoder.get("hidden", [64, 64])
+    widths = isinstance(hidden, (list, tuple)) and all(isinstance(h, int) and not isinstance(h, bool) for h in hidden)
+    if not (widths and hidden and min(hidden) >= 1):
+        raise ValueError(f"set_encoder hidden={hidden!r} is invalid: allowed a non-empty list of widths >= 1")
+    checked: dict[str, Any] = {"tokens": tokens.tolist(), "context": context.tolist(), "hidden": list(hidden)}
+    if encoder.get("scale") is not None:
+        scale = np.asarray(encoder["scale"], dtype=np.float64)
+        if scale.shape != (tokens.shape[1],) or not np.isfinite(scale).all():
+            raise ValueError(
+                f"set_encoder scale of shape {scale.shape} is invalid: allowed {tokens.shape[1]} finite numbers (F)"
+            )
+        checked["scale"] = scale.tolist()
+    return checked
 
 
 def _check_probes(probes: Any, obs_dim: int, action_dim: int) -> dict[str, Any] | None:

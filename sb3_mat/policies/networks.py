@@ -115,6 +115,53 @@ class BatchedMLP(nn.Module):
         return (th.tanh(pre) if squash else pre), pre
 
 
+class SetEncoder(nn.Module):
+    """A permutation-invariant encoder of a set of tokens in a flat observation (DeepSets, Zaheer et al. 2017).
+
+    The observation holds ``K`` tokens of ``F`` features each at the indices ``tokens`` (K, F), and a context at the
+    indices ``context`` (C,). One network ``phi`` (``hidden`` widths, the activation after every layer) embeds each
+    token, scaled feature by feature by ``scale`` (F,); the embeddings are pooled by their mean and their maximum
+    over the tokens. The encoding is ``[context, mean, max]``, of size ``C + 2 hidden[-1]``: the same whatever the
+    tokens' order, and the same weights whatever K.
+
+    :param tokens: (K, F) observation indices, one row per token.
+    :param context: (C,) observation indices passed through as they are.
+    :param hidden: the widths of ``phi``'s layers (at least one).
+    :param activation_fn: the activation after each of ``phi``'s layers.
+    :param scale: (F,) factors of the token features (None: 1).
+    """
+
+    token_index: th.Tensor
+    context_index: th.Tensor
+    scale: th.Tensor
+
+    def __init__(
+        self,
+        tokens: list[list[int]],
+        context: list[int],
+        hidden: list[int],
+        activation_fn: type[nn.Module] = nn.ReLU,
+        scale: list[float] | None = None,
+    ) -> None:
+        super().__init__()
+        self.register_buffer("token_index", th.as_tensor(tokens, dtype=th.long), persistent=False)
+        self.register_buffer("context_index", th.as_tensor(context, dtype=th.long).reshape(-1), persistent=False)
+        features = self.token_index.shape[1]
+        factors = th.ones(features) if scale is None else th.as_tensor(scale, dtype=th.float32)
+        self.register_buffer("scale", factors, persistent=False)
+        self.phi = BatchedMLP(1, features, list(hidden[:-1]), hidden[-1], activation_fn)
+        self.activation = self.phi.activation
+        self.out_dim = len(self.context_index) + 2 * hidden[-1]
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """Observations (..., obs_dim) -> encodings (..., C + 2 H)."""
+        lead = obs.shape[:-1]
+        tokens = obs[..., self.token_index] * self.scale  # (..., K, F)
+        k, f = tokens.shape[-2:]
+        embedded = self.activation(self.phi(tokens.reshape(1, -1, f))).reshape(*lead, k, -1)
+        return th.cat((obs[..., self.context_index], embedded.mean(dim=-2), embedded.amax(dim=-2)), dim=-1)
+
+
 class MultiAgentActor(nn.Module):
     """Decentralized actors ``pi_m(o_m)``, per-agent or shared.
 
@@ -146,6 +193,10 @@ class MultiAgentActor(nn.Module):
         they hold wherever they lie (attention over candidates, as pointer networks, Vinyals et al. 2015).
     :param agent_id: a shared network sees the one-hot agent id (True); False: the observation alone, so its weights
         do not depend on M.
+    :param set_encoder: None, or the network sees the observation through a :class:`SetEncoder` (one for all agents):
+        a mapping of ``tokens`` (K, F) and ``context`` (C,) observation indices, ``hidden`` widths and an optional
+        ``scale`` (F,). Its weights do not depend on K, and the actions do not change when the tokens are listed in
+        another order.
     """
 
     agent_ids: th.Tensor
@@ -169,9 +220,15 @@ class MultiAgentActor(nn.Module):
         waypoint_relative: bool = False,
         pointer: dict | None = None,
         agent_id: bool = True,
+        set_encoder: dict | None = None,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
+        self.encoder: SetEncoder | None = None
+        if set_encoder is not None:
+            self.encoder = SetEncoder(
+                set_encoder["tokens"], set_encoder["context"], set_encoder["hidden"], activation_fn, set_encoder.get("scale")
+            )
         self.agent_id = shared and agent_id
         self.action_encoding = action_encoding
         self.waypoint_relative = waypoint_relative
@@ -186,7 +243,7 @@ class MultiAgentActor(nn.Module):
             in_dim = self.feature_index.shape[1] + 2 + len(self.context_index)
             out_dim = 1
         else:
-            in_dim, out_dim = obs_dim, action_dim
+            in_dim, out_dim = (obs_dim if self.encoder is None else self.encoder.out_dim), action_dim
         self.mlp = BatchedMLP(
             1 if shared else num_agents,
             in_dim + (num_agents if self.agent_id else 0),
@@ -201,6 +258,8 @@ class MultiAgentActor(nn.Module):
         self.register_buffer("periodic_mask", mask, persistent=False)
 
     def _inputs(self, obs: th.Tensor) -> th.Tensor:
+        if self.encoder is not None:
+            obs = self.encoder(obs)
         if self.agent_id:
             return th.cat((obs, self.agent_ids[:, None, :].expand(-1, obs.shape[1], -1)), dim=-1)
         return obs
@@ -361,4 +420,4 @@ class MultiAgentCritic(nn.Module):
         return first.forward_sides(self._state_input(state), side)[..., 0]
 
 
-__all__ = ["BatchedMLP", "MultiAgentActor", "MultiAgentCritic"]
+__all__ = ["BatchedMLP", "MultiAgentActor", "MultiAgentCritic", "SetEncoder"]
