@@ -134,6 +134,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-shared-critic-g2": ("rl", {"policy_kwargs": {"share_critic": True}, "gradient_steps": 2}),
     # rl-shared-critic with exploring starts (rl-es): the UAVs start anywhere at half the training resets
     "rl-shared-critic-es": ("rl", {"policy_kwargs": {"share_critic": True}, "env_kwargs": {"random_starts": 0.5}}),
+    # rl-shared-critic whose actor also sees the 16 nearest UEs as tokens through a DeepSets encoder (set_encoder)
+    "rl-shared-critic-ues": (
+        "rl",
+        {"policy_kwargs": {"share_critic": True, "set_encoder": "nearest_ues"}, "env_kwargs": {"obs_nearest_ues": 16}},
+    ),
     # the rl preset seeing no per-UE block, for the random-layout scenarios (rl-any's view with rl's learner)
     "rl-any-center": ("rl", {"env_kwargs": {"obs_served": False}}),
     # rl-any-center seeing the other UAVs as sums over the probe points, with no agent id: flies any M

@@ -121,6 +121,15 @@ def test_path_stats_by_hand():
     length, reversals = module.path_stats([SimpleNamespace(trajectory=[trajectory])])
     assert length == pytest.approx(10.0 * 4 / 8)  # four 10 m moves, four of 0 m
     assert reversals == pytest.approx(2 / 3)
+    # coverage, R^max = 20 m: UAV 0 flies (10, 0), (0, 0), (10, 0), (10, 10); UAV 1 hovers at (0, 0).
+    # UE a at (0, 15) is within 20 m of UAV 1 (15 m) and of UAV 0 (18.0, 15, 18.0 and 11.2 m) in every slot;
+    # UE b at (30, 0) is within 20 m of UAV 0 in slots 1 and 3 (20 m; 30 and 22.4 m in slots 2 and 4), never of UAV 1.
+    ues = np.array([[0.0, 15.0], [30.0, 0.0]])
+    covered, twice, distance = module.coverage_stats([SimpleNamespace(trajectory=[trajectory], ue_positions=ues)], 20.0)
+    assert covered == pytest.approx((2 + 1 + 2 + 1) / 4)  # a in every slot, b in slots 1 and 3
+    assert twice == pytest.approx(4 / 6)  # a covered twice in all 4 slots, of 6 covered UE-slots
+    # the nearest UAV: a at 15, 15, 15 and 11.2 m (UAV 0 in slot 4), b at 20 and 20 m
+    assert distance == pytest.approx((15 + 15 + 15 + np.hypot(10, 5) + 20 + 20) / 6)
 
 
 def test_demo_any_round_trip_on_the_random_layout_scenario(tmp_path):
