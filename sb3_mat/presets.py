@@ -323,6 +323,10 @@ class Preset:
             from sb3_mat.envs.uav_mec_v0 import nearest_ue_encoder
 
             policy["set_encoder"] = nearest_ue_encoder(config)
+        if policy.get("critic_reach") == "nearest_ues":
+            from sb3_mat.envs.uav_mec_v0 import nearest_ue_reach
+
+            policy["critic_reach"] = nearest_ue_reach(config)
         if policy.get("critic_probes") == "coverage":
             from sb3_mat.envs.uav_mec_v0 import coverage_probes
 

@@ -150,6 +150,16 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # rl-any-m whose actor also sees the 16 nearest UEs as a set of tokens (obs_nearest_ues), through a DeepSets
     # encoder (set_encoder): exact positions, S_n and who else covers them, for any N and M
     "rl-any-m-ues": ("rl-any-m", {"env_kwargs": {"obs_nearest_ues": 16}, "policy_kwargs": {"set_encoder": "nearest_ues"}}),
+    # rl-any-m-ues with the 24 nearest UEs (about all within d^max + R^max at N = 50) whose critics also see how many
+    # of them each move's end covers, and what they hold (critic_reach): the exact reach of a move, where
+    # critic_probes interpolates between probe points
+    "rl-any-m-ues-reach": (
+        "rl-any-m",
+        {
+            "env_kwargs": {"obs_nearest_ues": 24},
+            "policy_kwargs": {"set_encoder": "nearest_ues", "critic_reach": "nearest_ues"},
+        },
+    ),
 }
 
 

@@ -159,3 +159,51 @@ def test_a_run_with_ue_tokens_flies_held_out_layouts_of_another_n_and_m(tmp_path
     assert summary["env"] == "UavMec-M4-random-v0-N25"
     flown = summary["results"][f"MAT {tmp_path.name}/{run.name}, trained with M = 3"]
     assert 0 < flown["fairness_ue"][0] <= 1 and flown["penalties"][0] >= 0
+
+
+def test_critic_reach_by_hand():
+    from torch import nn
+
+    from sb3_mat.policies.networks import MultiAgentCritic
+
+    # one agent whose observation lists two points: offsets (0.1, 0) and (0, -0.3), each with one feature (2 and 5);
+    # radius 0.2, the longest move 0.2, softness 0.01 (offsets' units), cartesian moves
+    reach = {"offsets": [[0, 1], [2, 3]], "features": [[4], [5]], "radius": 0.2, "reach": 0.2, "softness": 0.01,
+             "action_encoding": "cartesian"}  # fmt: skip
+    critic = MultiAgentCritic(1, 6, 2, [8], nn.ReLU, shared=False, reach=reach)
+    state = th.tensor([[[0.1, 0.0, 0.0, -0.3, 2.0, 5.0]]])
+    move = th.tensor([[[0.5, -0.5]]], requires_grad=True)  # ends at (0.1, -0.1): 0.1 from the first, 0.224 from the second
+    got = critic.reached_points(state, move)
+    sig = lambda x: 1 / (1 + np.exp(-x))  # noqa: E731
+    w = np.array([sig((0.2 - 0.1) / 0.01), sig((0.2 - np.hypot(0.1, 0.2)) / 0.01)])
+    np.testing.assert_allclose(got.detach().numpy()[0, 0], [w.sum(), w @ [2.0, 5.0]], rtol=1e-5)
+    got[..., 1].sum().backward()  # the second point's edge is near: the sum moves with the action
+    assert move.grad is not None and float(move.grad.abs().sum()) > 0
+    assert critic.q_networks[0].side_weight.shape[1] == 2 + 2  # the joint action, then the count and the feature
+    with pytest.raises(ValueError, match="critic_reach softness=0 is invalid: allowed a finite number > 0"):
+        MAT("MlpPolicy", make_vec_env(1, seed=0, num_uavs=2, obs_nearest_ues=2, **VIEW),
+            policy_kwargs={"critic_reach": {**{k: v for k, v in reach.items() if k != "action_encoding"}, "softness": 0}})  # fmt: skip
+    with pytest.raises(ValueError, match=r"critic_reach offsets of shape \(2, 1\) are invalid"):
+        MAT("MlpPolicy", make_vec_env(1, seed=0, num_uavs=2, obs_nearest_ues=2, **VIEW),
+            policy_kwargs={"critic_reach": {**{k: v for k, v in reach.items() if k != "action_encoding"},
+                                            "offsets": [[0], [1]]}})  # fmt: skip
+
+
+def test_nearest_ue_reach_reads_the_tokens():
+    config = MecConfig(num_uavs=2, obs_nearest_ues=3, **VIEW)
+    reach, encoder = uav_mec_v0.nearest_ue_reach(config), nearest_ue_encoder(config)
+    assert [row[:2] for row in encoder["tokens"]] == reach["offsets"]
+    assert [row[2:] for row in encoder["tokens"]] == reach["features"]
+    assert reach["radius"] == pytest.approx(0.2) and reach["reach"] == pytest.approx(0.2)
+    env = make_vec_env(1, seed=0, config=config)
+    kwargs = {"critic_reach": reach, "net_arch": [16], "action_encoding": "cartesian"}
+    model = MAT("MlpPolicy", env, policy_kwargs=kwargs)
+    obs = th.as_tensor(env.reset(), dtype=th.float32)
+    state = obs.reshape(1, 1, -1).expand(2, -1, -1)
+    hover = th.zeros(2, 1, 4)
+    covered = model.critic.reached_points(state, hover)  # (2, 1, 2 * 4): per agent, the count and 3 sums
+    # hovering reaches the tokens by their own distance from the UAV, read off the observation
+    for k in range(2):
+        offsets, features = obs[k, reach["offsets"]].numpy(), obs[k, reach["features"]].numpy()
+        edge = 1 / (1 + np.exp(-(0.2 - np.hypot(offsets[:, 0], offsets[:, 1])) / 0.02))
+        np.testing.assert_allclose(covered[0, 0, 4 * k : 4 * k + 4].numpy(), [edge.sum(), *(edge @ features)], rtol=1e-5)

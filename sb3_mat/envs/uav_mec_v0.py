@@ -585,6 +585,22 @@ def nearest_ue_encoder(config: MecConfig, hidden: tuple[int, ...] = (64, 64)) ->
     }
 
 
+def nearest_ue_reach(config: MecConfig, softness: float = 2.0) -> dict[str, Any]:
+    """The ``critic_reach`` of MAT's critics (:class:`~sb3_mat.policies.MATPolicy`) over the ``obs_nearest_ues``
+    tokens: each token's offset, its ``S_n / T``, f^e weight and covered-by-another flag as its features, R^max and
+    d^max in units of L, and the edge's ``softness`` (metres) in the same units: the critic sees how many of the K
+    nearest UEs each move's end covers, and what they hold."""
+    encoder = nearest_ue_encoder(config)
+    tokens = np.asarray(encoder["tokens"])
+    return {
+        "offsets": tokens[:, :2].tolist(),
+        "features": tokens[:, 2:].tolist(),
+        "radius": config.coverage_radius / config.side_length,
+        "reach": config.max_flight / config.side_length,
+        "softness": softness / config.side_length,
+    }
+
+
 def coverage_probes(config: MecConfig, bandwidth: float = 0.25) -> dict[str, Any]:
     """The ``critic_probes`` of MAT's critics (:class:`~sb3_mat.policies.MATPolicy`) over the coverage observation's
     probe points: the points within one longest move of the UAV (the own point and the rings up to d^max), their
@@ -611,4 +627,4 @@ def env(render_mode: str | None = None, config: MecConfig | None = None, backend
     return parallel_to_aec(parallel_env(render_mode=render_mode, config=config, backend=backend, **fields))
 
 
-__all__ = ["BACKENDS", "InfeasibleTaskError", "env", "nearest_ue_encoder", "parallel_env", "raw_env"]
+__all__ = ["BACKENDS", "InfeasibleTaskError", "env", "nearest_ue_encoder", "nearest_ue_reach", "parallel_env", "raw_env"]

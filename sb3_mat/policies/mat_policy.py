@@ -63,6 +63,10 @@ class MATPolicy(BasePolicy):
         ``context`` (C,) observation indices, ``hidden`` widths of the token network (default [64, 64]) and an
         optional ``scale`` (F,) of the token features. For uav_mec_v0's ``obs_nearest_ues`` tokens,
         :func:`sb3_mat.envs.uav_mec_v0.nearest_ue_encoder` gives it. The critics see the joint state as it is.
+    :param critic_reach: None, or the critics also see what each agent's move reaches among points its observation
+        lists (:class:`MultiAgentCritic`'s ``reach``): a mapping of ``offsets`` (K, 2) and ``features`` (K, F)
+        observation indices, and ``radius``, ``reach`` and ``softness`` > 0 in the offsets' units. For uav_mec_v0's
+        ``obs_nearest_ues`` tokens, :func:`sb3_mat.envs.uav_mec_v0.nearest_ue_reach` gives it.
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -92,6 +96,7 @@ class MATPolicy(BasePolicy):
         actor_agent_id: bool = True,
         critic_probes: dict[str, Any] | None = None,
         set_encoder: dict[str, Any] | None = None,
+        critic_reach: dict[str, Any] | None = None,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -137,6 +142,7 @@ class MATPolicy(BasePolicy):
                 )
         critic_probes = _check_probes(critic_probes, int(observation_space.shape[0]), action_dim)
         set_encoder = _check_set_encoder(set_encoder, int(observation_space.shape[0]), pointer is not None)
+        critic_reach = _check_reach(critic_reach, int(observation_space.shape[0]), action_dim)
         if not isinstance(actor_agent_id, (bool, np.bool_)):
             raise ValueError(f"actor_agent_id={actor_agent_id!r} is invalid: allowed True or False")
         if action_encoding not in ACTION_ENCODINGS:
@@ -164,6 +170,7 @@ class MATPolicy(BasePolicy):
         self.actor_agent_id = bool(actor_agent_id)
         self.critic_probes = critic_probes
         self.set_encoder = set_encoder
+        self.critic_reach = critic_reach
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -189,6 +196,7 @@ class MATPolicy(BasePolicy):
             n_critics,
             bool(critic_layer_norm),
             None if critic_probes is None else {**critic_probes, "action_encoding": action_encoding},
+            None if critic_reach is None else {**critic_reach, "action_encoding": action_encoding},
         )
         self._build(lr_schedule)
 
@@ -222,6 +230,7 @@ class MATPolicy(BasePolicy):
             actor_agent_id=self.actor_agent_id,
             critic_probes=self.critic_probes,
             set_encoder=self.set_encoder,
+            critic_reach=self.critic_reach,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
@@ -322,6 +331,35 @@ def _check_set_encoder(encoder: Any, obs_dim: int, pointer: bool = False) -> dic
                 f"set_encoder scale of shape {scale.shape} is invalid: allowed {tokens.shape[1]} finite numbers (F)"
             )
         checked["scale"] = scale.tolist()
+    return checked
+
+
+def _check_reach(reach: Any, obs_dim: int, action_dim: int) -> dict[str, Any] | None:
+    """The critics' reach over listed points as plain lists, checked (None stays None): offsets (K, 2) and features
+    (K, F) indices of the observation, and radius, reach and softness > 0."""
+    if reach is None:
+        return None
+    keys = ("offsets", "features", "radius", "reach", "softness")
+    if not isinstance(reach, dict) or set(reach) != set(keys):
+        raise ValueError(f"critic_reach={reach!r} is invalid: allowed None or a mapping with {', '.join(keys)}")
+    if action_dim != 2:
+        raise ValueError(f"critic_reach needs a 2-d action (a move): the action has size {action_dim}")
+    offsets, features = np.asarray(reach["offsets"]), np.asarray(reach["features"])
+    k = offsets.shape[0] if offsets.ndim == 2 else 0
+    for part, index, width in (("offsets", offsets, 2), ("features", features, None)):
+        ok = index.ndim == 2 and index.shape[0] == k >= 1 and (width is None or index.shape[1] == width)
+        ok = ok and np.issubdtype(index.dtype, np.integer) and bool(((index >= 0) & (index < obs_dim)).all())
+        if not ok:
+            raise ValueError(
+                f"critic_reach {part} of shape {index.shape} are invalid: allowed (K, {width or 'F'}) integer indices in "
+                f"0..{obs_dim - 1}, one row per point"
+            )
+    checked: dict[str, Any] = {"offsets": offsets.tolist(), "features": features.tolist()}
+    for name in keys[2:]:
+        value = reach[name]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value > 0):
+            raise ValueError(f"critic_reach {name}={value!r} is invalid: allowed a finite number > 0")
+        checked[name] = float(value)
     return checked
 
 

@@ -340,11 +340,20 @@ class MultiAgentCritic(nn.Module):
         agent's observation that describe it, ``bandwidth`` h, and ``action_encoding``, how actions write moves. For
         each agent's move ``d`` the critic gets the points' features weighted by ``softmax_k(-|offset_k - d|^2 / 2 h^2)``:
         what lies where the move ends, read off the observation and smooth in the action, beside the joint action.
+    :param reach: None, or the critics also see what each agent's move reaches among points listed in its observation
+        (tokens): a mapping of ``offsets`` (K, 2), the observation indices of each point's offset from the agent,
+        ``features`` (K, F) indices of what each point holds, ``radius`` (how far a move's end reaches, in the
+        offsets' units), ``reach`` (the longest move in the offsets' units) and ``softness`` (in the same units), and
+        ``action_encoding``. For each agent's move ``d`` the critic gets ``sum_k sigma((radius - |offset_k - reach d|)
+        / softness) [1, features_k]``: how many points the move's end covers and what they hold, exact where the
+        probes interpolate, and smooth in the action.
     """
 
     agent_ids: th.Tensor
     offsets: th.Tensor
     feature_index: th.Tensor
+    reach_offsets: th.Tensor
+    reach_features: th.Tensor
     optimizer: th.optim.Optimizer
 
     def __init__(
@@ -358,6 +367,7 @@ class MultiAgentCritic(nn.Module):
         n_critics: int = 1,
         layer_norm: bool = False,
         probes: dict | None = None,
+        reach: dict | None = None,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
@@ -372,6 +382,14 @@ class MultiAgentCritic(nn.Module):
             self.bandwidth = float(probes["bandwidth"])
             self.action_encoding = probes["action_encoding"]
             side_dim += num_agents * self.feature_index.shape[1]
+        self.reach = reach is not None
+        if reach is not None:
+            self.register_buffer("reach_offsets", th.as_tensor(reach["offsets"], dtype=th.long), persistent=False)
+            self.register_buffer("reach_features", th.as_tensor(reach["features"], dtype=th.long), persistent=False)
+            self.reach_radius, self.reach_scale = float(reach["radius"]), float(reach["reach"])
+            self.reach_softness = float(reach["softness"])
+            self.reach_encoding = reach["action_encoding"]
+            side_dim += num_agents * (1 + self.reach_features.shape[1])
         self.q_networks = nn.ModuleList(
             BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=side_dim, layer_norm=layer_norm)
             for _ in range(n_critics)
@@ -389,11 +407,27 @@ class MultiAgentCritic(nn.Module):
         weights = th.softmax(-dist2 / (2 * self.bandwidth**2), dim=-1)
         return (weights[..., None] * features).sum(dim=-2).flatten(-2)
 
+    def reached_points(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
+        """With ``reach``: for each agent, the points its move's end covers, counted and summed over their features,
+        (..., M * (1 + F)), from the joint state (..., M * obs) and the joint action (..., M * act)."""
+        m = self.num_agents
+        obs = state.view(*state.shape[:-1], m, -1)
+        offsets = obs[..., self.reach_offsets]  # (..., M, K, 2)
+        features = obs[..., self.reach_features]  # (..., M, K, F)
+        moves = decode_moves_t(joint_action.view(*joint_action.shape[:-1], m, -1), self.reach_encoding)
+        gap = th.linalg.vector_norm(offsets - self.reach_scale * moves[..., None, :], dim=-1)  # (..., M, K)
+        covered = th.sigmoid((self.reach_radius - gap) / self.reach_softness)[..., None]
+        return th.cat((covered.sum(dim=-2), (covered * features).sum(dim=-2)), dim=-1).flatten(-2)
+
     def _side(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
-        if not self.probes:
+        parts = [joint_action]
+        if self.probes:
+            parts.append(self.reached(state, joint_action))
+        if self.reach:
+            parts.append(self.reached_points(state, joint_action))
+        if len(parts) == 1:
             return joint_action
-        reached = self.reached(state, joint_action)
-        return th.cat((joint_action, reached.expand(*joint_action.shape[:-1], -1)), dim=-1)
+        return th.cat([parts[0], *(p.expand(*joint_action.shape[:-1], -1) for p in parts[1:])], dim=-1)
 
     def _state_input(self, state: th.Tensor) -> th.Tensor:
         if self.shared:
