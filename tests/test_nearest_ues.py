@@ -180,13 +180,12 @@ def test_critic_reach_by_hand():
     got[..., 1].sum().backward()  # the second point's edge is near: the sum moves with the action
     assert move.grad is not None and float(move.grad.abs().sum()) > 0
     assert critic.q_networks[0].side_weight.shape[1] == 2 + 2  # the joint action, then the count and the feature
+    env = make_vec_env(1, seed=0, num_uavs=2, obs_nearest_ues=2, **VIEW)
+    given = {k: v for k, v in reach.items() if k != "action_encoding"}
     with pytest.raises(ValueError, match="critic_reach softness=0 is invalid: allowed a finite number > 0"):
-        MAT("MlpPolicy", make_vec_env(1, seed=0, num_uavs=2, obs_nearest_ues=2, **VIEW),
-            policy_kwargs={"critic_reach": {**{k: v for k, v in reach.items() if k != "action_encoding"}, "softness": 0}})  # fmt: skip
+        MAT("MlpPolicy", env, policy_kwargs={"critic_reach": {**given, "softness": 0}})
     with pytest.raises(ValueError, match=r"critic_reach offsets of shape \(2, 1\) are invalid"):
-        MAT("MlpPolicy", make_vec_env(1, seed=0, num_uavs=2, obs_nearest_ues=2, **VIEW),
-            policy_kwargs={"critic_reach": {**{k: v for k, v in reach.items() if k != "action_encoding"},
-                                            "offsets": [[0], [1]]}})  # fmt: skip
+        MAT("MlpPolicy", env, policy_kwargs={"critic_reach": {**given, "offsets": [[0], [1]]}})
 
 
 def test_nearest_ue_reach_reads_the_tokens():
