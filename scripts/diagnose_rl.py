@@ -29,22 +29,32 @@ For each run folder given:
   unseen by the critic, put the fault in the value; a policy whose own move is the best of them is at a local
   optimum that only a joint change, or exploration, leaves.
 
+* **Moves on layouts never seen** (a run of a random-layout scenario, ``UavMec-M<M>-random-v0``, which gets this
+  table only: the others plan GREEDY for one fixed layout). On the held-out layouts (``--layouts L``), every state
+  the policy visits: each agent in turn plays its own move, GREEDY's (planned for that layout from the state, the
+  others keeping the policy's moves) or a hover. It prints how often GREEDY's move earns more in the next slot (the
+  training reward, the same env draws), the mean rewards, and how often the agent's critic ranks GREEDY's move
+  above its own, over all cases and where GREEDY's earns more. A critic that ranks its own moves first where the
+  next slot says otherwise is the value at fault.
+
     python scripts/diagnose_rl.py runs/sweep/fast/mat/UavMec-M3-v0_1 runs/sweep/rl/mat/UavMec-M3-v0_1
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 from pathlib import Path
 
 import numpy as np
 import torch as th
 
-from sb3_mat.baselines import make_baseline
+from sb3_mat.baselines import GreedyPlanner, make_baseline
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs import uav_mec_v0
-from sb3_mat.evaluation import run_episodes
-from sb3_mat.experiments import layout_of, load_model
+from sb3_mat.envs.geometry import encode_moves, polar_to_moves
+from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes
+from sb3_mat.experiments import layout_of, load_model, paper_view
 from sb3_mat.heldout import served_summary
 from sb3_mat.zoo import load_env_config, run_env_name
 
@@ -247,13 +257,78 @@ def deviation_values(model, config, episodes: int, every: int = 2, random_moves:
     }
 
 
+def heldout_moves(model, config, layouts: int) -> dict[str, float]:
+    """The table "Moves on layouts never seen" for a random-layout ``config`` (the run's view): per (state, agent)
+    the next slot's team reward and the agent's critic Q of its own move, GREEDY's and a hover."""
+    rows = []
+    hover = sm.encode_moves(np.zeros(2), config.action_encoding)
+    for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
+        planner = GreedyPlanner(paper_view(config), layout_for_seed(config, seed), seed=0)
+        env = uav_mec_v0.parallel_env(config=config)
+        obs, _ = env.reset(seed=seed)
+        for _ in range(config.num_slots):
+            joint_obs = np.stack([obs[a] for a in env.agents])
+            own = model.predict(joint_obs, deterministic=True)[0]
+            targets = planner.next_points(env.positions.copy(), env.served.copy(), env.t)
+            greedy = encode_moves(polar_to_moves(planner.to_actions(env.positions.copy(), targets)), config.action_encoding)
+            for k in range(config.num_uavs):
+                row = []
+                joints = []
+                for move in (own[k], np.clip(greedy[k], -1, 1), hover):
+                    joint = own.copy()
+                    joint[k] = move
+                    _, rewards, *_ = copy.deepcopy(env).step(dict(zip(env.agents, joint.astype(np.float32), strict=True)))
+                    row.append(float(np.mean(list(rewards.values()))))
+                    joints.append(joint)
+                per_agent = np.broadcast_to(np.stack(joints)[:, None], (3, config.num_uavs, *own.shape))
+                q = critic_q(model, np.broadcast_to(joint_obs, (3, *joint_obs.shape)), per_agent.transpose(1, 0, 2, 3))
+                rows.append([*row, *q[k]])
+            obs, *_ = env.step(dict(zip(env.agents, own.astype(np.float32), strict=True)))
+    r = np.array(rows)  # reward own, greedy, hover; Q own, greedy, hover
+    pays = r[:, 1] > r[:, 0]
+    return {
+        "cases": len(r),
+        "greedy_pays": float(pays.mean()),
+        "reward_own": float(r[:, 0].mean()),
+        "reward_greedy": float(r[:, 1].mean()),
+        "reward_hover": float(r[:, 2].mean()),
+        "critic_greedy": float((r[:, 4] > r[:, 3]).mean()),
+        "critic_greedy_where_pays": float((r[pays, 4] > r[pays, 3]).mean()) if pays.any() else float("nan"),
+        "critic_own_over_hover": float((r[:, 3] > r[:, 5]).mean()),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders (<folder>/mat/<env>_<N>)")
     parser.add_argument("--episodes", type=int, default=5, help="GREEDY episodes and policy episodes")
     parser.add_argument("--model", default="final", choices=["final", "best"], help="which checkpoint")
     parser.add_argument("--deviations", type=int, default=1, help="episodes of the one-step deviations table (0: skip)")
+    parser.add_argument("--layouts", type=int, default=6, help="held-out layouts of a random-layout run (1..20)")
     args = parser.parse_args()
+    if not 1 <= args.layouts <= 20:
+        parser.error(f"--layouts {args.layouts} is invalid: allowed 1..20")
+    random_runs = [run for run in args.runs if load_env_config(run, run_env_name(run)).ue_layout == "random"]
+    if random_runs:
+        print(
+            "| run (layouts never seen) | (state, agent) cases | GREEDY's move earns more next slot | reward own / "
+            "GREEDY / hover | critic: Q(GREEDY) > Q(own) | ... where GREEDY earns more | critic: Q(own) > Q(hover) |"
+        )
+        print("|---|---|---|---|---|---|---|")
+        for run in random_runs:
+            env_id = run_env_name(run)
+            config = load_env_config(run, env_id).as_evaluated()
+            model = load_model(run / (f"{env_id}.zip" if args.model == "final" else "best_model.zip"), config)
+            h = heldout_moves(model, config, args.layouts)
+            print(
+                f"| {run} | {h['cases']} | {h['greedy_pays']:.2f} | {h['reward_own']:.0f} / {h['reward_greedy']:.0f} / "
+                f"{h['reward_hover']:.0f} | {h['critic_greedy']:.2f} | {h['critic_greedy_where_pays']:.2f} | "
+                f"{h['critic_own_over_hover']:.2f} |"
+            )
+        args.runs = [run for run in args.runs if run not in random_runs]
+        if not args.runs:
+            return
+        print()
     print(
         "| run | f^e at T | Q(greedy) > Q(hover) | Q(greedy) > Q(own) | gap greedy-hover | gap greedy-own "
         "| saturated | refused |"

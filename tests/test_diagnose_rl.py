@@ -46,3 +46,18 @@ def test_replayed_returns_are_the_episodes_own(diagnose):
     later, (_, _, positions, _) = diagnose.replayed_return(model, env, 3, own, 5)
     assert later == pytest.approx(sum(0.9 ** (t - 5) * rewards[t] for t in range(5, config.num_slots)), rel=1e-9)
     np.testing.assert_allclose(positions, flown.trajectory[0, 5])
+
+
+def test_heldout_moves_score_the_policys_own_episode(diagnose):
+    from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, run_layouts
+
+    config = MecConfig(num_uavs=2, num_ues=10, ue_layout="random", obs_coverage=True, obs_time=True,
+                       action_encoding="cartesian", fairness_exponent=2.0)  # fmt: skip
+    model = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), seed=0, policy_kwargs={"net_arch": [16]})
+    moves = diagnose.heldout_moves(model, config, layouts=2)
+    assert moves["cases"] == 2 * config.num_slots * config.num_uavs
+    # the own move's next-slot reward is the reward of the policy's own episode on each layout, slot by slot
+    flown = run_layouts(lambda _layout: model, config, HELDOUT_LAYOUT_SEEDS[:2])
+    assert moves["reward_own"] == pytest.approx(np.mean([r.reward[0] for r in flown]), rel=1e-9)
+    for key in ("greedy_pays", "critic_greedy", "critic_own_over_hover"):
+        assert 0 <= moves[key] <= 1
