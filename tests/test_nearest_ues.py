@@ -71,17 +71,21 @@ def test_set_encoder_is_permutation_invariant_and_fits_any_number_of_tokens():
     with th.no_grad():
         th.testing.assert_close(encoder(permuted), out)
     np.testing.assert_array_equal(out[..., 0].numpy(), obs[..., 6].numpy())  # the context passes through
-    # by hand: token k's embedding is relu(relu(x W0 + b0) W1 + b1) of x = scale * token; then their mean and max
+    # by hand: token k's embedding is relu(relu(x W0 + b0) W1 + b1) of x = scale * token; then their mean and max,
+    # each normalized over its 4 features
     (w0, w1), (b0, b1) = [w[0].detach() for w in encoder.phi.weights], [b[0, 0].detach() for b in encoder.phi.biases]
     stacked = th.stack([relu(relu((obs[..., [2 * k, 2 * k + 1]] * th.tensor([2.0, 1.0])) @ w0 + b0) @ w1 + b1)
                         for k in range(3)])  # fmt: skip
-    th.testing.assert_close(out[..., 1:5], stacked.mean(0))
-    th.testing.assert_close(out[..., 5:], stacked.amax(0))
+    def norm(x: th.Tensor) -> th.Tensor:
+        return (x - x.mean(-1, keepdim=True)) / th.sqrt(x.var(-1, unbiased=False, keepdim=True) + 1e-5)
+
+    th.testing.assert_close(out[..., 1:5], norm(stacked.mean(0)))
+    th.testing.assert_close(out[..., 5:], norm(stacked.amax(0)))
     # the same weights encode two tokens
     two = SetEncoder(tokens[:2], context, [8, 4], scale=[2.0, 1.0])
     two.load_state_dict(encoder.state_dict())
     with th.no_grad():
-        th.testing.assert_close(two(obs)[..., 1:5], stacked[:2].mean(0))
+        th.testing.assert_close(two(obs)[..., 1:5], norm(stacked[:2].mean(0)))
 
 
 def relu(x: th.Tensor) -> th.Tensor:

@@ -121,8 +121,10 @@ class SetEncoder(nn.Module):
     The observation holds ``K`` tokens of ``F`` features each at the indices ``tokens`` (K, F), and a context at the
     indices ``context`` (C,). One network ``phi`` (``hidden`` widths, the activation after every layer) embeds each
     token, scaled feature by feature by ``scale`` (F,); the embeddings are pooled by their mean and their maximum
-    over the tokens. The encoding is ``[context, mean, max]``, of size ``C + 2 hidden[-1]``: the same whatever the
-    tokens' order, and the same weights whatever K.
+    over the tokens, and each pooled vector is layer-normalized over its features (without learned scale or shift: its
+    size stays that of the context's however large the embeddings grow, so the actor's output does not run into the
+    flat tail of its squashing). The encoding is ``[context, mean, max]``, of size ``C + 2 hidden[-1]``: the same
+    whatever the tokens' order, and the same weights whatever K.
 
     :param tokens: (K, F) observation indices, one row per token.
     :param context: (C,) observation indices passed through as they are.
@@ -159,7 +161,8 @@ class SetEncoder(nn.Module):
         tokens = obs[..., self.token_index] * self.scale  # (..., K, F)
         k, f = tokens.shape[-2:]
         embedded = self.activation(self.phi(tokens.reshape(1, -1, f))).reshape(*lead, k, -1)
-        return th.cat((obs[..., self.context_index], embedded.mean(dim=-2), embedded.amax(dim=-2)), dim=-1)
+        pooled = [nn.functional.layer_norm(x, x.shape[-1:]) for x in (embedded.mean(dim=-2), embedded.amax(dim=-2))]
+        return th.cat((obs[..., self.context_index], *pooled), dim=-1)
 
 
 class MultiAgentActor(nn.Module):
