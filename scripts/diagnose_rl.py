@@ -9,7 +9,8 @@ For each run folder given:
   mean ``|Q|``. A critic that already ranks GREEDY's sweep above hovering leaves the fault with the actor
   step or the exploration; one that does not puts it in the value.
 * **Actor saturation.** On the states its own deterministic policy visits, the share of actor outputs
-  whose squashing function is in its flat tail (``|pre-squash| > 3``: tanh' < 0.01, sigmoid' < 0.05).
+  whose squashing function is in its flat tail (``|pre-squash| > 3``: tanh' < 0.01); for a waypoint actor, the
+  share of points beyond one move, where the move is a full one and its length gets no gradient.
 * **Refused moves.** The share of its own moves that the env refused (a penalty: the move left the area
   or came too close to another UAV).
 * **Value scale.** On its own episodes: the reward per slot (as the replay stores it, scaled), the discounted
@@ -146,6 +147,8 @@ def actor_saturation(model, config, episodes: int) -> tuple[float, float, float,
     obs_t = th.as_tensor(np.array(seen, np.float32)).transpose(0, 1)  # (M, S, obs)
     with th.no_grad():
         out = model.actor.mlp(model.actor._inputs(obs_t))  # raw outputs, before tanh or sigmoid
+        if model.actor.waypoint_reach is not None:  # a point beyond one move: the move's length gets no gradient
+            out = 4.0 * (model.actor.forward_pre_squash(obs_t)[1][..., :1] > 0)
     saturated = float((out.abs() > 3.0).float().mean())
     refused = float(metrics.penalties.sum() / (episodes * config.num_slots * config.num_uavs))
     return saturated, refused, float(metrics.fairness_ue[:, -1].mean()), metrics.served

@@ -134,6 +134,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-shared-critic-g2": ("rl", {"policy_kwargs": {"share_critic": True}, "gradient_steps": 2}),
     # rl-shared-critic with exploring starts (rl-es): the UAVs start anywhere at half the training resets
     "rl-shared-critic-es": ("rl", {"policy_kwargs": {"share_critic": True}, "env_kwargs": {"random_starts": 0.5}}),
+    # rl-shared-critic with action_reg: waypoints beyond one move pulled back within reach (rl-any-m-reg)
+    "rl-shared-critic-reg": ("rl", {"policy_kwargs": {"share_critic": True}, "action_reg": 1.0}),
     # rl-shared-critic whose actor also sees the 16 nearest UEs as tokens through a DeepSets encoder (set_encoder)
     "rl-shared-critic-ues": (
         "rl",
@@ -147,6 +149,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-m-reach": ("rl-any-m", {"policy_kwargs": {"critic_probes": "coverage"}}),
     # rl-any-m with one critic for all agents (share_critic; the actor and its view are unchanged, so it flies any M)
     "rl-any-m-shared-critic": ("rl-any-m", {"policy_kwargs": {"share_critic": True}}),
+    # rl-any-m with action_reg: its waypoint actor's points beyond one move (where the move's length gets no gradient,
+    # 74-83% of them on held-out layouts) are pulled back within reach
+    "rl-any-m-reg": ("rl-any-m", {"action_reg": 1.0}),
     # rl-any-m whose actor also sees the 16 nearest UEs as a set of tokens (obs_nearest_ues), through a DeepSets
     # encoder (set_encoder): exact positions, S_n and who else covers them, for any N and M
     "rl-any-m-ues": ("rl-any-m", {"env_kwargs": {"obs_nearest_ues": 16}, "policy_kwargs": {"set_encoder": "nearest_ues"}}),

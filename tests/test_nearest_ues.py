@@ -76,6 +76,7 @@ def test_set_encoder_is_permutation_invariant_and_fits_any_number_of_tokens():
     (w0, w1), (b0, b1) = [w[0].detach() for w in encoder.phi.weights], [b[0, 0].detach() for b in encoder.phi.biases]
     stacked = th.stack([relu(relu((obs[..., [2 * k, 2 * k + 1]] * th.tensor([2.0, 1.0])) @ w0 + b0) @ w1 + b1)
                         for k in range(3)])  # fmt: skip
+
     def norm(x: th.Tensor) -> th.Tensor:
         return (x - x.mean(-1, keepdim=True)) / th.sqrt(x.var(-1, unbiased=False, keepdim=True) + 1e-5)
 

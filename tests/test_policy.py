@@ -102,3 +102,29 @@ def test_waypoint_actor_flies_to_its_point(tmp_path):
         MAT("MlpPolicy", env, policy_kwargs={**TINY, "waypoint_reach": 0})
     with pytest.raises(ValueError, match=r"waypoint_reach=0.2 needs uav_mec_v0's 2-d action .* periodic_actions=\[0\]"):
         MAT("MlpPolicy", env, policy_kwargs={**TINY, "waypoint_reach": 0.2, "periodic_actions": [0]})
+
+
+def test_a_waypoint_beyond_reach_is_what_action_reg_pulls_back():
+    from sb3_mat.policies.networks import MultiAgentActor
+
+    # one relative waypoint actor with no hidden layer and zero weights: its point is sigmoid(logit(position) + b)
+    actor = MultiAgentActor(1, 2, 2, [], th.nn.ReLU, False, waypoint_reach=0.2, action_encoding="cartesian",
+                            waypoint_relative=True)  # fmt: skip
+    with th.no_grad():
+        actor.mlp.weights[0].zero_()
+        actor.mlp.biases[0][...] = th.tensor([2.0, 0.0])
+    position = th.tensor([[[0.5, 0.5]]])  # logit 0: the point is (sigmoid(2), 0.5), 0.381 east, 1.90 moves away
+    actions, excess = actor.forward_pre_squash(position)
+    far = 1 / (1 + np.exp(-2.0)) - 0.5
+    np.testing.assert_allclose(actions.detach().numpy(), [[[1.0, 0.0]]], atol=1e-6)  # a full move east
+    np.testing.assert_allclose(excess.detach().numpy(), [[[far / 0.2 - 1, 0.0]]], rtol=1e-5)
+    # the move's length gets no gradient there; the excess does, toward the UAV
+    actions[..., 0].sum().backward(retain_graph=True)
+    assert float(actor.mlp.biases[0].grad.abs().max()) < 1e-6
+    actor.mlp.biases[0].grad = None
+    (excess**2).sum().backward()
+    assert float(actor.mlp.biases[0].grad[0, 0, 0]) > 0  # descending it lowers b: the point comes back
+    # within reach there is no excess
+    with th.no_grad():
+        actor.mlp.biases[0][...] = th.tensor([0.1, 0.0])
+    assert float(actor.forward_pre_squash(position)[1].detach().abs().max()) == 0.0

@@ -91,7 +91,9 @@ class MAT(SavingMixin, DDPG):
     :param target_policy_noise: std of the noise on target actions (0: none, as MADDPG).
     :param target_noise_clip: its clip.
     :param action_reg: weight of ``mean(u^2)`` added to the actor loss, ``u`` the actor's output before
-        tanh: it keeps the actor out of tanh's flat tails, where its gradient vanishes (0: off, as the paper).
+        tanh: it keeps the actor out of tanh's flat tails, where its gradient vanishes (0: off, as the paper). For
+        waypoint actors ``u`` is how far the point lies beyond one move, where the move's length gets no gradient
+        (:meth:`~sb3_mat.policies.networks.MultiAgentActor.forward_pre_squash`).
     :param n_steps: n-step returns (SB3's name): each sample's target sums ``n_steps`` rewards before it
         bootstraps, stopping at an episode's end (1: one-step, as the paper).
     :param reward_centering: step size ``beta`` of reward centering (Naik et al. 2024, "Reward Centering",

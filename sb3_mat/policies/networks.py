@@ -273,14 +273,19 @@ class MultiAgentActor(nn.Module):
 
     def forward_pre_squash(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Actions and their values before tanh, both (M, B, action_dim); the periodic components' values
-        are 0 in the second (they saturate nowhere), as are a waypoint actor's."""
+        are 0 in the second (they saturate nowhere). A waypoint actor's second output is how far its point lies beyond
+        one move, ``max(0, |point - position| / reach - 1)`` (then 0): there the move is a full one whatever the
+        point's distance, so its length gets no gradient, and ``action_reg`` pulls the point back within reach (where
+        the move is the same)."""
         if self.pointer:
             moves = self._pointer_moves(obs)
             return encode_moves_t(moves, self.action_encoding), th.zeros_like(moves)
         if self.waypoint_reach is not None:
             moves, out = self._waypoint_moves(obs)
             actions = encode_moves_t(moves, self.action_encoding)
-            return actions, th.zeros_like(out)
+            delta = th.sigmoid(out) - obs[..., :2]
+            excess = th.relu(th.sqrt((delta * delta).sum(dim=-1, keepdim=True) + 1e-12) / self.waypoint_reach - 1.0)
+            return actions, th.cat((excess, th.zeros_like(excess)), dim=-1)
         if not self.periodic:
             return self.mlp.forward_pre_squash(self._inputs(obs))
         out = self.mlp(self._inputs(obs))
