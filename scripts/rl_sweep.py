@@ -134,6 +134,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-shared-critic-g2": ("rl", {"policy_kwargs": {"share_critic": True}, "gradient_steps": 2}),
     # rl-shared-critic with exploring starts (rl-es): the UAVs start anywhere at half the training resets
     "rl-shared-critic-es": ("rl", {"policy_kwargs": {"share_critic": True}, "env_kwargs": {"random_starts": 0.5}}),
+    # the rl preset with action_reg: waypoints beyond one move pulled back within reach (rl-any-m-reg)
+    "rl-reg": ("rl", {"action_reg": 1.0}),
     # rl-shared-critic with action_reg: waypoints beyond one move pulled back within reach (rl-any-m-reg)
     "rl-shared-critic-reg": ("rl", {"policy_kwargs": {"share_critic": True}, "action_reg": 1.0}),
     # rl-shared-critic whose actor also sees the 16 nearest UEs as tokens through a DeepSets encoder (set_encoder)
