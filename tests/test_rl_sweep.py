@@ -37,7 +37,7 @@ def test_every_variant_builds_its_model(rl_sweep):
     for variant in rl_sweep.VARIANTS:
         name, overrides = rl_sweep.overrides_of(variant)
         spec = get_preset(name).with_overrides(overrides)
-        config = scenario_config("UavMec-M2-v0", num_ues=20, **dict(spec.env_kwargs))
+        config = scenario_config("UavMec-M2-v0", num_ues=30, **dict(spec.env_kwargs))
         env = make_vec_env(1, seed=0, config=config)
         model = spec.algorithm("MlpPolicy", env, **spec.mat_kwargs(config))
         policy_kwargs = overrides.get("policy_kwargs", {})
