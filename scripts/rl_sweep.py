@@ -138,6 +138,21 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reg": ("rl", {"action_reg": 1.0}),
     # rl-shared-critic with action_reg: waypoints beyond one move pulled back within reach (rl-any-m-reg)
     "rl-shared-critic-reg": ("rl", {"policy_kwargs": {"share_critic": True}, "action_reg": 1.0}),
+    # the rl preset (rl-shared-critic) with rl-any-m-ues-reach's tokens, encoder and critic_reach, on the fixed layout
+    "rl-ues-reach": (
+        "rl",
+        {
+            "env_kwargs": {"obs_nearest_ues": 24},
+            "policy_kwargs": {"set_encoder": "nearest_ues", "critic_reach": "nearest_ues"},
+        },
+    ),
+    "rl-shared-critic-ues-reach": (
+        "rl",
+        {
+            "env_kwargs": {"obs_nearest_ues": 24},
+            "policy_kwargs": {"share_critic": True, "set_encoder": "nearest_ues", "critic_reach": "nearest_ues"},
+        },
+    ),
     # rl-shared-critic whose actor also sees the 16 nearest UEs as tokens through a DeepSets encoder (set_encoder)
     "rl-shared-critic-ues": (
         "rl",
