@@ -154,6 +154,13 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             "policy_kwargs": {"set_encoder": "nearest_ues", "critic_reach": "nearest_ues"},
         },
     ),
+    "rl-ues-reach-fe4": (
+        "rl",
+        {
+            "env_kwargs": {"obs_nearest_ues": 24, "fairness_exponent": 4.0},
+            "policy_kwargs": {"set_encoder": "nearest_ues", "critic_reach": "nearest_ues"},
+        },
+    ),
     "rl-shared-critic-ues-reach": (
         "rl",
         {
