@@ -174,6 +174,19 @@ RL_ANY["gamma"] = 0.95
 RL_ANY_M: dict[str, Any] = copy.deepcopy(RL)
 RL_ANY_M["env_kwargs"].update(obs_served=False, obs_others="probes")
 RL_ANY_M["policy_kwargs"]["actor_agent_id"] = False
+# ``rl`` whose critics see what each move reaches (docs/experiments.md, "Critics that see what a move reaches, and
+# fairness weighted more"): the 24 nearest UEs as tokens (``obs_nearest_ues``: offset, S_n / T, f^e weight, covered by
+# another UAV), seen by the actor through a DeepSets encoder (``set_encoder``) and by the critics as how many of them
+# each agent's move ends within R^max of, and what they hold (``critic_reach``, smooth in the action). With that the
+# UAVs cover nearly as many UEs a slot as GREEDY, and ``fairness_exponent`` 4 buys the fairness back.
+RL_REACH: dict[str, Any] = copy.deepcopy(RL)
+RL_REACH["env_kwargs"].update(obs_nearest_ues=24, fairness_exponent=4.0)
+RL_REACH["policy_kwargs"].update(set_encoder="nearest_ues", critic_reach="nearest_ues")
+# ``rl-reach``'s tokens and critics with ``rl-any-m``'s view (nothing per UE or per UAV beyond the tokens, no agent id):
+# one policy for any layout, any N and any M; train it on ``UavMec-M<M>-random-v0``.
+RL_ANY_REACH: dict[str, Any] = copy.deepcopy(RL_ANY_M)
+RL_ANY_REACH["env_kwargs"].update(obs_nearest_ues=24, fairness_exponent=4.0)
+RL_ANY_REACH["policy_kwargs"].update(set_encoder="nearest_ues", critic_reach="nearest_ues")
 # ``rl-any`` with pointer actors over the coverage observation's probe points (``policy_kwargs`` ``pointer``, filled
 # in from the scenario by Preset.mat_kwargs): one small network scores each probe from its two sums, its offset, the
 # slot and the other UAVs' offsets, and the UAV flies toward the softmax-weighted mean of the probes.
@@ -354,6 +367,8 @@ PRESETS: dict[str, Preset] = {
         "rl-any": RL_ANY,
         "rl-pointer": RL_POINTER,
         "rl-any-m": RL_ANY_M,
+        "rl-reach": RL_REACH,
+        "rl-any-reach": RL_ANY_REACH,
         "demo-any": DEMO_ANY,
     }.items()
 }

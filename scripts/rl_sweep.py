@@ -139,13 +139,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # rl-shared-critic with action_reg: waypoints beyond one move pulled back within reach (rl-any-m-reg)
     "rl-shared-critic-reg": ("rl", {"policy_kwargs": {"share_critic": True}, "action_reg": 1.0}),
     # rl-any-m-ues-reach learning a reward that weights fairness more (f^u (f^e)^4 / mean(E))
-    "rl-any-m-ues-reach-fe4": (
-        "rl-any-m",
-        {
-            "env_kwargs": {"obs_nearest_ues": 24, "fairness_exponent": 4.0},
-            "policy_kwargs": {"set_encoder": "nearest_ues", "critic_reach": "nearest_ues"},
-        },
-    ),
+    "rl-any-m-ues-reach-fe4": ("rl-any-reach", {}),  # = the rl-any-reach preset
     # the rl preset (rl-shared-critic) with rl-any-m-ues-reach's tokens, encoder and critic_reach, on the fixed layout
     "rl-ues-reach": (
         "rl",
@@ -154,13 +148,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             "policy_kwargs": {"set_encoder": "nearest_ues", "critic_reach": "nearest_ues"},
         },
     ),
-    "rl-ues-reach-fe4": (
-        "rl",
-        {
-            "env_kwargs": {"obs_nearest_ues": 24, "fairness_exponent": 4.0},
-            "policy_kwargs": {"set_encoder": "nearest_ues", "critic_reach": "nearest_ues"},
-        },
-    ),
+    "rl-ues-reach-fe4": ("rl-reach", {}),  # = the rl-reach preset
     "rl-shared-critic-ues-reach": (
         "rl",
         {

@@ -40,7 +40,8 @@ def test_every_variant_builds_its_model(rl_sweep):
         config = scenario_config("UavMec-M2-v0", num_ues=30, **dict(spec.env_kwargs))
         env = make_vec_env(1, seed=0, config=config)
         model = spec.algorithm("MlpPolicy", env, **spec.mat_kwargs(config))
-        policy_kwargs = overrides.get("policy_kwargs", {})
+        policy_kwargs = spec.mat.get("policy_kwargs", {})
         assert model.policy.share_critic == bool(policy_kwargs.get("share_critic", False)), variant
         assert (model.policy.set_encoder is not None) == ("set_encoder" in policy_kwargs), variant
+        assert (model.policy.critic_reach is not None) == ("critic_reach" in policy_kwargs), variant
         env.close()
