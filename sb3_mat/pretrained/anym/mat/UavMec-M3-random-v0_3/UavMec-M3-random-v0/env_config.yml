@@ -23,7 +23,7 @@
 - - energy_exponent
   - 3.0
 - - fairness_exponent
-  - 2.0
+  - 4.0
 - - g0
   - 0.000142
 - - layout_seed
@@ -42,6 +42,8 @@
   - 50
 - - obs_coverage
   - true
+- - obs_nearest_ues
+  - 24
 - - obs_others
   - probes
 - - obs_relative_ues
