@@ -146,19 +146,12 @@ def test_errors_name_the_field():
         )
 
 
-def test_a_run_with_ue_tokens_flies_held_out_layouts_of_another_n_and_m(tmp_path):
+def test_an_rl_any_reach_run_flies_held_out_layouts_of_another_n_and_m(tmp_path):
     from sb3_mat.heldout import evaluate_heldout
-    from sb3_mat.presets import preset
     from sb3_mat.training import train
 
-    base = preset("rl-any-m")
-    overrides = {
-        "learning_starts": 20,
-        "env_kwargs": {**base["env_kwargs"], "obs_nearest_ues": 16},
-        "policy_kwargs": {**base["policy_kwargs"], "set_encoder": "nearest_ues"},
-    }
-    run = train("UavMec-M3-random-v0", "rl-any-m", episodes=6, folder=tmp_path, eval_every=0, threads=1,
-                checkpoint_every=0, overrides=overrides)  # fmt: skip
+    run = train("UavMec-M3-random-v0", "rl-any-reach", episodes=6, folder=tmp_path, eval_every=0, threads=1,
+                checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
     summary = evaluate_heldout([run], tmp_path / "held", layouts=1, baselines=("GREEDY",), num_ues=25, num_uavs=4,
                                figures=0, load_best=False)  # fmt: skip
     assert summary["env"] == "UavMec-M4-random-v0-N25"
