@@ -149,6 +149,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
         },
     ),
     "rl-ues-reach-fe4": ("rl-reach", {}),  # = the rl-reach preset
+    # the rl-reach preset with one critic for all agents (share_critic)
+    "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (
         "rl",
         {
