@@ -227,6 +227,14 @@ DEMO_ANY.update(
     },
 )
 
+# ``policy_kwargs`` that a preset names and :meth:`Preset.mat_kwargs` builds for the scenario: key -> (the name, the
+# builder in :mod:`sb3_mat.envs.uav_mec_v0`).
+FROM_SCENARIO = {
+    "pointer": ("coverage", "coverage_pointer"),
+    "set_encoder": ("nearest_ues", "nearest_ue_encoder"),
+    "critic_reach": ("nearest_ues", "nearest_ue_reach"),
+    "critic_probes": ("coverage", "coverage_probes"),
+}
 # The fields of a preset's flat form that are not MAT keywords.
 PRESET_FIELDS = ("num_envs", "env_kwargs", "demonstrations", "waypoint")
 
@@ -328,22 +336,11 @@ class Preset:
 
             for key, value in waypoint_kwargs(config).items():
                 policy.setdefault(key, value)
-        if policy.get("pointer") == "coverage":
-            from sb3_mat.envs.uav_mec_v0 import coverage_pointer
+        from sb3_mat.envs import uav_mec_v0
 
-            policy["pointer"] = coverage_pointer(config)
-        if policy.get("set_encoder") == "nearest_ues":
-            from sb3_mat.envs.uav_mec_v0 import nearest_ue_encoder
-
-            policy["set_encoder"] = nearest_ue_encoder(config)
-        if policy.get("critic_reach") == "nearest_ues":
-            from sb3_mat.envs.uav_mec_v0 import nearest_ue_reach
-
-            policy["critic_reach"] = nearest_ue_reach(config)
-        if policy.get("critic_probes") == "coverage":
-            from sb3_mat.envs.uav_mec_v0 import coverage_probes
-
-            policy["critic_probes"] = coverage_probes(config)
+        for key, (name, builder) in FROM_SCENARIO.items():  # a name in a preset -> the scenario's geometry
+            if policy.get(key) == name:
+                policy[key] = getattr(uav_mec_v0, builder)(config)
         reach = policy.get("waypoint_reach")
         if reach is not None and abs(reach - config.max_flight / config.side_length) > 1e-9:
             raise ValueError(

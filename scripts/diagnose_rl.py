@@ -146,10 +146,10 @@ def actor_saturation(model, config, episodes: int) -> tuple[float, float, float,
             obs, *_ = env.step(dict(zip(env.possible_agents, action, strict=True)))
     obs_t = th.as_tensor(np.array(seen, np.float32)).transpose(0, 1)  # (M, S, obs)
     with th.no_grad():
-        out = model.actor.mlp(model.actor._inputs(obs_t))  # raw outputs, before tanh or sigmoid
         if model.actor.waypoint_reach is not None:  # a point beyond one move: the move's length gets no gradient
-            out = 4.0 * (model.actor.forward_pre_squash(obs_t)[1][..., :1] > 0)
-    saturated = float((out.abs() > 3.0).float().mean())
+            saturated = float((model.actor.forward_pre_squash(obs_t)[1][..., 0] > 0).float().mean())
+        else:  # raw outputs in tanh's flat tail
+            saturated = float((model.actor.mlp(model.actor._inputs(obs_t)).abs() > 3.0).float().mean())
     refused = float(metrics.penalties.sum() / (episodes * config.num_slots * config.num_uavs))
     return saturated, refused, float(metrics.fairness_ue[:, -1].mean()), metrics.served
 

@@ -534,6 +534,12 @@ class raw_env(ParallelEnv):
         self._fig = None
 
 
+def _seen_index(env: raw_env) -> dict[int, int]:
+    """Each index of the kernels' full observation that the agents see -> its index in what they see."""
+    visible = np.arange(env.obs_dim) if env._view is None else env._view
+    return {int(full): i for i, full in enumerate(visible)}
+
+
 def coverage_pointer(config: MecConfig) -> dict[str, Any]:
     """The ``pointer`` of a pointer actor (:class:`~sb3_mat.policies.networks.MultiAgentActor`) over the probe points
     of the coverage observation: each probe's offset in units of d^max, its two sums (UE count and f^e weight) as
@@ -556,8 +562,7 @@ def coverage_pointer(config: MecConfig) -> dict[str, Any]:
     features = np.stack(columns, axis=1)
     if config.obs_time:
         context.append(m + 1 + config.num_ues + m)  # t / T follows the load block
-    visible = np.arange(env.obs_dim) if env._view is None else env._view
-    where = {int(full): i for i, full in enumerate(visible)}  # full index -> index in what the agent sees
+    where = _seen_index(env)
     return {
         "offsets": offsets.tolist(),
         "features": [[where[int(i)] for i in row] for row in features],
@@ -572,14 +577,13 @@ def nearest_ue_encoder(config: MecConfig, hidden: tuple[int, ...] = (64, 64)) ->
     if not config.obs_nearest_ues:
         raise ValueError("nearest_ue_encoder needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
     env = raw_env(config=config, backend="numpy")
-    visible = np.arange(env.obs_dim) if env._view is None else env._view
-    where = {int(full): i for i, full in enumerate(visible)}  # full index -> index in what the agent sees
+    where = _seen_index(env)
     first = env._nearest_start
     tokens = first + np.arange(config.obs_nearest_ues * NEAREST_FEATURES).reshape(-1, NEAREST_FEATURES)
     reach = config.side_length / config.max_flight  # offsets / L -> offsets / d^max
     return {
         "tokens": [[where[int(i)] for i in row] for row in tokens],
-        "context": [where[int(i)] for i in visible if i < first],
+        "context": [seen for full, seen in where.items() if full < first],
         "hidden": list(hidden),
         "scale": [reach, reach, 1.0, 1.0, 1.0],
     }

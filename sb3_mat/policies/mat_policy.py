@@ -354,13 +354,18 @@ def _check_reach(reach: Any, obs_dim: int, action_dim: int) -> dict[str, Any] | 
                 f"critic_reach {part} of shape {index.shape} are invalid: allowed (K, {width or 'F'}) integer indices in "
                 f"0..{obs_dim - 1}, one row per point"
             )
-    checked: dict[str, Any] = {"offsets": offsets.tolist(), "features": features.tolist()}
-    for name in keys[2:]:
-        value = reach[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value > 0):
-            raise ValueError(f"critic_reach {name}={value!r} is invalid: allowed a finite number > 0")
-        checked[name] = float(value)
-    return checked
+    return {
+        "offsets": offsets.tolist(),
+        "features": features.tolist(),
+        **{name: _positive(f"critic_reach {name}", reach[name]) for name in keys[2:]},
+    }
+
+
+def _positive(name: str, value: Any) -> float:
+    """``value`` as a float, checked finite and > 0 (a one-line error naming ``name`` otherwise)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name}={value!r} is invalid: allowed a finite number > 0")
+    return float(value)
 
 
 def _check_probes(probes: Any, obs_dim: int, action_dim: int) -> dict[str, Any] | None:
@@ -369,7 +374,5 @@ def _check_probes(probes: Any, obs_dim: int, action_dim: int) -> dict[str, Any] 
     if probes is None:
         return None
     offsets, features, _ = _check_points("critic_probes", probes, ("offsets", "features", "bandwidth"), obs_dim, action_dim)
-    h = probes["bandwidth"]
-    if isinstance(h, bool) or not isinstance(h, (int, float)) or not (np.isfinite(h) and h > 0):
-        raise ValueError(f"critic_probes bandwidth={h!r} is invalid: allowed a finite number > 0")
-    return {"offsets": offsets.tolist(), "features": features.tolist(), "bandwidth": float(h)}
+    bandwidth = _positive("critic_probes bandwidth", probes["bandwidth"])
+    return {"offsets": offsets.tolist(), "features": features.tolist(), "bandwidth": bandwidth}

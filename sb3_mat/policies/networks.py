@@ -269,6 +269,8 @@ class MultiAgentActor(nn.Module):
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """Own observations (M, B, obs_dim), agent-major -> actions (M, B, action_dim) in [-1, 1]."""
+        if self.waypoint_reach is not None and not self.pointer:  # its excess beyond one move is for action_reg only
+            return encode_moves_t(self._waypoint_moves(obs)[0], self.action_encoding)
         return self.forward_pre_squash(obs)[0]
 
     def forward_pre_squash(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
@@ -380,6 +382,8 @@ class MultiAgentCritic(nn.Module):
         super().__init__()
         self.num_agents = num_agents
         self.shared = shared
+        # how actions write moves, for probes and reach (both carry the policy's action_encoding)
+        self.action_encoding = (probes or reach or {}).get("action_encoding", "polar")
         in_dim = state_dim + (num_agents if shared else 0)
         groups = 1 if shared else num_agents
         side_dim = joint_action_dim
@@ -388,7 +392,6 @@ class MultiAgentCritic(nn.Module):
             self.register_buffer("offsets", th.as_tensor(probes["offsets"], dtype=th.float32), persistent=False)
             self.register_buffer("feature_index", th.as_tensor(probes["features"], dtype=th.long), persistent=False)
             self.bandwidth = float(probes["bandwidth"])
-            self.action_encoding = probes["action_encoding"]
             side_dim += num_agents * self.feature_index.shape[1]
         self.reach = reach is not None
         if reach is not None:
@@ -396,7 +399,6 @@ class MultiAgentCritic(nn.Module):
             self.register_buffer("reach_features", th.as_tensor(reach["features"], dtype=th.long), persistent=False)
             self.reach_radius, self.reach_scale = float(reach["radius"]), float(reach["reach"])
             self.reach_softness = float(reach["softness"])
-            self.reach_encoding = reach["action_encoding"]
             side_dim += num_agents * (1 + self.reach_features.shape[1])
         self.q_networks = nn.ModuleList(
             BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=side_dim, layer_norm=layer_norm)
@@ -407,35 +409,35 @@ class MultiAgentCritic(nn.Module):
     def reached(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
         """With ``probes``: the features (..., M * F) where each agent's move ends, from the joint state (..., M * obs)
         and the joint action (..., M * act); the leading dimensions broadcast."""
-        m = self.num_agents
-        obs = state.view(*state.shape[:-1], m, -1)
+        obs, moves = self._per_agent(state, joint_action)
         features = obs[..., self.feature_index]  # (..., M, K, F)
-        moves = decode_moves_t(joint_action.view(*joint_action.shape[:-1], m, -1), self.action_encoding)  # (..., M, 2)
         dist2 = ((moves[..., None, :] - self.offsets) ** 2).sum(dim=-1)  # (..., M, K)
         weights = th.softmax(-dist2 / (2 * self.bandwidth**2), dim=-1)
         return (weights[..., None] * features).sum(dim=-2).flatten(-2)
 
+    def _per_agent(self, state: th.Tensor, joint_action: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Each agent's observation (..., M, obs) and move (..., M, 2) from the joint state and the joint action."""
+        m = self.num_agents
+        moves = decode_moves_t(joint_action.view(*joint_action.shape[:-1], m, -1), self.action_encoding)
+        return state.view(*state.shape[:-1], m, -1), moves
+
     def reached_points(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
         """With ``reach``: for each agent, the points its move's end covers, counted and summed over their features,
         (..., M * (1 + F)), from the joint state (..., M * obs) and the joint action (..., M * act)."""
-        m = self.num_agents
-        obs = state.view(*state.shape[:-1], m, -1)
+        obs, moves = self._per_agent(state, joint_action)
         offsets = obs[..., self.reach_offsets]  # (..., M, K, 2)
         features = obs[..., self.reach_features]  # (..., M, K, F)
-        moves = decode_moves_t(joint_action.view(*joint_action.shape[:-1], m, -1), self.reach_encoding)
         gap = th.linalg.vector_norm(offsets - self.reach_scale * moves[..., None, :], dim=-1)  # (..., M, K)
         covered = th.sigmoid((self.reach_radius - gap) / self.reach_softness)[..., None]
         return th.cat((covered.sum(dim=-2), (covered * features).sum(dim=-2)), dim=-1).flatten(-2)
 
     def _side(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
-        parts = [joint_action]
-        if self.probes:
-            parts.append(self.reached(state, joint_action))
+        extra = [self.reached(state, joint_action)] if self.probes else []
         if self.reach:
-            parts.append(self.reached_points(state, joint_action))
-        if len(parts) == 1:
+            extra.append(self.reached_points(state, joint_action))
+        if not extra:
             return joint_action
-        return th.cat([parts[0], *(p.expand(*joint_action.shape[:-1], -1) for p in parts[1:])], dim=-1)
+        return th.cat([joint_action, *(p.expand(*joint_action.shape[:-1], -1) for p in extra)], dim=-1)
 
     def _state_input(self, state: th.Tensor) -> th.Tensor:
         if self.shared:
