@@ -149,6 +149,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
         },
     ),
     "rl-ues-reach-fe4": ("rl-reach", {}),  # = the rl-reach preset
+    # the rl-reach preset weighting fairness more still (f^u (f^e)^6 / mean(E)): does the gain of 2 -> 4 go on?
+    "rl-reach-fe6": ("rl-reach", {"env_kwargs": {"fairness_exponent": 6.0}}),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (

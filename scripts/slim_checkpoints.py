@@ -8,11 +8,16 @@ starts with fresh Adam states), or with ``--policy-only`` as ``MAT.save(..., pol
 actors alone (training further starts with fresh critics). ``--keep best`` (or ``final``) keeps one
 model per run and removes the other; ``--drop-best`` is ``--keep final``. A slim model goes to a
 temporary file first and replaces the original only once it has loaded back with identical predictions.
+``--round-monitor D`` also rounds the run's ``0.monitor.csv`` (the training curve) to D decimals, the per-agent
+return ``r`` excepted, and its wall-clock column ``t`` to 1 decimal: f^e and f^u at D = 4 are still exact to
+1e-4, in about half the bytes.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import os
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +25,36 @@ import numpy as np
 from sb3_mat import MAT
 from sb3_mat.envs import make_vec_env
 from sb3_mat.zoo import load_env_config, run_env_name
+
+
+def _rounded(text: str | None, decimals: int) -> str | None:
+    try:
+        return str(round(float(text), decimals))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return text  # not a number: left as it was
+
+
+def round_monitor(run: Path, decimals: int) -> None:
+    """Round ``run/0.monitor.csv`` in place (through a temporary file): every float column but ``r`` to
+    ``decimals`` decimals, ``t`` to 1; the JSON header line, the columns and the row count stay as they were."""
+    path = run / "0.monitor.csv"
+    if not path.is_file():
+        return
+    tmp = path.with_suffix(".rounded.csv")
+    with open(path, newline="") as src, open(tmp, "w", newline="") as dst:
+        dst.write(src.readline())  # the JSON header
+        reader = csv.DictReader(src)
+        fields = list(reader.fieldnames or [])
+        writer = csv.DictWriter(dst, fields, lineterminator="\n")
+        writer.writeheader()
+        for row in reader:
+            for key in fields:
+                if key not in ("r", "l"):
+                    row[key] = _rounded(row[key], 1 if key == "t" else decimals)
+            writer.writerow(row)
+    before = path.stat().st_size
+    os.replace(tmp, path)
+    print(f"{path}: {before / 1e6:.2f} MB -> {path.stat().st_size / 1e6:.2f} MB")
 
 
 def slim(run: Path, keep: str | None, policy_only: bool) -> None:
@@ -54,13 +89,22 @@ def main() -> None:
     parser.add_argument("--drop-best", action="store_true", help="remove each run's best_model.zip (as --keep final)")
     parser.add_argument("--keep", choices=["best", "final"], help="keep only this model of each run")
     parser.add_argument("--policy-only", action="store_true", help="keep the actors alone (no critics, no targets)")
+    parser.add_argument("--round-monitor", type=int, metavar="D", help="round the monitor CSV to D decimals (r kept)")
+    parser.add_argument("--monitor-only", action="store_true", help="leave the models alone (with --round-monitor)")
     args = parser.parse_args()
+    if args.round_monitor is not None and not 0 <= args.round_monitor <= 16:
+        parser.error(f"--round-monitor {args.round_monitor} is invalid: allowed an integer from 0 to 16")
+    if args.monitor_only and args.round_monitor is None:
+        parser.error("--monitor-only needs --round-monitor D: alone it would change nothing")
     keep = "final" if args.drop_best else args.keep
     runs = sorted(p for p in args.folder.iterdir() if p.is_dir()) if args.folder.is_dir() else []
     if not runs:
         parser.error(f"folder {args.folder}: no run folders in it")
     for run in runs:
-        slim(run, keep, args.policy_only)
+        if not args.monitor_only:
+            slim(run, keep, args.policy_only)
+        if args.round_monitor is not None:
+            round_monitor(run, args.round_monitor)
 
 
 if __name__ == "__main__":

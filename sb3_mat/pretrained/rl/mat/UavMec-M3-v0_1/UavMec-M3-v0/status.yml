@@ -1,6 +1,0 @@
-- - n_timesteps
-  - 120000
-- - status
-  - finished
-- - timesteps
-  - 120000

@@ -1,6 +1,0 @@
-- - n_timesteps
-  - 160000
-- - status
-  - finished
-- - timesteps
-  - 160000
