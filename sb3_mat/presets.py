@@ -226,6 +226,12 @@ DEMO_ANY.update(
         "select_episodes": 5,
     },
 )
+# ``demo-any``'s recipe (GREEDY on every training layout, DAgger, then RL with a cloning term) for ``rl-any-reach``'s
+# view, actors and critics: the tokens hold what GREEDY decides on (each nearby UE's exact offset, S_n and whether
+# another UAV covers it), which ``rl-any``'s probe sums blur (docs/experiments.md, "GREEDY's demonstrations for an
+# actor that sees the UEs"). Flies any N and M.
+DEMO_ANY_REACH: dict[str, Any] = copy.deepcopy(RL_ANY_REACH)
+DEMO_ANY_REACH.update({k: copy.deepcopy(v) for k, v in DEMO_ANY.items() if k not in ("env_kwargs", "policy_kwargs")})
 
 # ``policy_kwargs`` that a preset names and :meth:`Preset.mat_kwargs` builds for the scenario: key -> (the name, the
 # builder in :mod:`sb3_mat.envs.uav_mec_v0`).
@@ -366,6 +372,7 @@ PRESETS: dict[str, Preset] = {
         "rl-any-m": RL_ANY_M,
         "rl-reach": RL_REACH,
         "rl-any-reach": RL_ANY_REACH,
+        "demo-any-reach": DEMO_ANY_REACH,
         "demo-any": DEMO_ANY,
     }.items()
 }

@@ -139,3 +139,14 @@ def test_demo_any_preset_is_rl_any_taught_by_greedy_per_layout():
     assert spec.algorithm is MATfD and spec.waypoint
     # 4 copies x (10 clean + 30 noisy + 8 DAgger rounds x 10) = 480 demonstration episodes, 3000 + 8 x 1000 updates
     assert "480 more episodes" in spec.cost(400) and "11000 cloning updates" in spec.cost(400)
+
+
+def test_demo_any_reach_preset_is_rl_any_reach_taught_as_demo_any():
+    rl_any_reach, demo_any, demo_reach = preset("rl-any-reach"), preset("demo-any"), preset("demo-any-reach")
+    view = {"env_kwargs", "policy_kwargs"}
+    assert {k: demo_reach[k] for k in view} == {k: rl_any_reach[k] for k in view}  # the view, actors and critics
+    recipe = {k: v for k, v in demo_any.items() if k not in view}
+    assert {k: demo_reach[k] for k in recipe} == recipe  # GREEDY per layout, DAgger, the cloning term
+    assert demo_reach["reward_centering"] == rl_any_reach["reward_centering"]  # what demo-any lacks stays
+    spec = get_preset("demo-any-reach")
+    assert spec.algorithm is MATfD and spec.waypoint and "480 more episodes" in spec.cost(400)
