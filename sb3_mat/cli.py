@@ -468,6 +468,8 @@ def pretrained(
         ("RL only", root / "rl" / "mat"),
         ("from demonstrations", root / "mat"),
         ("on random layouts, from GREEDY's demonstrations", root / "any" / "mat"),
+        ("on random layouts, any number of UAVs, RL only", root / "anym" / "mat"),
+        ("the paper preset's training record, no model", root / "paper" / "mat"),
     )
     for kind, sub in kinds:
         runs = sorted(p.name for p in sub.glob("*_[0-9]*") if p.is_dir())

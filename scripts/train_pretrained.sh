@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Trains the shipped checkpoints (rl-zoo3 layout), seeds 0, 1, 2, two runs at a time with one torch thread
 # each (a 2-core machine):
-#   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: the `rl` preset, reinforcement learning alone, 2000 episodes;
+#   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: the `rl-reach` preset, reinforcement learning alone, 2000 episodes;
 #   sb3_mat/pretrained/mat/UavMec-M{3,4}-v0_{1,2,3}: waypoint actors imitating ROLLOUT (`energy` for M = 3, the default
 #     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes;
 #   sb3_mat/pretrained/any/mat/UavMec-M{3,4}-random-v0_{1,2,3}: the `demo-any` preset on random layouts: GREEDY's
-#     demonstrations planned for every layout (480 episodes with DAgger), then 400 RL episodes (best_model: the clone).
-# Then each run keeps one model, its best_model.zip, saved policy-only (the actors alone), and the TensorBoard
-# logs are left out, to keep the repository small (docs/experiments.md says how a retrain avoids growing the
+#     demonstrations planned for every layout (480 episodes with DAgger), then 400 RL episodes (best_model: the clone);
+#   sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_{1,2,3}: the `rl-any-reach` preset on random layouts, RL alone,
+#     2000 episodes (it flies any M and N).
+# Then each run keeps one model, its best_model.zip, saved policy-only (the actors alone), its training curve is
+# rounded to 4 decimals, and the TensorBoard logs are left out, to keep the repository small (docs/experiments.md says how a retrain avoids growing the
 # history: replace the files in one commit, never commit intermediate checkpoints).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,7 +20,7 @@ ANY_EPISODES=${ANY_EPISODES:-400}
 declare -A PRESET=([3]=energy [4]=waypoint)
 for seed in 0 1 2; do
   for m in 3 4; do
-    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$RL_EPISODES" --seed "$seed" --preset rl \
+    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$RL_EPISODES" --seed "$seed" --preset rl-reach \
       --folder sb3_mat/pretrained/rl --eval-every 25 --eval-episodes 5 --threads 1 --no-progress &
   done
   wait
@@ -32,8 +34,10 @@ for seed in 0 1 2; do
       --folder sb3_mat/pretrained/any --eval-every 100000 --eval-episodes 5 --checkpoint-every 0 --threads 1 --no-progress &
   done
   wait
+  "$BIN/sb3-mat" train --env UavMec-M3-random-v0 --episodes "$RL_EPISODES" --seed "$seed" --preset rl-any-reach \
+    --folder sb3_mat/pretrained/anym --eval-every 25 --eval-episodes 5 --threads 1 --no-progress
 done
-rm -rf sb3_mat/pretrained/mat/*/tb sb3_mat/pretrained/rl/mat/*/tb sb3_mat/pretrained/any/mat/*/tb
-for folder in sb3_mat/pretrained/mat sb3_mat/pretrained/rl/mat sb3_mat/pretrained/any/mat; do
-  "$BIN/python" scripts/slim_checkpoints.py "$folder" --policy-only --keep best
+rm -rf sb3_mat/pretrained/anym/mat/*/tb sb3_mat/pretrained/mat/*/tb sb3_mat/pretrained/rl/mat/*/tb sb3_mat/pretrained/any/mat/*/tb
+for folder in sb3_mat/pretrained/mat sb3_mat/pretrained/rl/mat sb3_mat/pretrained/any/mat sb3_mat/pretrained/anym/mat; do
+  "$BIN/python" scripts/slim_checkpoints.py "$folder" --policy-only --keep best --round-monitor 4
 done

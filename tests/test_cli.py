@@ -231,6 +231,23 @@ def test_slim_checkpoints_policy_only_keeps_one_model_per_run(trained, tmp_path)
     assert not model.critics_loaded
 
 
+def test_slim_checkpoints_rounds_the_monitor_csv(tmp_path, capsys):
+    run = tmp_path / "mat" / "UavMec-M2-v0_1"
+    run.mkdir(parents=True)
+    header = '#{"t_start": 1.5, "env_id": "None"}\n'
+    rows = ["r,l,t,fairness_ue,fairness_load", "2354.8872,20,4.042206,0.6529959514170041,0.9735325184849857"]
+    (run / "0.monitor.csv").write_text(header + "\n".join([*rows, "-3.25,20,12.96,0.5,1.0"]) + "\n")
+    assert run_script("slim_checkpoints.py", tmp_path / "mat", "--round-monitor", "3", "--monitor-only") == 0
+    expected = ["r,l,t,fairness_ue,fairness_load", "2354.8872,20,4.0,0.653,0.974", "-3.25,20,13.0,0.5,1.0"]
+    assert (run / "0.monitor.csv").read_text() == header + "\n".join(expected) + "\n"
+    assert not list(run.glob("*.rounded.csv"))
+    capsys.readouterr()
+    assert run_script("slim_checkpoints.py", tmp_path / "mat", "--round-monitor", "-1") == 2
+    assert "--round-monitor -1 is invalid: allowed an integer from 0 to 16" in capsys.readouterr().err
+    assert run_script("slim_checkpoints.py", tmp_path / "mat", "--monitor-only") == 2
+    assert "--monitor-only needs --round-monitor" in capsys.readouterr().err
+
+
 def test_demonstration_episodes_marks_where_rl_starts(trained, tmp_path):
     from sb3_mat.experiments import demonstration_episodes
     from sb3_mat.reporting import plot_training_curves
@@ -294,6 +311,10 @@ def test_the_shipped_checkpoints_are_package_data_and_found(tmp_path):
     assert sorted(p.name for p in (root / "any" / "mat").iterdir()) == [
         f"UavMec-M{m}-random-v0_{i}" for m in (3, 4) for i in (1, 2, 3)
     ]
+    listing = runner.invoke(app, ["pretrained"]).output
+    assert f"RL only: {root / 'rl' / 'mat'} (UavMec-M3-v0_1, UavMec-M3-v0_2" in listing
+    assert f"any number of UAVs, RL only: {root / 'anym' / 'mat'} (UavMec-M3-random-v0_1," in listing
+    assert f"no model: {root / 'paper' / 'mat'} (UavMec-M3-v0_1, UavMec-M4-v0_1)" in listing
     with open(root.parent.parent / "pyproject.toml", "rb") as f:
         patterns = tomllib.load(f)["tool"]["setuptools"]["package-data"]["sb3_mat"]
     files = [p.relative_to(root.parent).as_posix() for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts]

@@ -1,0 +1,6 @@
+- - n_timesteps
+  - 120000
+- - status
+  - finished
+- - timesteps
+  - 120000

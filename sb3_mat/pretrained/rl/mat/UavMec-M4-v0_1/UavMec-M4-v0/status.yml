@@ -1,0 +1,6 @@
+- - n_timesteps
+  - 160000
+- - status
+  - finished
+- - timesteps
+  - 160000

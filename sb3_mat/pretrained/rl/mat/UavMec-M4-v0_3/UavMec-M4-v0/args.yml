@@ -1,0 +1,12 @@
+- - algo
+  - mat
+- - checkpoint_every
+  - 100
+- - env
+  - UavMec-M4-v0
+- - eval_episodes
+  - 5
+- - eval_every
+  - 25
+- - seed
+  - 2
