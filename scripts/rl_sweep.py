@@ -151,6 +151,16 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-ues-reach-fe4": ("rl-reach", {}),  # = the rl-reach preset
     # the rl-reach preset weighting fairness more still (f^u (f^e)^6 / mean(E)): does the gain of 2 -> 4 go on?
     "rl-reach-fe6": ("rl-reach", {"env_kwargs": {"fairness_exponent": 6.0}}),
+    # the rl-reach preset learning the episode's objective, f^u_T (f^e_T)^4 / mean(E over the episode), slot by slot
+    # (reward_horizon="episode"); its rewards are about 1/T of the slot-level ones, so the replay's reward_scale is
+    # T = 20 times rl's 0.01
+    "rl-reach-episode": (
+        "rl-reach",
+        {
+            "env_kwargs": {"reward_horizon": "episode"},
+            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.2},
+        },
+    ),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (

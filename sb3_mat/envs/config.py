@@ -19,6 +19,7 @@ from sb3_mat.envs.geometry import ACTION_ENCODINGS
 PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
 UE_LAYOUTS = ("fixed", "random")
 REWARD_CREDITS = ("shared", "difference")
+REWARD_HORIZONS = ("slot", "episode")
 OBS_OTHERS = ("list", "probes")
 # The range each field may take: wide around the paper's values (several orders of magnitude for the
 # physical constants), and narrow enough that both backends stay finite and agree on every quantity they
@@ -128,6 +129,10 @@ class MecConfig:
         depend on N, for a permutation-invariant encoder (``policy_kwargs`` ``set_encoder``, docs/MODEL.md).
     :param fairness_exponent: the power of f^e in the reward, ``f^u (f^e)^k / mean(E)`` (1: the paper's eq. 26;
         opt-in, a learner's objective that weights fairness more, see docs/MODEL.md "Fairness and reward").
+    :param reward_horizon: ``"slot"`` (the paper): each slot's reward is that slot's ``f^u_t (f^e_t)^k / mean(E_t)``;
+        ``"episode"`` (opt-in): it is how much the slot raised the episode's objective so far, ``J_t - J_{t-1}`` with
+        ``J_t = f^u_t (f^e_t)^k / mean(E over the UEs and slots 1..t)`` and ``J_0 = 0``, so an episode's rewards sum
+        to ``J_T``: f^e and f^u at T over the episode's mean UE energy, what evaluation scores (docs/MODEL.md).
     """
 
     num_uavs: int = 4
@@ -166,6 +171,7 @@ class MecConfig:
     random_starts: float = 0.0
     fairness_exponent: float = 1.0
     obs_nearest_ues: int = 0
+    reward_horizon: str = "slot"
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -206,6 +212,10 @@ class MecConfig:
             _fail("action_encoding", self.action_encoding, f"one of {ACTION_ENCODINGS}")
         if self.reward_credit not in REWARD_CREDITS:
             _fail("reward_credit", self.reward_credit, f"one of {REWARD_CREDITS}")
+        if self.reward_horizon not in REWARD_HORIZONS:
+            _fail("reward_horizon", self.reward_horizon, f"one of {REWARD_HORIZONS}")
+        if self.reward_horizon == "episode" and self.reward_credit != "shared":
+            _fail("reward_horizon", self.reward_horizon, "'slot' with reward_credit='difference' (one credit at a time)")
         if self.obs_others not in OBS_OTHERS:
             _fail("obs_others", self.obs_others, f"one of {OBS_OTHERS}")
         if self.obs_others == "probes" and not self.obs_coverage:

@@ -232,6 +232,15 @@ def reward(
     return fairness_load * fairness_ue**fairness_exponent / float(energy.mean()) - penalties
 
 
+def episode_objective(
+    fairness_load: float, fairness_ue: float, energy_sum: float, num_ues: int, slots: int, fairness_exponent: float = 1.0
+) -> float:
+    """``J_t = f^u_t (f^e_t)^k / E-bar``, E-bar the mean UE energy over the N UEs and the first ``slots`` slots
+    (``energy_sum`` their total, J): the objective of the episode so far, whose increments are the rewards of
+    ``reward_horizon="episode"``."""
+    return fairness_load * fairness_ue**fairness_exponent / (energy_sum / (num_ues * slots))
+
+
 def difference_rewards(
     local_energy: np.ndarray,
     local_feasible: np.ndarray,

@@ -186,6 +186,7 @@ class raw_env(ParallelEnv):
         self.served = np.zeros(c.num_ues)  # S_n
         self.load = np.zeros(c.num_uavs)  # C_m
         self.t = 0
+        self._energy_sum, self._objective = 0.0, 0.0  # the UEs' energy so far and J_t (reward_horizon="episode")
         self.trajectory: list[np.ndarray] = [self.positions.copy()]
         self._obs = np.zeros((c.num_uavs, self.obs_dim), np.float32)
         self._fig: Any = None
@@ -224,6 +225,7 @@ class raw_env(ParallelEnv):
         self.served = np.zeros(c.num_ues)
         self.load = np.zeros(c.num_uavs)
         self.t = 0
+        self._energy_sum, self._objective = 0.0, 0.0
         self.trajectory = [self.positions.copy()]
         self._state = np.concatenate((self.positions.reshape(-1), self.served, self.load))  # packed, for the fused slot
         self._draws = np.empty((0, 2, c.num_ues))
@@ -280,6 +282,8 @@ class raw_env(ParallelEnv):
         if c.reward_credit == "difference":
             reward = sm.difference_rewards(*feasible, served, load, penalties, c.fairness_exponent)
         total_energy = float(energy.sum())
+        if c.reward_horizon == "episode":
+            reward = self._objective_gain(fairness_load, fairness_ue, total_energy) - penalties
 
         self._obs = self._observe()
         return self._outputs(reward, penalties, fairness_ue, fairness_load, total_energy, z, bits, cycles)
@@ -320,7 +324,20 @@ class raw_env(ParallelEnv):
         if c.reward_credit == "difference":
             options = self._feasible(self._options(out[:n], out[n : 2 * n]))  # the kernel's bits and cycles
             rewards = sm.difference_rewards(*options, served, load, penalties, c.fairness_exponent)
+        if c.reward_horizon == "episode":
+            rewards = self._objective_gain(f_u, f_e, total_energy) - penalties
         return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
+
+    def _objective_gain(self, fairness_load: float, fairness_ue: float, total_energy: float) -> float:
+        """``J_t - J_{t-1}`` (``reward_horizon="episode"``), after the slot's ``t`` and energy: the episode's
+        objective so far (:func:`~sb3_mat.envs.system_model.episode_objective`) and how much this slot raised it."""
+        c = self.config
+        self._energy_sum += total_energy
+        objective = sm.episode_objective(
+            fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, c.fairness_exponent
+        )
+        gain, self._objective = objective - self._objective, objective
+        return gain
 
     def _options(self, bits: np.ndarray, cycles: np.ndarray) -> tuple[np.ndarray, ...]:
         """Each UE's options this slot, from the UAVs' current positions (paper eqs. 3-6): ``R_{n,m}``, then the

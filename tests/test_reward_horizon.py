@@ -1,0 +1,81 @@
+"""The episode-level reward (``MecConfig(reward_horizon="episode")``): each slot's reward is how much it raised
+``J_t = f^u_t (f^e_t)^k / mean(E over the UEs and slots so far)``, so an episode's rewards sum to ``J_T``. Checked by
+hand from the slots' own figures on both backends, and its errors."""
+
+import numpy as np
+import pytest
+
+from sb3_mat.envs import MecConfig, uav_mec_v0
+from sb3_mat.envs import system_model as sm
+from sb3_mat.experiments import paper_view
+
+BACKENDS = ["numpy", "numba"]
+
+
+def _fly(env, slots, seed=0):
+    """Random moves for ``slots`` slots: each slot's (rewards, infos)."""
+    rng = np.random.default_rng(seed)
+    steps = []
+    for _ in range(slots):
+        actions = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
+        _, rewards, _, _, infos = env.step(actions)
+        steps.append((rewards, infos))
+    return steps
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("k", [1.0, 4.0])
+def test_rewards_are_the_gains_of_the_episode_objective(backend, k):
+    env = uav_mec_v0.parallel_env(backend=backend, num_uavs=3, reward_horizon="episode", fairness_exponent=k)
+    env.reset(seed=5)
+    n, energy_sum, before, total = env.config.num_ues, 0.0, 0.0, 0.0
+    steps = _fly(env, env.config.num_slots)
+    for t, (rewards, infos) in enumerate(steps, start=1):
+        info = infos["uav_0"]
+        energy_sum += info["energy"]  # by hand: the mean UE energy over the slots so far
+        objective = info["fairness_load"] * info["fairness_ue"] ** k / (energy_sum / (n * t))
+        for agent in env.possible_agents:
+            assert rewards[agent] == pytest.approx(objective - before - infos[agent]["penalty"], rel=1e-9, abs=1e-9)
+        before = objective
+        total += rewards["uav_0"] + infos["uav_0"]["penalty"]
+    mean_energy = sum(i["uav_0"]["energy"] for _, i in steps) / (n * len(steps))
+    last = steps[-1][1]["uav_0"]
+    assert total == pytest.approx(last["fairness_load"] * last["fairness_ue"] ** k / mean_energy, rel=1e-9)
+    gains = [r["uav_0"] + i["uav_0"]["penalty"] for r, i in steps[1:]]
+    assert min(gains) < max(gains) and not np.allclose(gains, steps[0][0]["uav_0"])  # not one number each slot
+
+
+def test_the_backends_agree_and_a_reset_starts_the_objective_again():
+    envs = [uav_mec_v0.parallel_env(backend=b, num_uavs=2, reward_horizon="episode") for b in BACKENDS]
+    for _ in range(2):  # the second episode checks that reset() starts J_t again from 0
+        for env in envs:
+            env.reset(seed=9)
+        flown = [_fly(env, 7, seed=1) for env in envs]
+        for (ra, _), (rb, _) in zip(*flown, strict=True):
+            assert ra == pytest.approx(rb, rel=1e-9)
+        first = flown[0][0]
+        info = first[1]["uav_0"]
+        # slot 1 of every episode: J_1 - J_0 with J_0 = 0, so the reward is J_1 itself
+        expected = info["fairness_load"] * info["fairness_ue"] / (info["energy"] / envs[0].config.num_ues)
+        assert first[0]["uav_0"] == pytest.approx(expected - info["penalty"], rel=1e-9)
+
+
+def test_episode_objective_by_hand():
+    # f^u 0.5, f^e 0.8, k 2; 6 J over 3 UEs and 2 slots: a mean of 1 J, so J = 0.5 * 0.64 / 1
+    assert sm.episode_objective(0.5, 0.8, 6.0, 3, 2, 2.0) == pytest.approx(0.32)
+    assert sm.episode_objective(1.0, 0.5, 3.0, 3, 1) == pytest.approx(0.5)
+
+
+def test_the_horizon_is_a_view_of_the_same_scenario():
+    assert paper_view(MecConfig(reward_horizon="episode")) == MecConfig()
+
+
+@pytest.mark.parametrize("value", ["slots", "", 1, None])
+def test_reward_horizon_errors(value):
+    with pytest.raises(ValueError, match=r"reward_horizon=.* is invalid: allowed one of \('slot', 'episode'\)"):
+        MecConfig(reward_horizon=value)
+
+
+def test_the_episode_horizon_takes_the_shared_credit():
+    with pytest.raises(ValueError, match=r"reward_horizon='episode' is invalid: allowed 'slot' with reward_credit"):
+        MecConfig(reward_horizon="episode", reward_credit="difference")
