@@ -245,6 +245,7 @@ def evaluate_groups(
     results: list[EpisodeMetrics] = []
     pooled_results: list[EpisodeMetrics] = []
     curves: dict[str, list[np.ndarray]] = {}
+    fairness: dict[str, list[np.ndarray]] = {}  # f^e at T per training episode: comparable across rewards
     runs: list[Path] = []
     starts: set[int | None] = set()
     first_run: dict[str, Path] = {}
@@ -255,7 +256,7 @@ def evaluate_groups(
         config = None
         group: list[EpisodeMetrics] = []
         group_modified = False
-        curves[label] = []
+        curves[label], fairness[label] = [], []
         for exp_id in exp_ids:
             run, model_path = get_model_path(folder, env_name, exp_id, load_best=load_best)
             run_config = load_env_config(run, env_name).as_evaluated()
@@ -279,6 +280,7 @@ def evaluate_groups(
             group_modified = group_modified or bool(modified)
             group.append(run_episodes(model, config, episodes, seed=seed, name=f"{label} ({shown_as})"))
             curves[label].append(monitor_returns(run))
+            fairness[label].append(monitor_column(run, "fairness_ue"))
             starts.add(demonstration_episodes(run))
             runs.append(run)
             bar.update(1)
@@ -312,8 +314,11 @@ def evaluate_groups(
         for exp_id in exp_ids:
             run = folder / ALGO / f"{env_name}_{exp_id}"
             curves.setdefault(label, []).append(monitor_returns(run))
+            fairness.setdefault(label, []).append(monitor_column(run, "fairness_ue"))
             training_only.append({"label": label, **training_record(run)})
-    plot_training_curves(curves, out / f"training_{tag}.png", f"{tag}: training curve", rl_start=rl_start)
+    plot_training_curves(
+        curves, out / f"training_{tag}.png", f"{tag}: training curves", rl_start=rl_start, fairness=fairness
+    )
     summary = {
         "env": env_name,
         "algo": ALGO,

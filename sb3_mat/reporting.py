@@ -119,36 +119,48 @@ def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Pa
 
 
 def plot_training_curves(
-    curves: dict[str, list[np.ndarray]], path: Path, title: str, window: int = 50, rl_start: int | None = None
+    curves: dict[str, list[np.ndarray]],
+    path: Path,
+    title: str,
+    window: int = 50,
+    rl_start: int | None = None,
+    fairness: dict[str, list[np.ndarray]] | None = None,
 ) -> Any:
     """Episode return (per agent) versus training episode, one line per seed, smoothed (Figs 4-5).
 
     ``rl_start``, if given, is the episode where RL took over from learning from demonstrations
     (the episodes before it were flown by the planner or, in DAgger rounds, by the model): a dashed line.
+    ``fairness``, if given (the same labels, f^e at T of each training episode), is drawn in a second panel: runs
+    that learn different rewards (``fairness_exponent``, ``reward_horizon``) have returns of different scales, while
+    f^e compares them all.
     """
-    fig = _figure(figsize=(6.5, 4), dpi=110)
-    ax = fig.subplots()
-    shown = 0
-    for label, runs in curves.items():
-        for i, returns in enumerate(runs):
-            if len(returns) == 0:
-                continue
-            k = min(window, max(1, len(returns) // 5))  # a short run still draws a line, smoothed less
-            smooth = np.convolve(returns, np.ones(k) / k, mode="valid")
-            ax.plot(np.arange(k, len(returns) + 1), smooth, lw=1.2, marker="." if len(smooth) < 20 else None,
-                    label=f"{label} seed {i}")  # fmt: skip
-            shown += 1
-    if rl_start is not None:
-        # The episodes before the line were flown by the planner (and, in DAgger rounds, by the cloned model):
-        # the return drops where the model's own noisy RL episodes take over.
-        ax.axvline(rl_start, color="0.4", ls="--", lw=1, label="demonstrations end (planner-flown before), RL starts")
-    if shown == 0:
-        ax.text(0.5, 0.5, "no finished training episode in the runs' monitor files", ha="center", transform=ax.transAxes)
-    ax.set_xlabel("training episode")
-    ax.set_ylabel(f"episode return per agent (running mean of up to {window})")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    ax.set_title(title)
+    panels = [(curves, f"episode return per agent (its own reward; running mean of up to {window})")]
+    if fairness is not None:
+        panels.append((fairness, f"f^e at T of the training episode (running mean of up to {window})"))
+    fig = _figure(figsize=(6.5 * len(panels), 4), dpi=110)
+    axes = np.atleast_1d(fig.subplots(1, len(panels)))
+    for ax, (series, ylabel) in zip(axes, panels, strict=True):
+        shown = 0
+        for label, runs in series.items():
+            for i, values in enumerate(runs):
+                if len(values) == 0:
+                    continue
+                k = min(window, max(1, len(values) // 5))  # a short run still draws a line, smoothed less
+                smooth = np.convolve(values, np.ones(k) / k, mode="valid")
+                ax.plot(np.arange(k, len(values) + 1), smooth, lw=1.2, marker="." if len(smooth) < 20 else None,
+                        label=f"{label} seed {i}")  # fmt: skip
+                shown += 1
+        if rl_start is not None:
+            # The episodes before the line were flown by the planner (and, in DAgger rounds, by the cloned model):
+            # the return drops where the model's own noisy RL episodes take over.
+            ax.axvline(rl_start, color="0.4", ls="--", lw=1, label="demonstrations end (planner-flown before), RL starts")
+        if shown == 0:
+            ax.text(0.5, 0.5, "no finished training episode in the runs' monitor files", ha="center", transform=ax.transAxes)
+        ax.set_xlabel("training episode")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path)
     return fig

@@ -274,6 +274,18 @@ def test_a_short_run_still_draws_its_training_curve(tmp_path):
     assert "no finished training episode" in empty.axes[0].texts[0].get_text()
 
 
+def test_training_curves_draw_f_e_beside_the_return(tmp_path):
+    from sb3_mat.reporting import plot_training_curves
+
+    returns, fe = np.arange(10.0) * 100, np.array([0.5, 0.7] * 5)
+    fig = plot_training_curves({"MAT": [returns]}, tmp_path / "c.png", "t", fairness={"MAT": [fe]})
+    ret_ax, fe_ax = fig.axes
+    assert "f^e at T" in fe_ax.get_ylabel() and "its own reward" in ret_ax.get_ylabel()
+    x, y = fe_ax.lines[0].get_xydata().T  # 10 episodes: a running mean of 2, by hand 0.6 everywhere
+    assert x.tolist() == list(range(2, 11)) and np.allclose(y, 0.6)
+    assert np.allclose(ret_ax.lines[0].get_ydata(), np.arange(9.0) * 100 + 50)
+
+
 def test_dagger_rounds_script_rejects_negative_rounds(capsys):
     assert run_script("dagger_rounds.py", "--rounds", "-1") == 2
     assert "--rounds -1 is invalid: allowed an integer >= 0" in capsys.readouterr().err
