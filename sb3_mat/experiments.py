@@ -118,7 +118,7 @@ def demonstration_episodes(run: Path) -> int | None:
 VIEW_FIELDS = (
     "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "coverage_rings",
     "coverage_directions", "action_encoding", "reward_credit", "fairness_exponent", "obs_others", "random_starts",
-    "obs_nearest_ues", "reward_horizon",
+    "obs_nearest_ues", "reward_horizon", "reward_energy_exponent",
 )  # fmt: skip
 
 

@@ -161,6 +161,16 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.2},
         },
     ),
+    # rl-reach-episode on the objective of the energy teacher (the `energy` preset's ROLLOUT), f^u_T (f^e_T)^3 over the
+    # episode's mean energy to the power 4 (reward_energy_exponent, scaled by a mean task's local energy): its rewards
+    # are about 5 times rl-reach-episode's, so the replay's reward_scale is 0.04
+    "rl-reach-episode-e4": (
+        "rl-reach",
+        {
+            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 4.0},
+            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
+        },
+    ),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (

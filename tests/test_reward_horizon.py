@@ -1,6 +1,7 @@
 """The episode-level reward (``MecConfig(reward_horizon="episode")``): each slot's reward is how much it raised
-``J_t = f^u_t (f^e_t)^k / mean(E over the UEs and slots so far)``, so an episode's rewards sum to ``J_T``. Checked by
-hand from the slots' own figures on both backends, and its errors."""
+``J_t = f^u_t (f^e_t)^k / mean(E over the UEs and slots so far)``, so an episode's rewards sum to ``J_T``; and the
+energy's exponent in the reward (``reward_energy_exponent``). Checked by hand from the slots' own figures on both
+backends, and their errors."""
 
 import numpy as np
 import pytest
@@ -79,3 +80,47 @@ def test_reward_horizon_errors(value):
 def test_the_episode_horizon_takes_the_shared_credit():
     with pytest.raises(ValueError, match=r"reward_horizon='episode' is invalid: allowed 'slot' with reward_credit"):
         MecConfig(reward_horizon="episode", reward_credit="difference")
+
+
+# The energy's exponent (``reward_energy_exponent`` j): f^u (f^e)^k / E * (E_ref / E)^(j - 1).
+E_REF = 1e-28 * 1e9**2 * (12_000 * 1900)  # k_n (f^l)^(v - 1) times a mean task: 12 kbit x 1900 cycles per bit
+
+
+def test_the_reference_energy_is_a_mean_task_run_locally():
+    assert MecConfig().local_task_energy == pytest.approx(E_REF) and pytest.approx(2.28e-3) == E_REF
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("horizon", ["slot", "episode"])
+def test_energy_exponent_weights_the_mean_energy(backend, horizon):
+    k, j = 3.0, 4.0
+    env = uav_mec_v0.parallel_env(
+        backend=backend, num_uavs=3, fairness_exponent=k, reward_energy_exponent=j, reward_horizon=horizon
+    )
+    env.reset(seed=2)
+    n, energy_sum, before = env.config.num_ues, 0.0, 0.0
+    for t, (rewards, infos) in enumerate(_fly(env, 8), start=1):
+        info = infos["uav_0"]
+        energy_sum += info["energy"]
+        mean = info["energy"] / n if horizon == "slot" else energy_sum / (n * t)
+        level = info["fairness_load"] * info["fairness_ue"] ** k / mean * (E_REF / mean) ** (j - 1)
+        expected = level if horizon == "slot" else level - before
+        before = level
+        assert rewards["uav_2"] == pytest.approx(expected - infos["uav_2"]["penalty"], rel=1e-9, abs=1e-9)
+        assert (E_REF / mean) ** (j - 1) > 1.1  # the factor is not 1: the check can fail
+
+
+def test_energy_exponent_one_is_the_papers_reward():
+    paper, one = (uav_mec_v0.parallel_env(backend="numpy", **kw) for kw in ({}, {"reward_energy_exponent": 1.0}))
+    paper.reset(seed=1)
+    one.reset(seed=1)
+    actions = {a: np.array([0.3, 0.9], np.float32) for a in paper.agents}
+    assert paper.step(actions)[1] == one.step(actions)[1]
+
+
+@pytest.mark.parametrize("value", [0, -1.0, 11.0, float("nan"), True, "2"])
+def test_energy_exponent_errors(value):
+    with pytest.raises(ValueError, match=r"reward_energy_exponent=.* is invalid: allowed a number in \(0, 10\]"):
+        MecConfig(reward_energy_exponent=value)
+    with pytest.raises(ValueError, match=r"reward_energy_exponent=2.0 is invalid: allowed 1 with reward_credit='difference'"):
+        MecConfig(reward_energy_exponent=2.0, reward_credit="difference")

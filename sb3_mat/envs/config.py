@@ -133,6 +133,9 @@ class MecConfig:
         ``"episode"`` (opt-in): it is how much the slot raised the episode's objective so far, ``J_t - J_{t-1}`` with
         ``J_t = f^u_t (f^e_t)^k / mean(E over the UEs and slots 1..t)`` and ``J_0 = 0``, so an episode's rewards sum
         to ``J_T``: f^e and f^u at T over the episode's mean UE energy, what evaluation scores (docs/MODEL.md).
+    :param reward_energy_exponent: j, the power of the mean UE energy in the reward (1: the paper): ``f^u (f^e)^k /
+        E * (E_ref / E)^(j - 1)``, ``E_ref`` the energy of a mean task run locally (:attr:`local_task_energy`);
+        opt-in, a learner's objective that weights the energy more (docs/MODEL.md).
     """
 
     num_uavs: int = 4
@@ -172,6 +175,7 @@ class MecConfig:
     fairness_exponent: float = 1.0
     obs_nearest_ues: int = 0
     reward_horizon: str = "slot"
+    reward_energy_exponent: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -210,12 +214,7 @@ class MecConfig:
         """The fields of what an agent sees and how its actions are written."""
         if self.action_encoding not in ACTION_ENCODINGS:
             _fail("action_encoding", self.action_encoding, f"one of {ACTION_ENCODINGS}")
-        if self.reward_credit not in REWARD_CREDITS:
-            _fail("reward_credit", self.reward_credit, f"one of {REWARD_CREDITS}")
-        if self.reward_horizon not in REWARD_HORIZONS:
-            _fail("reward_horizon", self.reward_horizon, f"one of {REWARD_HORIZONS}")
-        if self.reward_horizon == "episode" and self.reward_credit != "shared":
-            _fail("reward_horizon", self.reward_horizon, "'slot' with reward_credit='difference' (one credit at a time)")
+        self._check_reward()
         if self.obs_others not in OBS_OTHERS:
             _fail("obs_others", self.obs_others, f"one of {OBS_OTHERS}")
         if self.obs_others == "probes" and not self.obs_coverage:
@@ -223,9 +222,6 @@ class MecConfig:
         p = self.random_starts
         if isinstance(p, bool) or not isinstance(p, (int, float, np.floating)) or not 0 <= p <= 1:
             _fail("random_starts", p, "a probability in [0, 1]")
-        k = self.fairness_exponent
-        if isinstance(k, bool) or not isinstance(k, (int, float, np.floating)) or not (np.isfinite(k) and 0 < k <= 10):
-            _fail("fairness_exponent", k, "a number in (0, 10]")
         for name in ("obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 _fail(name, getattr(self, name), "True or False")
@@ -244,6 +240,22 @@ class MecConfig:
         k_ues = self.obs_nearest_ues
         if isinstance(k_ues, bool) or not isinstance(k_ues, (int, np.integer)) or not 0 <= k_ues <= self.num_ues:
             _fail("obs_nearest_ues", k_ues, f"an integer in [0, {self.num_ues}] (num_ues)")
+
+    def _check_reward(self) -> None:
+        """The fields of the reward a learner gets (the scenario itself is the same for every one of them)."""
+        if self.reward_credit not in REWARD_CREDITS:
+            _fail("reward_credit", self.reward_credit, f"one of {REWARD_CREDITS}")
+        if self.reward_horizon not in REWARD_HORIZONS:
+            _fail("reward_horizon", self.reward_horizon, f"one of {REWARD_HORIZONS}")
+        for name in ("fairness_exponent", "reward_energy_exponent"):
+            k = getattr(self, name)
+            if isinstance(k, bool) or not isinstance(k, (int, float, np.floating)) or not (np.isfinite(k) and 0 < k <= 10):
+                _fail(name, k, "a number in (0, 10]")
+        if self.reward_credit != "shared":  # difference rewards compute the paper's per-slot term only
+            if self.reward_energy_exponent != 1:
+                _fail("reward_energy_exponent", self.reward_energy_exponent, "1 with reward_credit='difference'")
+            if self.reward_horizon != "slot":
+                _fail("reward_horizon", self.reward_horizon, "'slot' with reward_credit='difference'")
 
     def _check_starts(self) -> None:
         starts = self.uav_starts
@@ -276,6 +288,13 @@ class MecConfig:
         """The UAV start positions as a float64 array of shape (M, 2), in metres."""
         starts = self.uav_starts if self.uav_starts is not None else default_uav_starts(self.num_uavs, self.side_length)
         return np.array(starts, dtype=np.float64)
+
+    @property
+    def local_task_energy(self) -> float:
+        """A UE's energy to run a task of mean size and work locally, ``k_n (f^l)^(v - 1) F-bar`` (J): the reference
+        ``E_ref`` of ``reward_energy_exponent``."""
+        mean_cycles = 1000.0 * float(np.mean(self.task_kbits)) * float(np.mean(self.cycles_per_bit))
+        return self.energy_coeff * self.ue_cpu_hz ** (self.energy_exponent - 1.0) * mean_cycles
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> MecConfig:

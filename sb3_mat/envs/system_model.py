@@ -225,20 +225,44 @@ def jain_index(x: np.ndarray) -> Any:
 
 
 def reward(
-    fairness_load: float, fairness_ue: float, energy: np.ndarray, penalties: np.ndarray, fairness_exponent: float = 1.0
+    fairness_load: float,
+    fairness_ue: float,
+    energy: np.ndarray,
+    penalties: np.ndarray,
+    fairness_exponent: float = 1.0,
+    energy_power: float = 1.0,
+    energy_ref: float = 1.0,
 ) -> np.ndarray:
     """Paper eq. 26: ``r_m = f^u_t f^e_t / ((1/N) sum_n E_n) - p_m``, shape (M,); with ``fairness_exponent`` k,
-    ``f^e_t`` is raised to the power k (1: the paper)."""
-    return fairness_load * fairness_ue**fairness_exponent / float(energy.mean()) - penalties
+    ``f^e_t`` is raised to the power k, and with ``energy_power`` j the mean energy to the power j, made
+    dimensionless by ``energy_ref`` (:func:`energy_weighted`; k = j = 1: the paper)."""
+    fairness = fairness_load * fairness_ue**fairness_exponent
+    return energy_weighted(fairness, float(energy.mean()), energy_power, energy_ref) - penalties
+
+
+def energy_weighted(fairness: float, mean_energy: float, energy_power: float = 1.0, energy_ref: float = 1.0) -> float:
+    """``fairness / E * (E_ref / E)^(j - 1)``: the paper's ``fairness / E`` at j = 1, and for j > 1 the mean UE energy
+    ``E`` weighted more, relative to ``E_ref`` (a UE's energy to run a mean task locally), so the scale stays that of
+    j = 1 within the factor ``(E_ref / E)^(j - 1)``."""
+    value = fairness / mean_energy
+    return value * (energy_ref / mean_energy) ** (energy_power - 1.0) if energy_power != 1.0 else value
 
 
 def episode_objective(
-    fairness_load: float, fairness_ue: float, energy_sum: float, num_ues: int, slots: int, fairness_exponent: float = 1.0
+    fairness_load: float,
+    fairness_ue: float,
+    energy_sum: float,
+    num_ues: int,
+    slots: int,
+    fairness_exponent: float = 1.0,
+    energy_power: float = 1.0,
+    energy_ref: float = 1.0,
 ) -> float:
     """``J_t = f^u_t (f^e_t)^k / E-bar``, E-bar the mean UE energy over the N UEs and the first ``slots`` slots
     (``energy_sum`` their total, J): the objective of the episode so far, whose increments are the rewards of
-    ``reward_horizon="episode"``."""
-    return fairness_load * fairness_ue**fairness_exponent / (energy_sum / (num_ues * slots))
+    ``reward_horizon="episode"``; ``energy_power`` j weights E-bar as :func:`energy_weighted` does."""
+    fairness = fairness_load * fairness_ue**fairness_exponent
+    return energy_weighted(fairness, energy_sum / (num_ues * slots), energy_power, energy_ref)
 
 
 def difference_rewards(

@@ -187,6 +187,7 @@ class raw_env(ParallelEnv):
         self.load = np.zeros(c.num_uavs)  # C_m
         self.t = 0
         self._energy_sum, self._objective = 0.0, 0.0  # the UEs' energy so far and J_t (reward_horizon="episode")
+        self._energy_weight = (c.reward_energy_exponent, c.local_task_energy)  # j and E_ref of the reward
         self.trajectory: list[np.ndarray] = [self.positions.copy()]
         self._obs = np.zeros((c.num_uavs, self.obs_dim), np.float32)
         self._fig: Any = None
@@ -278,7 +279,7 @@ class raw_env(ParallelEnv):
         self.t += 1
         fairness_load = sm.jain_index(self.load)  # f^u_t
         fairness_ue = sm.jain_index(self.served)  # f^e_t
-        reward = sm.reward(fairness_load, fairness_ue, energy, penalties, c.fairness_exponent)
+        reward = sm.reward(fairness_load, fairness_ue, energy, penalties, c.fairness_exponent, *self._energy_weight)
         if c.reward_credit == "difference":
             reward = sm.difference_rewards(*feasible, served, load, penalties, c.fairness_exponent)
         total_energy = float(energy.sum())
@@ -319,8 +320,9 @@ class raw_env(ParallelEnv):
             obs[:, self._nearest_start :] = self._nearest_ues()
         self.t += 1
         rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]
-        if c.fairness_exponent != 1:  # the kernel computes the paper's reward: f^e to the power 1
-            rewards = f_u * f_e**c.fairness_exponent / (total_energy / n) - penalties
+        if c.fairness_exponent != 1 or c.reward_energy_exponent != 1:  # the kernel computes the paper's reward
+            fairness = f_u * f_e**c.fairness_exponent
+            rewards = sm.energy_weighted(fairness, total_energy / n, *self._energy_weight) - penalties
         if c.reward_credit == "difference":
             options = self._feasible(self._options(out[:n], out[n : 2 * n]))  # the kernel's bits and cycles
             rewards = sm.difference_rewards(*options, served, load, penalties, c.fairness_exponent)
@@ -334,7 +336,7 @@ class raw_env(ParallelEnv):
         c = self.config
         self._energy_sum += total_energy
         objective = sm.episode_objective(
-            fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, c.fairness_exponent
+            fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, c.fairness_exponent, *self._energy_weight
         )
         gain, self._objective = objective - self._objective, objective
         return gain
