@@ -171,6 +171,21 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
         },
     ),
+    # the same two objectives for rl-any-reach on random layouts
+    "rl-any-reach-episode": (
+        "rl-any-reach",
+        {
+            "env_kwargs": {"reward_horizon": "episode"},
+            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.2},
+        },
+    ),
+    "rl-any-reach-episode-e4": (
+        "rl-any-reach",
+        {
+            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 4.0},
+            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
+        },
+    ),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (
