@@ -171,6 +171,14 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
         },
     ),
+    # rl-reach-episode-e4 weighting the energy more still, f^u_T (f^e_T)^3 / E^6 (rewards about 3.5 times e4's)
+    "rl-reach-episode-e6": (
+        "rl-reach",
+        {
+            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 6.0},
+            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.012},
+        },
+    ),
     # the same two objectives for rl-any-reach on random layouts
     "rl-any-reach-episode": (
         "rl-any-reach",
