@@ -122,6 +122,13 @@ VIEW_FIELDS = (
 )  # fmt: skip
 
 
+# The reward fields at the paper's eq. 26: a run's episodes flown with these are its own, scored on the paper's reward.
+PAPER_REWARD = {
+    name: MecConfig.__dataclass_fields__[name].default
+    for name in ("fairness_exponent", "reward_credit", "reward_horizon", "reward_energy_exponent")
+}
+
+
 def paper_view(config: MecConfig) -> MecConfig:
     """``config`` with every :data:`VIEW_FIELDS` at its default: the same scenario as the baselines see it."""
     return config.replace(**{f: MecConfig.__dataclass_fields__[f].default for f in VIEW_FIELDS})
@@ -137,7 +144,7 @@ def score_run(run: Path, env_name: str, episodes: int, trusted: bool = False) ->
     f^e and f^u at T, UE energy and its ratio to RANDOM's, and the return per agent of the paper's reward (eq. 26,
     whatever reward the run learnt from), on the same seeded episodes (reset seeds 0, 1, ...)."""
     # The reward does not change what a policy sees or does: flown with the paper's, the episodes are the run's own.
-    config = load_env_config(run, env_name).as_evaluated().replace(fairness_exponent=1.0, reward_credit="shared")
+    config = load_env_config(run, env_name).as_evaluated().replace(**PAPER_REWARD)
     base = paper_view(config)
     random = run_episodes(make_baseline("RANDOM", base, np.zeros((0, 2)), seed=0), base, episodes, seed=0, name="RANDOM")
     reference = float(random.total_energy.mean())

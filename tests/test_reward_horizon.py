@@ -124,3 +124,11 @@ def test_energy_exponent_errors(value):
         MecConfig(reward_energy_exponent=value)
     with pytest.raises(ValueError, match=r"reward_energy_exponent=2.0 is invalid: allowed 1 with reward_credit='difference'"):
         MecConfig(reward_energy_exponent=2.0, reward_credit="difference")
+
+
+def test_runs_are_scored_on_the_papers_reward_whatever_they_learnt():
+    from sb3_mat.experiments import PAPER_REWARD
+
+    learnt = MecConfig(fairness_exponent=3.0, reward_horizon="episode", reward_energy_exponent=4.0)
+    assert learnt.replace(**PAPER_REWARD) == MecConfig()
+    assert MecConfig(reward_credit="difference").replace(**PAPER_REWARD) == MecConfig()
