@@ -179,6 +179,14 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.012},
         },
     ),
+    # between -e4 and -e6: f^u_T (f^e_T)^3 / E^5 (rewards about 1.8 times e4's)
+    "rl-reach-episode-e5": (
+        "rl-reach",
+        {
+            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 5.0},
+            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.022},
+        },
+    ),
     # between rl-reach-episode and -e4: f^u_T (f^e_T)^4 / E^2 (rewards about 2.5 times rl-reach-episode's)
     "rl-reach-episode-e2": (
         "rl-reach",
