@@ -182,6 +182,19 @@ RL_ANY_M["policy_kwargs"]["actor_agent_id"] = False
 RL_REACH: dict[str, Any] = copy.deepcopy(RL)
 RL_REACH["env_kwargs"].update(obs_nearest_ues=24, fairness_exponent=4.0)
 RL_REACH["policy_kwargs"].update(set_encoder="nearest_ues", critic_reach="nearest_ues")
+# ``rl-reach`` learning what evaluation scores (docs/experiments.md, "What the learned reward ranks" and "The episode's
+# objective as the reward"): each slot's reward is what it adds to the episode's objective, ``f^u_T (f^e_T)^4`` over
+# the episode's mean UE energy squared (``reward_horizon="episode"``, ``reward_energy_exponent`` 2, made dimensionless
+# by a mean task's local energy), so an episode's rewards sum to that objective. Its rewards are smaller than the
+# slot-level ones (about 1 / T, times (E_ref / E) for the square), so the replay scales them by 0.08, not 0.01.
+RL_EPISODE: dict[str, Any] = copy.deepcopy(RL_REACH)
+RL_EPISODE["env_kwargs"].update(reward_horizon="episode", fairness_exponent=4.0, reward_energy_exponent=2.0)
+RL_EPISODE["replay_buffer_kwargs"]["reward_scale"] = 0.08
+# ``rl-episode`` on the objective of the ``energy`` preset's teacher, ``(f^e_T)^3 f^u_T / E^4``: the UE energy weighted
+# more (GREEDY's with 3 UAVs), f^e less.
+RL_EPISODE_ENERGY: dict[str, Any] = copy.deepcopy(RL_EPISODE)
+RL_EPISODE_ENERGY["env_kwargs"].update(fairness_exponent=3.0, reward_energy_exponent=4.0)
+RL_EPISODE_ENERGY["replay_buffer_kwargs"]["reward_scale"] = 0.04
 # ``rl-reach``'s tokens and critics with ``rl-any-m``'s view (nothing per UE or per UAV beyond the tokens, no agent id):
 # one policy for any layout, any N and any M; train it on ``UavMec-M<M>-random-v0``.
 RL_ANY_REACH: dict[str, Any] = copy.deepcopy(RL_ANY_M)
@@ -371,6 +384,8 @@ PRESETS: dict[str, Preset] = {
         "rl-pointer": RL_POINTER,
         "rl-any-m": RL_ANY_M,
         "rl-reach": RL_REACH,
+        "rl-episode": RL_EPISODE,
+        "rl-episode-energy": RL_EPISODE_ENERGY,
         "rl-any-reach": RL_ANY_REACH,
         "demo-any-reach": DEMO_ANY_REACH,
         "demo-any": DEMO_ANY,

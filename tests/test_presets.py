@@ -150,3 +150,19 @@ def test_demo_any_reach_preset_is_rl_any_reach_taught_as_demo_any():
     assert demo_reach["reward_centering"] == rl_any_reach["reward_centering"]  # what demo-any lacks stays
     spec = get_preset("demo-any-reach")
     assert spec.algorithm is MATfD and spec.waypoint and "480 more episodes" in spec.cost(400)
+
+
+def test_rl_episode_presets_are_the_measured_variants():
+    """The presets are rl_sweep's rl-reach-episode-e2 and -e4, as they were trained and measured."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    from rl_sweep import overrides_of
+
+    for name, variant in (("rl-episode", "rl-reach-episode-e2"), ("rl-episode-energy", "rl-reach-episode-e4")):
+        base, changes = overrides_of(variant)
+        assert preset(name) == {**preset(base), **changes}
+    episode = preset("rl-episode")["env_kwargs"]
+    assert (episode["reward_horizon"], episode["fairness_exponent"], episode["reward_energy_exponent"]) == ("episode", 4, 2)
+    assert get_preset("rl-episode").demonstrations is None and get_preset("rl-episode-energy").algorithm is not MATfD
