@@ -8,8 +8,10 @@
   - obs_coverage: true
     obs_time: true
     action_encoding: cartesian
-    fairness_exponent: 4.0
+    fairness_exponent: 3.0
     obs_nearest_ues: 24
+    reward_horizon: episode
+    reward_energy_exponent: 4.0
 - - gamma
   - 0.99
 - - gradient_steps
@@ -434,14 +436,14 @@
     action_encoding: cartesian
     num_agents: 3
 - - preset
-  - rl
+  - rl-reach
 - - prioritized
   - true
 - - replay_buffer_kwargs
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    reward_scale: 0.01
+    reward_scale: 0.04
     num_agents: 3
 - - reward_centering
   - 0.001

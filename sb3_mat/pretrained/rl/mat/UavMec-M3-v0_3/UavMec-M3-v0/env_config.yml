@@ -23,7 +23,7 @@
 - - energy_exponent
   - 3.0
 - - fairness_exponent
-  - 4.0
+  - 3.0
 - - g0
   - 0.000142
 - - layout_seed
@@ -60,6 +60,10 @@
   - 0.0
 - - reward_credit
   - shared
+- - reward_energy_exponent
+  - 4.0
+- - reward_horizon
+  - episode
 - - side_length
   - 100.0
 - - slot_duration

@@ -60,6 +60,10 @@
   - 0.0
 - - reward_credit
   - shared
+- - reward_energy_exponent
+  - 2.0
+- - reward_horizon
+  - episode
 - - side_length
   - 100.0
 - - slot_duration

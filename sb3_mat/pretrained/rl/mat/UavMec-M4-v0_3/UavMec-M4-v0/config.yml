@@ -10,6 +10,8 @@
     action_encoding: cartesian
     fairness_exponent: 4.0
     obs_nearest_ues: 24
+    reward_horizon: episode
+    reward_energy_exponent: 2.0
 - - gamma
   - 0.99
 - - gradient_steps
@@ -445,7 +447,7 @@
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    reward_scale: 0.01
+    reward_scale: 0.08
     num_agents: 4
 - - reward_centering
   - 0.001
