@@ -195,6 +195,14 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
             "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.08},
         },
     ),
+    # -e4 with rl-reach's fairness exponent 4: f^u_T (f^e_T)^4 / E^4
+    "rl-reach-episode-e44": (
+        "rl-reach",
+        {
+            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 4.0, "reward_energy_exponent": 4.0},
+            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
+        },
+    ),
     # between -e2 and -e4 for 4 UAVs: f^u_T (f^e_T)^4 / E^3 (rewards about 2 times e2's)
     "rl-reach-episode-e3": (
         "rl-reach",
