@@ -27,6 +27,15 @@ from typing import Any
 
 import numpy as np
 
+
+def _episode(preset: str, fairness: float, energy: float, reward_scale: float) -> tuple[str, dict[str, Any]]:
+    """A variant of ``preset`` learning ``f^u_T (f^e_T)^fairness / E^energy`` slot by slot (``reward_horizon``
+    "episode"), its replay's rewards scaled by ``reward_scale``."""
+    env = {"reward_horizon": "episode", "fairness_exponent": fairness, "reward_energy_exponent": energy}
+    replay = {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": reward_scale}
+    return preset, {"env_kwargs": env, "replay_buffer_kwargs": replay}
+
+
 # Each variant: (preset, changes). A change replaces a MAT keyword of the preset; "env_kwargs" and "policy_kwargs"
 # update the preset's mappings entry by entry, and an entry set to None removes it. A to H are the probes of
 # docs/experiments.md ("RL alone"), written as ablations of the rl preset as it was then (H, now rl-gamma95: the
@@ -151,81 +160,20 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-ues-reach-fe4": ("rl-reach", {}),  # = the rl-reach preset
     # the rl-reach preset weighting fairness more still (f^u (f^e)^6 / mean(E)): does the gain of 2 -> 4 go on?
     "rl-reach-fe6": ("rl-reach", {"env_kwargs": {"fairness_exponent": 6.0}}),
-    # the rl-reach preset learning the episode's objective, f^u_T (f^e_T)^4 / mean(E over the episode), slot by slot
-    # (reward_horizon="episode"); its rewards are about 1/T of the slot-level ones, so the replay's reward_scale is
-    # T = 20 times rl's 0.01
-    "rl-reach-episode": (
-        "rl-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode"},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.2},
-        },
-    ),
-    # rl-reach-episode on the objective of the energy teacher (the `energy` preset's ROLLOUT), f^u_T (f^e_T)^3 over the
-    # episode's mean energy to the power 4 (reward_energy_exponent, scaled by a mean task's local energy): its rewards
-    # are about 5 times rl-reach-episode's, so the replay's reward_scale is 0.04
-    "rl-reach-episode-e4": (
-        "rl-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 4.0},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
-        },
-    ),
-    # rl-reach-episode-e4 weighting the energy more still, f^u_T (f^e_T)^3 / E^6 (rewards about 3.5 times e4's)
-    "rl-reach-episode-e6": (
-        "rl-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 6.0},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.012},
-        },
-    ),
-    # between -e4 and -e6: f^u_T (f^e_T)^3 / E^5 (rewards about 1.8 times e4's)
-    "rl-reach-episode-e5": (
-        "rl-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 5.0},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.022},
-        },
-    ),
-    # between rl-reach-episode and -e4: f^u_T (f^e_T)^4 / E^2 (rewards about 2.5 times rl-reach-episode's)
-    "rl-reach-episode-e2": (
-        "rl-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 4.0, "reward_energy_exponent": 2.0},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.08},
-        },
-    ),
-    # -e4 with rl-reach's fairness exponent 4: f^u_T (f^e_T)^4 / E^4
-    "rl-reach-episode-e44": (
-        "rl-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 4.0, "reward_energy_exponent": 4.0},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
-        },
-    ),
-    # between -e2 and -e4 for 4 UAVs: f^u_T (f^e_T)^4 / E^3 (rewards about 2 times e2's)
-    "rl-reach-episode-e3": (
-        "rl-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 4.0, "reward_energy_exponent": 3.0},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
-        },
-    ),
-    # the same two objectives for rl-any-reach on random layouts
-    "rl-any-reach-episode": (
-        "rl-any-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode"},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.2},
-        },
-    ),
-    "rl-any-reach-episode-e4": (
-        "rl-any-reach",
-        {
-            "env_kwargs": {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 4.0},
-            "replay_buffer_kwargs": {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": 0.04},
-        },
-    ),
+    # rl-reach (and rl-any-reach) learning the episode's objective slot by slot (reward_horizon="episode"),
+    # f^u_T (f^e_T)^k / E^j with E the episode's mean UE energy (reward_energy_exponent j); the replay's reward_scale
+    # keeps the rewards the critics see near rl-reach's (the gains are about 1/T of the slot-level rewards, times
+    # (E_ref / E)^(j - 1)). e4 is the energy teacher's objective (the `energy` preset's ROLLOUT); e2 and e4 are the
+    # rl-episode and rl-episode-energy presets.
+    "rl-reach-episode": _episode("rl-reach", 4.0, 1.0, 0.2),
+    "rl-reach-episode-e2": _episode("rl-reach", 4.0, 2.0, 0.08),
+    "rl-reach-episode-e3": _episode("rl-reach", 4.0, 3.0, 0.04),
+    "rl-reach-episode-e4": _episode("rl-reach", 3.0, 4.0, 0.04),
+    "rl-reach-episode-e44": _episode("rl-reach", 4.0, 4.0, 0.04),
+    "rl-reach-episode-e5": _episode("rl-reach", 3.0, 5.0, 0.022),
+    "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
+    "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
+    "rl-any-reach-episode-e4": _episode("rl-any-reach", 3.0, 4.0, 0.04),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (

@@ -279,12 +279,13 @@ class raw_env(ParallelEnv):
         self.t += 1
         fairness_load = sm.jain_index(self.load)  # f^u_t
         fairness_ue = sm.jain_index(self.served)  # f^e_t
-        reward = sm.reward(fairness_load, fairness_ue, energy, penalties, c.fairness_exponent, *self._energy_weight)
-        if c.reward_credit == "difference":
-            reward = sm.difference_rewards(*feasible, served, load, penalties, c.fairness_exponent)
         total_energy = float(energy.sum())
         if c.reward_horizon == "episode":
             reward = self._objective_gain(fairness_load, fairness_ue, total_energy) - penalties
+        elif c.reward_credit == "difference":
+            reward = sm.difference_rewards(*feasible, served, load, penalties, c.fairness_exponent)
+        else:
+            reward = sm.reward(fairness_load, fairness_ue, energy, penalties, c.fairness_exponent, *self._energy_weight)
 
         self._obs = self._observe()
         return self._outputs(reward, penalties, fairness_ue, fairness_load, total_energy, z, bits, cycles)
@@ -319,15 +320,15 @@ class raw_env(ParallelEnv):
         if c.obs_nearest_ues:
             obs[:, self._nearest_start :] = self._nearest_ues()
         self.t += 1
-        rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]
-        if c.fairness_exponent != 1 or c.reward_energy_exponent != 1:  # the kernel computes the paper's reward
-            fairness = f_u * f_e**c.fairness_exponent
-            rewards = sm.energy_weighted(fairness, total_energy / n, *self._energy_weight) - penalties
-        if c.reward_credit == "difference":
-            options = self._feasible(self._options(out[:n], out[n : 2 * n]))  # the kernel's bits and cycles
-            rewards = sm.difference_rewards(*options, served, load, penalties, c.fairness_exponent)
+        rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]  # the kernel's: the paper's reward
         if c.reward_horizon == "episode":
             rewards = self._objective_gain(f_u, f_e, total_energy) - penalties
+        elif c.reward_credit == "difference":
+            options = self._feasible(self._options(out[:n], out[n : 2 * n]))  # the kernel's bits and cycles
+            rewards = sm.difference_rewards(*options, served, load, penalties, c.fairness_exponent)
+        elif c.fairness_exponent != 1 or c.reward_energy_exponent != 1:
+            fairness = f_u * f_e**c.fairness_exponent
+            rewards = sm.energy_weighted(fairness, total_energy / n, *self._energy_weight) - penalties
         return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
 
     def _objective_gain(self, fairness_load: float, fairness_ue: float, total_energy: float) -> float:
