@@ -170,6 +170,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e3": _episode("rl-reach", 4.0, 3.0, 0.04),
     "rl-reach-episode-e4": _episode("rl-reach", 3.0, 4.0, 0.04),
     "rl-reach-episode-e44": _episode("rl-reach", 4.0, 4.0, 0.04),
+    "rl-reach-episode-e45": _episode("rl-reach", 3.0, 4.5, 0.03),
     "rl-reach-episode-e5": _episode("rl-reach", 3.0, 5.0, 0.022),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
