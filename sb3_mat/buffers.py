@@ -18,6 +18,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_mat.agents import AgentLayout
@@ -54,7 +55,12 @@ class MultiAgentReplayBuffer(ReplayBuffer):
     :param n_steps: > 1: samples carry n-step returns ``sum_j gamma^j r_{t+j}`` up to the first end within ``n``
         steps, the observation after it, and its bootstrap discount ``gamma^k`` in ``discounts`` (as SB3's
         ``NStepReplayBuffer``, per env copy); 1: one-step transitions.
-    :param gamma: the discount of the n-step returns (MAT passes its own).
+    :param gamma: the discount of the n-step returns and of ``normalize_reward``'s returns (MAT passes its own).
+    :param normalize_reward: divide each sampled reward by a running standard deviation of its agent's discounted
+        return, as SB3's ``VecNormalize(norm_reward=True)`` does for a single agent (the multi-agent buffer cannot take
+        a ``VecNormalize``): the stored rewards stay as they came, times ``reward_scale``, and every sample uses the
+        current scale, so the critics learn returns of order 1 whatever the reward's units and ``reward_scale``
+        cancels out.
     """
 
     rewards: np.ndarray  # (buffer_size, K, M)
@@ -72,7 +78,10 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         reward_scale: float = 1.0,
         n_steps: int = 1,
         gamma: float = 0.99,
+        normalize_reward: bool = False,
     ) -> None:
+        if not isinstance(normalize_reward, (bool, np.bool_)):
+            raise ValueError(f"normalize_reward={normalize_reward!r} is invalid: allowed True or False")
         if not (np.isfinite(reward_scale) and reward_scale > 0):
             raise ValueError(f"reward_scale={reward_scale!r} is invalid: allowed a finite number > 0")
         if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
@@ -112,6 +121,10 @@ class MultiAgentReplayBuffer(ReplayBuffer):
             handle_timeout_termination=handle_timeout_termination,
         )
         self.rewards = np.zeros((self.buffer_size, self.num_copies, num_agents), dtype=np.float32)
+        self.normalize_reward = bool(normalize_reward)
+        # normalize_reward: each copy's and agent's running discounted return, and their statistics per agent
+        self.running_returns = np.zeros((self.num_copies, num_agents))
+        self.return_rms = RunningMeanStd(shape=(num_agents,))
 
     @property
     def num_slots(self) -> int:
@@ -135,6 +148,10 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         self.rewards[self.pos] = layout.by_copy(np.asarray(reward)) * self.reward_scale
         # All agents of a copy end together; agent 0's flags stand for the copy.
         self.dones[self.pos] = layout.by_copy(np.asarray(done))[:, 0]
+        if self.normalize_reward:  # as VecNormalize: the return so far, its statistics, then a reset where it ended
+            self.running_returns = self.running_returns * self.gamma + self.rewards[self.pos]
+            self.return_rms.update(self.running_returns)
+            self.running_returns[self.dones[self.pos] > 0] = 0.0
         if self.handle_timeout_termination:
             self.timeouts[self.pos] = [infos[i].get("TimeLimit.truncated", False) for i in layout.first_agents()]
         self._on_add(self.pos)
@@ -145,6 +162,13 @@ class MultiAgentReplayBuffer(ReplayBuffer):
 
     def _on_add(self, row: int) -> None:
         """Hook for subclasses: row ``row`` was just written."""
+
+    def reward_std(self) -> np.ndarray:
+        """Each agent's divisor of the sampled rewards, shape (M,): the running standard deviation of its discounted
+        return with ``normalize_reward``, else 1."""
+        if not self.normalize_reward:
+            return np.ones(self.num_agents)
+        return np.sqrt(self.return_rms.var + 1e-8)
 
     # The arrays of SB3's ReplayBuffer that hold transitions, one row per VecEnv step.
     _ROWS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
@@ -158,6 +182,10 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         state["layout"] = np.array(layout, dtype=np.int64)
         state["position"] = np.array([self.pos, int(self.full)], dtype=np.int64)
         state["reward_scale"] = np.array(self.reward_scale)
+        if self.normalize_reward:
+            state["running_returns"] = self.running_returns
+            rms = self.return_rms
+            state["return_rms"] = np.stack([rms.mean, rms.var, np.full(self.num_agents, rms.count)])
         return state
 
     def load_state_dict(self, state: Any) -> None:
@@ -173,6 +201,16 @@ class MultiAgentReplayBuffer(ReplayBuffer):
                 f"the replay buffer's rewards are scaled by {float(state['reward_scale'])!r}: this model's reward_scale "
                 f"is {self.reward_scale!r}"
             )
+        if ("return_rms" in state) != self.normalize_reward:
+            saved_flag = "return_rms" in state
+            raise ValueError(
+                f"the replay buffer was filled with normalize_reward={saved_flag}: this model's normalize_reward is "
+                f"{self.normalize_reward}"
+            )
+        if self.normalize_reward:
+            mean, var, count = np.asarray(state["return_rms"], dtype=np.float64)
+            self.return_rms.mean, self.return_rms.var, self.return_rms.count = mean.copy(), var.copy(), float(count[0])
+            self.running_returns = np.array(state["running_returns"], dtype=np.float64)
         pos, full = (int(v) for v in state["position"])
         for name in self._ROWS:
             rows = np.asarray(state[name])
@@ -201,6 +239,8 @@ class MultiAgentReplayBuffer(ReplayBuffer):
             last = slots
         else:
             rewards, dones, last, discounts = self._n_step(slots)
+        if self.normalize_reward:
+            rewards = (rewards / self.reward_std()[:, None]).astype(np.float32)
         # Fancy indexing already made fresh arrays: no second copy.
         return MultiAgentReplayBufferSamples(
             observations=self.to_torch(obs[slots], copy=False),

@@ -323,9 +323,7 @@ def evaluate_groups(
             curves.setdefault(label, []).append(monitor_returns(run))
             fairness.setdefault(label, []).append(monitor_column(run, "fairness_ue"))
             training_only.append({"label": label, **training_record(run)})
-    plot_training_curves(
-        curves, out / f"training_{tag}.png", f"{tag}: training curves", rl_start=rl_start, fairness=fairness
-    )
+    plot_training_curves(curves, out / f"training_{tag}.png", f"{tag}: training curves", rl_start=rl_start, fairness=fairness)
     summary = {
         "env": env_name,
         "algo": ALGO,

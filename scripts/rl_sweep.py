@@ -28,11 +28,13 @@ from typing import Any
 import numpy as np
 
 
-def _episode(preset: str, fairness: float, energy: float, reward_scale: float) -> tuple[str, dict[str, Any]]:
+def _episode(preset: str, fairness: float, energy: float, reward_scale: float | None) -> tuple[str, dict[str, Any]]:
     """A variant of ``preset`` learning ``f^u_T (f^e_T)^fairness / E^energy`` slot by slot (``reward_horizon``
-    "episode"), its replay's rewards scaled by ``reward_scale``."""
+    "episode"), its replay's rewards scaled by ``reward_scale``, or (None) divided by a running std of the return
+    (``normalize_reward``)."""
     env = {"reward_horizon": "episode", "fairness_exponent": fairness, "reward_energy_exponent": energy}
-    replay = {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, "reward_scale": reward_scale}
+    scale = {"normalize_reward": True} if reward_scale is None else {"reward_scale": reward_scale}
+    replay = {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, **scale}
     return preset, {"env_kwargs": env, "replay_buffer_kwargs": replay}
 
 
@@ -172,6 +174,10 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e44": _episode("rl-reach", 4.0, 4.0, 0.04),
     "rl-reach-episode-e45": _episode("rl-reach", 3.0, 4.5, 0.03),
     "rl-reach-episode-e5": _episode("rl-reach", 3.0, 5.0, 0.022),
+    # the same objectives, the rewards divided by a running std of the return instead of a hand-set scale
+    "rl-reach-episode-e2-norm": _episode("rl-reach", 4.0, 2.0, None),
+    "rl-reach-episode-e3-norm": _episode("rl-reach", 4.0, 3.0, None),
+    "rl-reach-episode-e4-norm": _episode("rl-reach", 3.0, 4.0, None),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
     "rl-any-reach-episode-e4": _episode("rl-any-reach", 3.0, 4.0, 0.04),

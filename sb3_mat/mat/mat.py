@@ -285,8 +285,9 @@ class MAT(SavingMixin, DDPG):
                 f"{sorted(accepted - _BUFFER_ARGUMENTS)}"
             )
         self.replay_buffer_kwargs["num_agents"] = m
+        self.replay_buffer_kwargs["gamma"] = self.gamma  # n-step returns and normalize_reward's returns
         if self.n_steps != 1:
-            self.replay_buffer_kwargs.update(n_steps=self.n_steps, gamma=self.gamma)
+            self.replay_buffer_kwargs["n_steps"] = self.n_steps
         self.policy_kwargs["num_agents"] = m
         self.policy_kwargs.setdefault("n_critics", 1)
         n_steps, self.n_steps = self.n_steps, 1  # SB3 would pick its own n-step buffer: this one does n-step itself
