@@ -178,6 +178,16 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e2-norm": _episode("rl-reach", 4.0, 2.0, None),
     "rl-reach-episode-e3-norm": _episode("rl-reach", 4.0, 3.0, None),
     "rl-reach-episode-e4-norm": _episode("rl-reach", 3.0, 4.0, None),
+    # -e4 with two gradient steps per env step (the replay ratio doubled), or wider critics and batches
+    "rl-reach-episode-e4-g2": ("rl-reach", {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "gradient_steps": 2}),
+    "rl-reach-episode-e4-wide": (
+        "rl-reach",
+        {
+            **_episode("rl-reach", 3.0, 4.0, 0.04)[1],
+            "batch_size": 256,
+            "policy_kwargs": {"net_arch": {"pi": [256, 256], "qf": [256, 256]}},
+        },
+    ),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
     "rl-any-reach-episode-e4": _episode("rl-any-reach", 3.0, 4.0, 0.04),
