@@ -183,6 +183,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # -e4 undiscounted: with gamma 1 an episode's rewards sum to its objective exactly (at 0.99 the last slot's gain
     # weighs 0.83 of the first's)
     "rl-reach-episode-e4-gamma1": ("rl-reach", {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "gamma": 1.0}),
+    # -e4 exploring more at the end: the noise floor 0.1 of d^max (2 m), not 0.05
+    "rl-reach-episode-e4-floor": ("rl-reach", {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "noise_min_sigma": 0.1}),
     # -e4 with half the target smoothing (sigma 0.1 of d^max = 2 m, clip 5 m; the preset's 4 m is a fifth of R^max)
     "rl-reach-episode-e4-ts": (
         "rl-reach",
