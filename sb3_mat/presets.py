@@ -190,6 +190,11 @@ RL_REACH["policy_kwargs"].update(set_encoder="nearest_ues", critic_reach="neares
 RL_EPISODE: dict[str, Any] = copy.deepcopy(RL_REACH)
 RL_EPISODE["env_kwargs"].update(reward_horizon="episode", fairness_exponent=4.0, reward_energy_exponent=2.0)
 RL_EPISODE["replay_buffer_kwargs"]["reward_scale"] = 0.08
+# ``rl-episode`` with the mean UE energy cubed, ``f^u_T (f^e_T)^4 / E^3``: the 4-UAV RL-only checkpoints (f^e 0.909 at
+# 0.60x RANDOM's energy over 5 seeds; docs/experiments.md, "The M = 4 bar over 5 seeds").
+RL_EPISODE_E3: dict[str, Any] = copy.deepcopy(RL_EPISODE)
+RL_EPISODE_E3["env_kwargs"]["reward_energy_exponent"] = 3.0
+RL_EPISODE_E3["replay_buffer_kwargs"]["reward_scale"] = 0.04
 # ``rl-episode`` on the objective of the ``energy`` preset's teacher, ``(f^e_T)^3 f^u_T / E^4``: the UE energy weighted
 # more (GREEDY's with 3 UAVs), f^e less.
 RL_EPISODE_ENERGY: dict[str, Any] = copy.deepcopy(RL_EPISODE)
@@ -385,6 +390,7 @@ PRESETS: dict[str, Preset] = {
         "rl-any-m": RL_ANY_M,
         "rl-reach": RL_REACH,
         "rl-episode": RL_EPISODE,
+        "rl-episode-e3": RL_EPISODE_E3,
         "rl-episode-energy": RL_EPISODE_ENERGY,
         "rl-any-reach": RL_ANY_REACH,
         "demo-any-reach": DEMO_ANY_REACH,

@@ -160,7 +160,11 @@ def test_rl_episode_presets_are_the_measured_variants():
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
     from rl_sweep import overrides_of
 
-    for name, variant in (("rl-episode", "rl-reach-episode-e2"), ("rl-episode-energy", "rl-reach-episode-e4")):
+    for name, variant in (
+        ("rl-episode", "rl-reach-episode-e2"),
+        ("rl-episode-e3", "rl-reach-episode-e3"),
+        ("rl-episode-energy", "rl-reach-episode-e4"),
+    ):
         base, changes = overrides_of(variant)
         assert preset(name) == {**preset(base), **changes}
     episode = preset("rl-episode")["env_kwargs"]

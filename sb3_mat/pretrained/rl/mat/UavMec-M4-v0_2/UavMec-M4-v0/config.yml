@@ -11,7 +11,7 @@
     fairness_exponent: 4.0
     obs_nearest_ues: 24
     reward_horizon: episode
-    reward_energy_exponent: 2.0
+    reward_energy_exponent: 3.0
 - - gamma
   - 0.99
 - - gradient_steps
@@ -447,7 +447,7 @@
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    reward_scale: 0.08
+    reward_scale: 0.04
     num_agents: 4
 - - reward_centering
   - 0.001

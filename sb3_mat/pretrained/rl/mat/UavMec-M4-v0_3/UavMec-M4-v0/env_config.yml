@@ -61,7 +61,7 @@
 - - reward_credit
   - shared
 - - reward_energy_exponent
-  - 2.0
+  - 3.0
 - - reward_horizon
   - episode
 - - side_length
