@@ -180,6 +180,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-norm": _episode("rl-reach", 3.0, 4.0, None),
     # -e4 with two gradient steps per env step (the replay ratio doubled), or wider critics and batches
     "rl-reach-episode-e4-g2": ("rl-reach", {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "gradient_steps": 2}),
+    "rl-reach-episode-e425-g2": ("rl-reach", {**_episode("rl-reach", 3.0, 4.25, 0.035)[1], "gradient_steps": 2}),
     # -e4 undiscounted: with gamma 1 an episode's rewards sum to its objective exactly (at 0.99 the last slot's gain
     # weighs 0.83 of the first's)
     "rl-reach-episode-e4-gamma1": ("rl-reach", {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "gamma": 1.0}),
