@@ -134,9 +134,9 @@ def plot_training_curves(
     that learn different rewards (``fairness_exponent``, ``reward_horizon``) have returns of different scales, while
     f^e compares them all.
     """
-    panels = [(curves, f"episode return per agent (its own reward; running mean of up to {window})")]
+    panels = [(curves, "episode return per agent\n(its own reward)")]
     if fairness is not None:
-        panels.append((fairness, f"f^e at T of the training episode (running mean of up to {window})"))
+        panels.append((fairness, "f^e at T of the training episode"))
     fig = _figure(figsize=(6.5 * len(panels), 4), dpi=110)
     axes = np.atleast_1d(fig.subplots(1, len(panels)))
     for ax, (series, ylabel) in zip(axes, panels, strict=True):
@@ -158,6 +158,7 @@ def plot_training_curves(
             ax.text(0.5, 0.5, "no finished training episode in the runs' monitor files", ha="center", transform=ax.transAxes)
         ax.set_xlabel("training episode")
         ax.set_ylabel(ylabel)
+        ax.set_title(f"running mean of up to {window} episodes", fontsize=9)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     fig.suptitle(title)
