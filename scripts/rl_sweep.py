@@ -201,6 +201,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     ),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
+    "rl-any-reach-episode-e2": _episode("rl-any-reach", 4.0, 2.0, 0.08),
     "rl-any-reach-episode-e4": _episode("rl-any-reach", 3.0, 4.0, 0.04),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
