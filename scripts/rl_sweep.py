@@ -28,14 +28,16 @@ from typing import Any
 import numpy as np
 
 
-def _episode(preset: str, fairness: float, energy: float, reward_scale: float | None) -> tuple[str, dict[str, Any]]:
+def _episode(
+    preset: str, fairness: float, energy: float, reward_scale: float | None, **changes: Any
+) -> tuple[str, dict[str, Any]]:
     """A variant of ``preset`` learning ``f^u_T (f^e_T)^fairness / E^energy`` slot by slot (``reward_horizon``
     "episode"), its replay's rewards scaled by ``reward_scale``, or (None) divided by a running std of the return
-    (``normalize_reward``)."""
+    (``normalize_reward``); ``changes`` are further MAT keywords."""
     env = {"reward_horizon": "episode", "fairness_exponent": fairness, "reward_energy_exponent": energy}
     scale = {"normalize_reward": True} if reward_scale is None else {"reward_scale": reward_scale}
     replay = {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, **scale}
-    return preset, {"env_kwargs": env, "replay_buffer_kwargs": replay}
+    return preset, {"env_kwargs": env, "replay_buffer_kwargs": replay, **changes}
 
 
 # Each variant: (preset, changes). A change replaces a MAT keyword of the preset; "env_kwargs" and "policy_kwargs"
@@ -179,25 +181,17 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e3-norm": _episode("rl-reach", 4.0, 3.0, None),
     "rl-reach-episode-e4-norm": _episode("rl-reach", 3.0, 4.0, None),
     # -e4 with two gradient steps per env step (the replay ratio doubled), or wider critics and batches
-    "rl-reach-episode-e4-g2": ("rl-reach", {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "gradient_steps": 2}),
-    "rl-reach-episode-e425-g2": ("rl-reach", {**_episode("rl-reach", 3.0, 4.25, 0.035)[1], "gradient_steps": 2}),
+    "rl-reach-episode-e4-g2": _episode("rl-reach", 3.0, 4.0, 0.04, gradient_steps=2),
+    "rl-reach-episode-e425-g2": _episode("rl-reach", 3.0, 4.25, 0.035, gradient_steps=2),
     # -e4 undiscounted: with gamma 1 an episode's rewards sum to its objective exactly (at 0.99 the last slot's gain
     # weighs 0.83 of the first's)
-    "rl-reach-episode-e4-gamma1": ("rl-reach", {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "gamma": 1.0}),
+    "rl-reach-episode-e4-gamma1": _episode("rl-reach", 3.0, 4.0, 0.04, gamma=1.0),
     # -e4 exploring more at the end: the noise floor 0.1 of d^max (2 m), not 0.05
-    "rl-reach-episode-e4-floor": ("rl-reach", {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "noise_min_sigma": 0.1}),
+    "rl-reach-episode-e4-floor": _episode("rl-reach", 3.0, 4.0, 0.04, noise_min_sigma=0.1),
     # -e4 with half the target smoothing (sigma 0.1 of d^max = 2 m, clip 5 m; the preset's 4 m is a fifth of R^max)
-    "rl-reach-episode-e4-ts": (
-        "rl-reach",
-        {**_episode("rl-reach", 3.0, 4.0, 0.04)[1], "target_policy_noise": 0.1, "target_noise_clip": 0.25},
-    ),
-    "rl-reach-episode-e4-wide": (
-        "rl-reach",
-        {
-            **_episode("rl-reach", 3.0, 4.0, 0.04)[1],
-            "batch_size": 256,
-            "policy_kwargs": {"net_arch": {"pi": [256, 256], "qf": [256, 256]}},
-        },
+    "rl-reach-episode-e4-ts": _episode("rl-reach", 3.0, 4.0, 0.04, target_policy_noise=0.1, target_noise_clip=0.25),
+    "rl-reach-episode-e4-wide": _episode(
+        "rl-reach", 3.0, 4.0, 0.04, batch_size=256, policy_kwargs={"net_arch": {"pi": [256, 256], "qf": [256, 256]}}
     ),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),

@@ -153,7 +153,7 @@ def test_demo_any_reach_preset_is_rl_any_reach_taught_as_demo_any():
 
 
 def test_rl_episode_presets_are_the_measured_variants():
-    """The presets are rl_sweep's rl-reach-episode-e2 and -e4, as they were trained and measured."""
+    """The presets are rl_sweep's rl-reach-episode-e2, -e3 and -e4, as they were trained and measured."""
     import sys
     from pathlib import Path
 
