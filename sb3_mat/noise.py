@@ -1,10 +1,15 @@
 """Exploration noise of MAT: Gaussian ``N(0, sigma)`` with sigma decaying geometrically (paper Section III-B),
-white or correlated in time."""
+white or correlated in time; or noise on the actor's weights (:class:`ParameterNoise`)."""
 
 from __future__ import annotations
 
+import copy
+from collections import deque
+
 import numpy as np
+import torch as th
 from stable_baselines3.common.noise import ActionNoise
+from torch import nn
 
 DECAY_UNITS = ("step", "episode")
 
@@ -86,4 +91,58 @@ class DecayingNormalNoise(ActionNoise):
         )
 
 
-__all__ = ["DECAY_UNITS", "DecayingNormalNoise"]
+class ParameterNoise:
+    """Parameter space noise (Plappert et al., "Parameter Space Noise for Exploration", ICLR 2018): explore with a
+    copy of the actor whose weights carry ``N(0, std^2)`` noise, one copy per env copy, drawn anew when that copy's
+    episode ends, instead of adding noise to each action. A perturbed actor acts the same way in the same state all
+    episode long, so it flies another path rather than jittering around the actor's one.
+
+    ``std`` adapts as in the paper: before each new draw, the distance between the old copy's actions and the
+    actor's, ``sqrt(mean((pi(s) - pi~(s))^2))`` over the recently seen observations, is compared with a target (MAT
+    passes its exploration schedule's sigma), and ``std`` is divided by ``adaption`` if the copy strayed further than
+    that, multiplied by it if not. Layer norms' gains and biases are not perturbed (the paper's rule). The noise is
+    drawn from torch's global generator, so it follows the model's seed.
+
+    :param std: the first weight std.
+    :param adaption: the factor of each adaption step, > 1.
+    :param history: how many recent observation batches the distance is measured on.
+    """
+
+    def __init__(self, std: float = 0.1, adaption: float = 1.01, history: int = 20) -> None:
+        if not (np.isfinite(std) and std > 0.0):
+            raise ValueError(f"parameter noise std={std!r} is invalid: allowed a finite number > 0")
+        if not (np.isfinite(adaption) and adaption > 1.0):
+            raise ValueError(f"parameter noise adaption={adaption!r} is invalid: allowed a finite number > 1")
+        self.std = float(std)
+        self.adaption = float(adaption)
+        self.observations: deque[th.Tensor] = deque(maxlen=history)
+        self.actors: dict[int, nn.Module] = {}  # env copy -> its perturbed actor
+        self.distance: float | None = None  # the last measured distance
+
+    def perturb(self, actor: nn.Module, copy_index: int) -> nn.Module:
+        """Copy ``copy_index``'s perturbed actor drawn anew from ``actor``'s current weights."""
+        perturbed = self.actors.get(copy_index)
+        if perturbed is None:
+            perturbed = copy.deepcopy(actor)
+            perturbed.__dict__.pop("optimizer", None)  # the copy is never trained
+            perturbed.requires_grad_(False)
+            self.actors[copy_index] = perturbed
+        perturbed.load_state_dict(actor.state_dict())
+        with th.no_grad():
+            for module in perturbed.modules():
+                if isinstance(module, nn.LayerNorm):
+                    continue
+                for parameter in module.parameters(recurse=False):
+                    parameter.add_(th.randn_like(parameter) * self.std)
+        return perturbed
+
+    def adapt(self, distance: float, target: float) -> None:
+        """One adaption step of ``std`` for a measured ``distance`` against the ``target`` distance."""
+        self.distance = float(distance)
+        self.std = self.std / self.adaption if distance > target else self.std * self.adaption
+
+    def __repr__(self) -> str:
+        return f"ParameterNoise(std={self.std:.4g}, adaption={self.adaption}, distance={self.distance})"
+
+
+__all__ = ["DECAY_UNITS", "DecayingNormalNoise", "ParameterNoise"]

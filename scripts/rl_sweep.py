@@ -193,6 +193,15 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-wide": _episode(
         "rl-reach", 3.0, 4.0, 0.04, batch_size=256, policy_kwargs={"net_arch": {"pi": [256, 256], "qf": [256, 256]}}
     ),
+    # -e4 with slower learning: both learning rates 3e-4 (TD3's, Fujimoto et al. 2018), or the actors' 1e-4 alone
+    "rl-reach-episode-e4-lr3": _episode("rl-reach", 3.0, 4.0, 0.04, learning_rate=3e-4, actor_learning_rate=3e-4),
+    "rl-reach-episode-e4-alr1": _episode("rl-reach", 3.0, 4.0, 0.04, actor_learning_rate=1e-4),
+    # -e4 exploring with noise correlated in time (rl-ou's rho 0.8), or with sigma decaying 2.5 times slower (0.998
+    # an episode: the floor 0.05 reached after about 900 episodes, not 360)
+    "rl-reach-episode-e4-ou": _episode("rl-reach", 3.0, 4.0, 0.04, noise_correlation=0.8),
+    "rl-reach-episode-e4-slow": _episode("rl-reach", 3.0, 4.0, 0.04, noise_decay=0.998),
+    # -e4 exploring with noise on the actor's weights (parameter_noise; Plappert et al. 2018) at the same sigma schedule
+    "rl-reach-episode-e4-pn": _episode("rl-reach", 3.0, 4.0, 0.04, parameter_noise=True),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
     "rl-any-reach-episode-e2": _episode("rl-any-reach", 4.0, 2.0, 0.08),

@@ -18,7 +18,7 @@ from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_
 from sb3_mat.agents import AgentLayout
 from sb3_mat.buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
 from sb3_mat.mat.saving import SavingMixin
-from sb3_mat.noise import DecayingNormalNoise
+from sb3_mat.noise import DecayingNormalNoise, ParameterNoise
 from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic
 
 SelfMAT = TypeVar("SelfMAT", bound="MAT")
@@ -83,6 +83,10 @@ class MAT(SavingMixin, DDPG):
     :param noise_correlation: rho in [0, 1) of the default noise: 0 is white (the paper); rho > 0 correlates it in
         time, an AR(1) (Ornstein-Uhlenbeck) process of the same sigma that starts anew each episode
         (:class:`~sb3_mat.noise.DecayingNormalNoise`).
+    :param parameter_noise: explore by noise on the actor's weights instead of on its actions (parameter space
+        noise, Plappert et al. 2018; :class:`~sb3_mat.noise.ParameterNoise`): each env copy flies its own perturbed
+        copy of the actor, drawn anew at each of its episode ends, whose weight std adapts so that its actions lie
+        the default noise's sigma (the schedule above) from the actor's; no noise is added to the actions.
     :param prioritized: prioritized replay with one sum tree per agent; False: uniform joint sampling.
     :param replay_buffer_class: overrides ``prioritized`` when given.
     :param replay_buffer_kwargs: e.g. ``alpha``, ``beta``, ``epsilon``, ``beta_anneal_steps``.
@@ -157,6 +161,7 @@ class MAT(SavingMixin, DDPG):
         noise_decay_unit: str = "step",
         noise_min_sigma: float = 0.0,
         noise_correlation: float = 0.0,
+        parameter_noise: bool = False,
         prioritized: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
@@ -230,6 +235,9 @@ class MAT(SavingMixin, DDPG):
         self.noise_decay_unit = noise_decay_unit
         self.noise_min_sigma = noise_min_sigma
         self.noise_correlation = noise_correlation
+        if not isinstance(parameter_noise, (bool, np.bool_)):
+            raise ValueError(f"parameter_noise={parameter_noise!r} is invalid: allowed True or False")
+        self.parameter_noise = bool(parameter_noise)
         self.prioritized = prioritized
         if num_agents is None and self.env is not None:
             num_agents = getattr(self.env, "num_agents", None)
@@ -294,6 +302,13 @@ class MAT(SavingMixin, DDPG):
         super()._setup_model()
         self.n_steps = n_steps
         self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
+        self._setup_noise()
+        self._redraw_copies: set[int] = set()  # env copies whose episode ended: their perturbed actor is drawn anew
+        self._copy_episodes = getattr(self, "_copy_episodes", 0)
+        self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
+
+    def _setup_noise(self) -> None:
+        """The default exploration noise (unless ``action_noise`` was given) and the parameter noise."""
         if self.action_noise is None:
             # SB3 gives each of the n_envs sub-envs its own copy (VectorizedActionNoise).
             action_dim = int(np.prod(self.action_space.shape))  # type: ignore[arg-type]
@@ -305,8 +320,14 @@ class MAT(SavingMixin, DDPG):
                 self.noise_min_sigma,
                 self.noise_correlation,
             )
-        self._copy_episodes = getattr(self, "_copy_episodes", 0)
-        self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
+        self._parameter_noise: ParameterNoise | None = None
+        if self.parameter_noise:
+            if not self._decaying_noises():
+                raise ValueError(
+                    f"parameter_noise=True is invalid with action_noise={self.action_noise!r}: allowed only with the "
+                    "default noise (action_noise=None), whose sigma schedule sets the perturbed actions' distance"
+                )
+            self._parameter_noise = ParameterNoise()
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """``gradient_steps`` updates, as SB3's TD3: the critics every update, the actors and the targets every
@@ -550,6 +571,32 @@ class MAT(SavingMixin, DDPG):
         for noise in self._decaying_noises():
             noise.update(steps, episodes)
 
+    def _sample_action(
+        self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """SB3's exploration action, or with ``parameter_noise`` each env copy's perturbed actor's action."""
+        noise = self._parameter_noise
+        if noise is None or self.num_timesteps < learning_starts:
+            return super()._sample_action(learning_starts, action_noise, n_envs)
+        obs, _ = self.policy.obs_to_tensor(self._last_obs)  # type: ignore[arg-type]
+        assert isinstance(obs, th.Tensor)
+        policy, layout = self.policy, self.agent_layout
+        m = layout.num_agents
+        noise.observations.append(obs)
+        with th.no_grad():
+            for k in range(layout.num_copies):
+                if k in noise.actors and k not in self._redraw_copies:
+                    continue
+                perturbed = noise.perturb(policy.actor, k)
+                # the paper's adaption: how far this draw's actions lie from the actor's, for the next draw's std
+                history = policy.agent_major(th.cat(list(noise.observations)))
+                distance = th.sqrt(th.mean((perturbed(history) - policy.actor(history)) ** 2))
+                noise.adapt(float(distance), float(self.exploration_sigma))  # type: ignore[arg-type]
+            self._redraw_copies.clear()
+            actions = [noise.actors[k](policy.agent_major(obs[k * m : (k + 1) * m]))[:, 0] for k in range(layout.num_copies)]
+        scaled = np.clip(th.cat(actions).cpu().numpy(), -1.0, 1.0)  # copy-major rows, as the VecEnv's
+        return policy.unscale_action(scaled), scaled
+
     def _update_info_buffer(self, infos: list[dict[str, Any]], dones: np.ndarray | None = None) -> None:
         """SB3's episode statistics, plus the episodes of each env copy (for the noise schedule) and their team
         returns (the sum of the copy's agents' returns, from VecMonitor)."""
@@ -559,6 +606,7 @@ class MAT(SavingMixin, DDPG):
             if dones is None or not bool(dones[first]):
                 continue
             self._copy_episodes += 1
+            self._redraw_copies.add(layout.copy(first))
             agent_returns = [infos[first + j].get("episode", {}).get("r") for j in range(layout.num_agents)]
             if all(r is not None for r in agent_returns):
                 self._team_returns.append(float(sum(agent_returns)))
@@ -566,6 +614,9 @@ class MAT(SavingMixin, DDPG):
     def dump_logs(self) -> None:
         if self._team_returns:
             self.logger.record("rollout/team_return", float(np.mean(self._team_returns)))
+        if self._parameter_noise is not None and self._parameter_noise.distance is not None:
+            self.logger.record("rollout/parameter_noise_std", self._parameter_noise.std)
+            self.logger.record("rollout/parameter_noise_distance", self._parameter_noise.distance)
         super().dump_logs()
 
     def learn(

@@ -119,7 +119,8 @@ class SavingMixin(DDPG):
         super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
 
     def _excluded_save_params(self) -> list[str]:
-        excluded = ["_team_returns", "critics_loaded", "agent_layout"]  # the layout is rebuilt from the env
+        # the layout is rebuilt from the env; the perturbed actors are drawn anew
+        excluded = ["_team_returns", "critics_loaded", "agent_layout", "_parameter_noise", "_redraw_copies"]
         return [*super()._excluded_save_params(), *excluded]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
