@@ -29,12 +29,18 @@ import numpy as np
 
 
 def _episode(
-    preset: str, fairness: float, energy: float, reward_scale: float | None, **changes: Any
+    preset: str,
+    fairness: float,
+    energy: float,
+    reward_scale: float | None,
+    env_kwargs: dict[str, Any] | None = None,
+    **changes: Any,
 ) -> tuple[str, dict[str, Any]]:
     """A variant of ``preset`` learning ``f^u_T (f^e_T)^fairness / E^energy`` slot by slot (``reward_horizon``
     "episode"), its replay's rewards scaled by ``reward_scale``, or (None) divided by a running std of the return
-    (``normalize_reward``); ``changes`` are further MAT keywords."""
+    (``normalize_reward``); ``env_kwargs`` are further scenario settings, ``changes`` further MAT keywords."""
     env = {"reward_horizon": "episode", "fairness_exponent": fairness, "reward_energy_exponent": energy}
+    env.update(env_kwargs or {})
     scale = {"normalize_reward": True} if reward_scale is None else {"reward_scale": reward_scale}
     replay = {"alpha": 0.6, "beta": 0.4, "epsilon": 1e-3, **scale}
     return preset, {"env_kwargs": env, "replay_buffer_kwargs": replay, **changes}
@@ -202,10 +208,21 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-slow": _episode("rl-reach", 3.0, 4.0, 0.04, noise_decay=0.998),
     # -e4 exploring with noise on the actor's weights (parameter_noise; Plappert et al. 2018) at the same sigma schedule
     "rl-reach-episode-e4-pn": _episode("rl-reach", 3.0, 4.0, 0.04, parameter_noise=True),
+    # parameter noise on objectives that weight fairness more: f^u (f^e)^4 / E^4 and / E^3
+    "rl-reach-episode-e44-pn": _episode("rl-reach", 4.0, 4.0, 0.04, parameter_noise=True),
+    "rl-reach-episode-e3-pn": _episode("rl-reach", 4.0, 3.0, 0.04, parameter_noise=True),
+    # ... with exploring starts at a quarter of the training resets (the UAVs anywhere in the area)
+    "rl-reach-episode-e4-pn-es": _episode(
+        "rl-reach", 3.0, 4.0, 0.04, env_kwargs={"random_starts": 0.25}, parameter_noise=True
+    ),
+    # ... and between -e4-pn's fairness exponent 3 and -e44-pn's 4
+    "rl-reach-episode-e4-k325-pn": _episode("rl-reach", 3.25, 4.0, 0.04, parameter_noise=True),
+    "rl-reach-episode-e4-k35-pn": _episode("rl-reach", 3.5, 4.0, 0.04, parameter_noise=True),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
     "rl-any-reach-episode-e2": _episode("rl-any-reach", 4.0, 2.0, 0.08),
     "rl-any-reach-episode-e4": _episode("rl-any-reach", 3.0, 4.0, 0.04),
+    "rl-any-reach-episode-e2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, parameter_noise=True),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (
