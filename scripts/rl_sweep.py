@@ -218,6 +218,10 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # ... and between -e4-pn's fairness exponent 3 and -e44-pn's 4
     "rl-reach-episode-e4-k325-pn": _episode("rl-reach", 3.25, 4.0, 0.04, parameter_noise=True),
     "rl-reach-episode-e4-k35-pn": _episode("rl-reach", 3.5, 4.0, 0.04, parameter_noise=True),
+    # two gradient steps per env step (-e4-g2, which raised J on each of its seeds) with parameter noise, or with
+    # fairness weighted a little more (-e4-k325-pn's 3.25, in mode A)
+    "rl-reach-episode-e4-g2-pn": _episode("rl-reach", 3.0, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
+    "rl-reach-episode-e4-k325-g2": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
     "rl-any-reach-episode-e2": _episode("rl-any-reach", 4.0, 2.0, 0.08),
