@@ -200,6 +200,12 @@ RL_EPISODE_E3["replay_buffer_kwargs"]["reward_scale"] = 0.04
 RL_EPISODE_ENERGY: dict[str, Any] = copy.deepcopy(RL_EPISODE)
 RL_EPISODE_ENERGY["env_kwargs"].update(fairness_exponent=3.0, reward_energy_exponent=4.0)
 RL_EPISODE_ENERGY["replay_buffer_kwargs"]["reward_scale"] = 0.04
+# ``rl-episode-energy`` exploring with noise on the actors' weights (``parameter_noise``, Plappert et al. 2018) and two
+# gradient steps per env step: the shipped M = 3 RL-only checkpoints. Its seeds no longer split between the objective's
+# two modes (all three UAVs travelling, or the southern corners left unserved); docs/experiments.md, "Parameter noise
+# and two gradient steps".
+RL_EPISODE_ENERGY_PN: dict[str, Any] = copy.deepcopy(RL_EPISODE_ENERGY)
+RL_EPISODE_ENERGY_PN.update(parameter_noise=True, gradient_steps=2)
 # ``rl-reach``'s tokens and critics with ``rl-any-m``'s view (nothing per UE or per UAV beyond the tokens, no agent id):
 # one policy for any layout, any N and any M; train it on ``UavMec-M<M>-random-v0``.
 RL_ANY_REACH: dict[str, Any] = copy.deepcopy(RL_ANY_M)
@@ -392,6 +398,7 @@ PRESETS: dict[str, Preset] = {
         "rl-episode": RL_EPISODE,
         "rl-episode-e3": RL_EPISODE_E3,
         "rl-episode-energy": RL_EPISODE_ENERGY,
+        "rl-episode-energy-pn": RL_EPISODE_ENERGY_PN,
         "rl-any-reach": RL_ANY_REACH,
         "demo-any-reach": DEMO_ANY_REACH,
         "demo-any": DEMO_ANY,

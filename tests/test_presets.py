@@ -164,6 +164,7 @@ def test_rl_episode_presets_are_the_measured_variants():
         ("rl-episode", "rl-reach-episode-e2"),
         ("rl-episode-e3", "rl-reach-episode-e3"),
         ("rl-episode-energy", "rl-reach-episode-e4"),
+        ("rl-episode-energy-pn", "rl-reach-episode-e4-g2-pn"),
     ):
         base, changes = overrides_of(variant)
         assert preset(name) == {**preset(base), **changes}
