@@ -224,6 +224,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-k325-g2": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2),
     # ... and with fairness weighted a little more (-e4-g2-pn's 5 seeds: f^e 0.846 at 0.68x)
     "rl-reach-episode-e4-k325-g2-pn": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
+    # ... and on the M = 4 objective f^u (f^e)^4 / E^3 (-e3)
+    "rl-reach-episode-e3-g2-pn": _episode("rl-reach", 4.0, 3.0, 0.04, gradient_steps=2, parameter_noise=True),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
     "rl-any-reach-episode-e2": _episode("rl-any-reach", 4.0, 2.0, 0.08),

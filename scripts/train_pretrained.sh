@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Trains the shipped checkpoints (rl-zoo3 layout), seeds 0, 1, 2, two runs at a time with one torch thread
 # each (a 2-core machine):
-#   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: reinforcement learning alone, 2000 episodes (the `rl-episode-energy`
+#   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: reinforcement learning alone, 2000 episodes (the `rl-episode-energy-pn`
 #     preset for M = 3, `rl-episode-e3` for M = 4);
 #   sb3_mat/pretrained/mat/UavMec-M{3,4}-v0_{1,2,3}: waypoint actors imitating ROLLOUT (`energy` for M = 3, the default
 #     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes;
@@ -19,7 +19,7 @@ RL_EPISODES=${RL_EPISODES:-2000}
 DEMO_EPISODES=${DEMO_EPISODES:-300}
 ANY_EPISODES=${ANY_EPISODES:-400}
 declare -A PRESET=([3]=energy [4]=waypoint)
-declare -A RL_PRESET=([3]=rl-episode-energy [4]=rl-episode-e3)
+declare -A RL_PRESET=([3]=rl-episode-energy-pn [4]=rl-episode-e3)
 for seed in 0 1 2; do
   for m in 3 4; do
     "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$RL_EPISODES" --seed "$seed" --preset "${RL_PRESET[$m]}" \

@@ -15,7 +15,7 @@
 - - gamma
   - 0.99
 - - gradient_steps
-  - 1
+  - 2
 - - learning_rate
   - 0.001
 - - learning_starts
@@ -32,6 +32,8 @@
   - 0.3
 - - num_envs
   - 4
+- - parameter_noise
+  - true
 - - policy_delay
   - 2
 - - policy_kwargs
@@ -445,6 +447,7 @@
     epsilon: 0.001
     reward_scale: 0.04
     num_agents: 3
+    gamma: 0.99
 - - reward_centering
   - 0.001
 - - target_noise_clip
