@@ -201,9 +201,9 @@ RL_EPISODE_ENERGY: dict[str, Any] = copy.deepcopy(RL_EPISODE)
 RL_EPISODE_ENERGY["env_kwargs"].update(fairness_exponent=3.0, reward_energy_exponent=4.0)
 RL_EPISODE_ENERGY["replay_buffer_kwargs"]["reward_scale"] = 0.04
 # ``rl-episode-energy`` exploring with noise on the actors' weights (``parameter_noise``, Plappert et al. 2018) and two
-# gradient steps per env step: the shipped M = 3 RL-only checkpoints. Its seeds no longer split between the objective's
-# two modes (all three UAVs travelling, or the southern corners left unserved); docs/experiments.md, "Parameter noise
-# and two gradient steps".
+# gradient steps per env step: the shipped M = 3 RL-only checkpoints. It raises the learned objective on 4 of 5 seeds,
+# and 4 of 5 seeds now serve a southern corner, one still leaves both unserved (f^e 0.846 at 0.68x RANDOM's energy over
+# 5 seeds); docs/experiments.md, "Parameter noise and two gradient steps".
 RL_EPISODE_ENERGY_PN: dict[str, Any] = copy.deepcopy(RL_EPISODE_ENERGY)
 RL_EPISODE_ENERGY_PN.update(parameter_noise=True, gradient_steps=2)
 # ``rl-reach``'s tokens and critics with ``rl-any-m``'s view (nothing per UE or per UAV beyond the tokens, no agent id):

@@ -584,13 +584,14 @@ class MAT(SavingMixin, DDPG):
         m = layout.num_agents
         noise.observations.append(obs)
         with th.no_grad():
-            for k in range(layout.num_copies):
-                if k in noise.actors and k not in self._redraw_copies:
-                    continue
+            redraw = [k for k in range(layout.num_copies) if k not in noise.actors or k in self._redraw_copies]
+            if redraw:  # the copies end their episodes together: one reference for all of this step's draws
+                history = policy.agent_major(th.cat(list(noise.observations)))
+                reference = policy.actor(history)
+            for k in redraw:
                 perturbed = noise.perturb(policy.actor, k)
                 # the paper's adaption: how far this draw's actions lie from the actor's, for the next draw's std
-                history = policy.agent_major(th.cat(list(noise.observations)))
-                distance = th.sqrt(th.mean((perturbed(history) - policy.actor(history)) ** 2))
+                distance = th.sqrt(th.mean((perturbed(history) - reference) ** 2))
                 noise.adapt(float(distance), float(self.exploration_sigma))  # type: ignore[arg-type]
             self._redraw_copies.clear()
             actions = [noise.actors[k](policy.agent_major(obs[k * m : (k + 1) * m]))[:, 0] for k in range(layout.num_copies)]
