@@ -117,7 +117,16 @@ class ParameterNoise:
         self.adaption = float(adaption)
         self.observations: deque[th.Tensor] = deque(maxlen=history)
         self.actors: dict[int, nn.Module] = {}  # env copy -> its perturbed actor
+        self.ended: set[int] = set()  # env copies whose episode ended since their last draw
         self.distance: float | None = None  # the last measured distance
+
+    def episode_ended(self, copy_index: int) -> None:
+        """Mark copy ``copy_index``'s episode as ended: its next action comes from a new draw."""
+        self.ended.add(copy_index)
+
+    def due(self, num_copies: int) -> list[int]:
+        """The copies of ``num_copies`` whose perturbed actor must be drawn (anew) before their next action."""
+        return [k for k in range(num_copies) if k not in self.actors or k in self.ended]
 
     def perturb(self, actor: nn.Module, copy_index: int) -> nn.Module:
         """Copy ``copy_index``'s perturbed actor drawn anew from ``actor``'s current weights."""
@@ -127,6 +136,7 @@ class ParameterNoise:
             perturbed.__dict__.pop("optimizer", None)  # the copy is never trained
             perturbed.requires_grad_(False)
             self.actors[copy_index] = perturbed
+        self.ended.discard(copy_index)
         perturbed.load_state_dict(actor.state_dict())
         with th.no_grad():
             for module in perturbed.modules():

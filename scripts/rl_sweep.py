@@ -224,6 +224,10 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-k325-g2": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2),
     # ... and with fairness weighted a little more (-e4-g2-pn's 5 seeds: f^e 0.846 at 0.68x)
     "rl-reach-episode-e4-k325-g2-pn": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
+    # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
+    # (-g2), or the same (-g4)
+    "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, gradient_steps=2, parameter_noise=True),
+    "rl-reach-episode-e4-g4-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, gradient_steps=4, parameter_noise=True),
     # ... and on the M = 4 objective f^u (f^e)^4 / E^3 (-e3)
     "rl-reach-episode-e3-g2-pn": _episode("rl-reach", 4.0, 3.0, 0.04, gradient_steps=2, parameter_noise=True),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),

@@ -80,6 +80,19 @@ def _run(seed, copies=2, steps=30, **kwargs):
     return model
 
 
+def test_a_copy_is_due_for_a_draw_first_and_after_each_episode_end():
+    noise, actor = ParameterNoise(), nn.Linear(2, 2)
+    assert noise.due(3) == [0, 1, 2]
+    for k in range(3):
+        noise.perturb(actor, k)
+    assert noise.due(3) == []
+    noise.episode_ended(1)
+    noise.episode_ended(2)
+    assert noise.due(3) == [1, 2]
+    noise.perturb(actor, 2)
+    assert noise.due(3) == [1]
+
+
 def test_parameter_noise_flies_each_copys_perturbed_actor_without_action_noise():
     model = _run(3, steps=10)
     noise = model._parameter_noise

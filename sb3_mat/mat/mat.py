@@ -303,7 +303,6 @@ class MAT(SavingMixin, DDPG):
         self.n_steps = n_steps
         self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
         self._setup_noise()
-        self._redraw_copies: set[int] = set()  # env copies whose episode ended: their perturbed actor is drawn anew
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
 
@@ -584,7 +583,7 @@ class MAT(SavingMixin, DDPG):
         m = layout.num_agents
         noise.observations.append(obs)
         with th.no_grad():
-            redraw = [k for k in range(layout.num_copies) if k not in noise.actors or k in self._redraw_copies]
+            redraw = noise.due(layout.num_copies)
             if redraw:  # the copies end their episodes together: one reference for all of this step's draws
                 history = policy.agent_major(th.cat(list(noise.observations)))
                 reference = policy.actor(history)
@@ -593,7 +592,6 @@ class MAT(SavingMixin, DDPG):
                 # the paper's adaption: how far this draw's actions lie from the actor's, for the next draw's std
                 distance = th.sqrt(th.mean((perturbed(history) - reference) ** 2))
                 noise.adapt(float(distance), float(self.exploration_sigma))  # type: ignore[arg-type]
-            self._redraw_copies.clear()
             actions = [noise.actors[k](policy.agent_major(obs[k * m : (k + 1) * m]))[:, 0] for k in range(layout.num_copies)]
         scaled = np.clip(th.cat(actions).cpu().numpy(), -1.0, 1.0)  # copy-major rows, as the VecEnv's
         return policy.unscale_action(scaled), scaled
@@ -607,7 +605,8 @@ class MAT(SavingMixin, DDPG):
             if dones is None or not bool(dones[first]):
                 continue
             self._copy_episodes += 1
-            self._redraw_copies.add(layout.copy(first))
+            if self._parameter_noise is not None:
+                self._parameter_noise.episode_ended(layout.copy(first))
             agent_returns = [infos[first + j].get("episode", {}).get("r") for j in range(layout.num_agents)]
             if all(r is not None for r in agent_returns):
                 self._team_returns.append(float(sum(agent_returns)))
