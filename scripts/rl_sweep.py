@@ -228,6 +228,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # (-g2), or the same (-g4)
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, gradient_steps=2, parameter_noise=True),
     "rl-reach-episode-e4-g4-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, gradient_steps=4, parameter_noise=True),
+    # -e4-g2-pn with the networks drawn anew every 5000 updates (reset_interval; Nikishin et al. 2022), at episodes
+    # 500, 1000 and 1500 of 2000, the replay kept
+    "rl-reach-episode-e4-g2-pn-reset": _episode(
+        "rl-reach", 3.0, 4.0, 0.04, gradient_steps=2, parameter_noise=True, reset_interval=5000
+    ),
     # ... and on the M = 4 objective f^u (f^e)^4 / E^3 (-e3)
     "rl-reach-episode-e3-g2-pn": _episode("rl-reach", 4.0, 3.0, 0.04, gradient_steps=2, parameter_noise=True),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),

@@ -123,6 +123,11 @@ class MAT(SavingMixin, DDPG):
         and each critic's gradient reaches every actor, so the actors climb the critics over the joint action
         together (the centralised policy gradient of FACMAC, Peng et al. 2021): a change that pays only when several
         agents move at once can be found, where MADDPG's step holds the others to what they did.
+    :param reset_interval: every ``reset_interval`` updates, the actors and critics (and their targets) are drawn
+        anew as at construction and the optimizers' state is cleared, while the replay buffer is kept (0: never, as
+        the paper). Resets counter the primacy bias (Nikishin et al., "The Primacy Bias in Deep Reinforcement
+        Learning", ICML 2022): networks fitted to the first experience stay near what they learned first, while
+        fresh ones relearn from all the experience gathered since.
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
@@ -176,6 +181,7 @@ class MAT(SavingMixin, DDPG):
         action_search_sigma: float = 0.3,
         action_search_ascent: float = 0.0,
         policy_gradient: str = "per-agent",
+        reset_interval: int = 0,
         num_agents: int | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -225,6 +231,7 @@ class MAT(SavingMixin, DDPG):
         self.action_search_sigma = action_search_sigma
         self.action_search_ascent = action_search_ascent
         self.policy_gradient = policy_gradient
+        self.reset_interval = reset_interval
         self.reward_average: list[float] | None = None  # r_bar per agent (reward_centering), set by the first update
         self.save_optimizers = True
         self.save_critics = True
@@ -267,6 +274,9 @@ class MAT(SavingMixin, DDPG):
                 f"reward_centering={beta!r} with n_steps={self.n_steps!r} needs gamma < 1 (got {self.gamma!r}): the "
                 "steps an n-step reward sums are read from its discount gamma^k"
             )
+        interval = self.reset_interval
+        if isinstance(interval, bool) or not isinstance(interval, (int, np.integer)) or interval < 0:
+            raise ValueError(f"reset_interval={interval!r} is invalid: allowed 0 (never) or an integer >= 1 (updates)")
         if self.policy_gradient not in POLICY_GRADIENTS:
             raise ValueError(f"policy_gradient={self.policy_gradient!r} is invalid: allowed one of {POLICY_GRADIENTS}")
         k = self.action_search
@@ -341,7 +351,23 @@ class MAT(SavingMixin, DDPG):
             if self._n_updates % self.policy_delay == 0:
                 self._actor_step(self.actor_loss(data), logs)
                 self._update_targets()
+            if self.reset_interval and self._n_updates % self.reset_interval == 0:
+                self.reset_networks()
         self._record(logs)
+
+    def reset_networks(self) -> None:
+        """Draw the actors and critics anew as at construction, their targets equal to them, and clear the
+        optimizers' state (``reset_interval``); the replay buffer, the noise and the step counters are kept."""
+        fresh = self.policy_class(  # type: ignore[operator]
+            self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs
+        ).to(self.device)
+        for name in ("actor", "critic"):
+            network, target = getattr(self.policy, name), getattr(self.policy, f"{name}_target")
+            network.load_state_dict(getattr(fresh, name).state_dict())
+            target.load_state_dict(network.state_dict())
+            network.optimizer.state.clear()
+        self._resets = getattr(self, "_resets", 0) + 1
+        self.logger.record("train/resets", self._resets)
 
     def _update_learning_rates(self, actor_learning_rate: float | None = None) -> None:
         update_learning_rate(self.critic.optimizer, self.lr_schedule(self._current_progress_remaining))
