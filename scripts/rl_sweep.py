@@ -225,9 +225,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # ... and with fairness weighted a little more (-e4-g2-pn's 5 seeds: f^e 0.846 at 0.68x)
     "rl-reach-episode-e4-k325-g2-pn": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
-    # (-g2), or the same (-g4)
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, gradient_steps=2, parameter_noise=True),
-    "rl-reach-episode-e4-g4-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, gradient_steps=4, parameter_noise=True),
     # -e4-g2-pn with three gradient steps per env step
     "rl-reach-episode-e4-g3-pn": _episode("rl-reach", 3.0, 4.0, 0.04, gradient_steps=3, parameter_noise=True),
     # -e4-g2-pn with the networks drawn anew every 5000 updates (reset_interval; Nikishin et al. 2022), at episodes
@@ -246,6 +244,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, parameter_noise=True),
     # ... and with two gradient steps per env step (rl-episode-energy-pn's two changes, on random layouts)
     "rl-any-reach-episode-e2-g2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, gradient_steps=2, parameter_noise=True),
+    "rl-any-reach-episode-e4-g2-pn": _episode("rl-any-reach", 3.0, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
+    "rl-any-reach-episode-e3-g2-pn": _episode("rl-any-reach", 4.0, 3.0, 0.04, gradient_steps=2, parameter_noise=True),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (
