@@ -53,6 +53,7 @@ def _episode(
 # reward centering and the fairness exponent.
 _NO_TIME = {"obs_time": None}
 _G95 = {"gamma": 0.95}
+_G2_PN = {"gradient_steps": 2, "parameter_noise": True}  # rl-episode-energy-pn's two changes
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {}),
@@ -220,32 +221,30 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-k35-pn": _episode("rl-reach", 3.5, 4.0, 0.04, parameter_noise=True),
     # two gradient steps per env step (-e4-g2, which raised J on each of its seeds) with parameter noise, or with
     # fairness weighted a little more (-e4-k325-pn's 3.25, in mode A)
-    "rl-reach-episode-e4-g2-pn": _episode("rl-reach", 3.0, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
+    "rl-reach-episode-e4-g2-pn": _episode("rl-reach", 3.0, 4.0, 0.04, **_G2_PN),
     "rl-reach-episode-e4-k325-g2": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2),
     # ... and with fairness weighted a little more (-e4-g2-pn's 5 seeds: f^e 0.846 at 0.68x)
-    "rl-reach-episode-e4-k325-g2-pn": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
+    "rl-reach-episode-e4-k325-g2-pn": _episode("rl-reach", 3.25, 4.0, 0.04, **_G2_PN),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
-    "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, gradient_steps=2, parameter_noise=True),
+    "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step
     "rl-reach-episode-e4-g3-pn": _episode("rl-reach", 3.0, 4.0, 0.04, gradient_steps=3, parameter_noise=True),
     # -e4-g2-pn with the networks drawn anew every 5000 updates (reset_interval; Nikishin et al. 2022), at episodes
     # 500, 1000 and 1500 of 2000, the replay kept
-    "rl-reach-episode-e4-g2-pn-reset": _episode(
-        "rl-reach", 3.0, 4.0, 0.04, gradient_steps=2, parameter_noise=True, reset_interval=5000
-    ),
+    "rl-reach-episode-e4-g2-pn-reset": _episode("rl-reach", 3.0, 4.0, 0.04, **_G2_PN, reset_interval=5000),
     # ... and with fairness weighted a tenth more (-e4-g2-pn's 5-seed mean lies on the energy side of the M = 3 bar)
-    "rl-reach-episode-e4-k31-g2-pn": _episode("rl-reach", 3.1, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
+    "rl-reach-episode-e4-k31-g2-pn": _episode("rl-reach", 3.1, 4.0, 0.04, **_G2_PN),
     # ... and on the M = 4 objective f^u (f^e)^4 / E^3 (-e3)
-    "rl-reach-episode-e3-g2-pn": _episode("rl-reach", 4.0, 3.0, 0.04, gradient_steps=2, parameter_noise=True),
+    "rl-reach-episode-e3-g2-pn": _episode("rl-reach", 4.0, 3.0, 0.04, **_G2_PN),
     "rl-reach-episode-e6": _episode("rl-reach", 3.0, 6.0, 0.012),
     "rl-any-reach-episode": _episode("rl-any-reach", 4.0, 1.0, 0.2),
     "rl-any-reach-episode-e2": _episode("rl-any-reach", 4.0, 2.0, 0.08),
     "rl-any-reach-episode-e4": _episode("rl-any-reach", 3.0, 4.0, 0.04),
     "rl-any-reach-episode-e2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, parameter_noise=True),
     # ... and with two gradient steps per env step (rl-episode-energy-pn's two changes, on random layouts)
-    "rl-any-reach-episode-e2-g2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, gradient_steps=2, parameter_noise=True),
-    "rl-any-reach-episode-e4-g2-pn": _episode("rl-any-reach", 3.0, 4.0, 0.04, gradient_steps=2, parameter_noise=True),
-    "rl-any-reach-episode-e3-g2-pn": _episode("rl-any-reach", 4.0, 3.0, 0.04, gradient_steps=2, parameter_noise=True),
+    "rl-any-reach-episode-e2-g2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, **_G2_PN),
+    "rl-any-reach-episode-e4-g2-pn": _episode("rl-any-reach", 3.0, 4.0, 0.04, **_G2_PN),
+    "rl-any-reach-episode-e3-g2-pn": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (

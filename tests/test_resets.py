@@ -41,9 +41,12 @@ def test_a_reset_draws_the_networks_as_at_construction_and_keeps_the_replay():
 
 def test_resets_come_every_reset_interval_updates_and_training_goes_on():
     model = _model(reset_interval=5)
+    resets, reset = [], model.reset_networks
+    model.reset_networks = lambda: (resets.append(model._n_updates), reset())[1]  # type: ignore[method-assign]
     model.learn(60)  # 30 joint steps of 2 agents, updates from step 2 on (learning_starts counts agent steps)
     assert model._n_updates >= 10
-    assert model._resets == model._n_updates // 5
+    assert len(resets) == model._n_updates // 5
+    assert resets == [5 * (k + 1) for k in range(len(resets))]  # at updates 5, 10, ...
     # the optimizers work on the reset networks' parameters (load_state_dict copies in place)
     params = {id(p) for p in model.policy.actor.parameters()}
     assert {id(p) for group in model.policy.actor.optimizer.param_groups for p in group["params"]} == params

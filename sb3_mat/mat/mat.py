@@ -353,6 +353,7 @@ class MAT(SavingMixin, DDPG):
                 self._update_targets()
             if self.reset_interval and self._n_updates % self.reset_interval == 0:
                 self.reset_networks()
+                self.logger.record("train/resets", self._n_updates // self.reset_interval)
         self._record(logs)
 
     def reset_networks(self) -> None:
@@ -366,8 +367,6 @@ class MAT(SavingMixin, DDPG):
             network.load_state_dict(getattr(fresh, name).state_dict())
             target.load_state_dict(network.state_dict())
             network.optimizer.state.clear()
-        self._resets = getattr(self, "_resets", 0) + 1
-        self.logger.record("train/resets", self._resets)
 
     def _update_learning_rates(self, actor_learning_rate: float | None = None) -> None:
         update_learning_rate(self.critic.optimizer, self.lr_schedule(self._current_progress_remaining))
