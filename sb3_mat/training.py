@@ -158,6 +158,7 @@ def resume(run: str | Path, progress_bar: bool = False, verbose: int = 0, thread
         th.set_num_threads(threads)
     timesteps = int(record["timesteps"])
     env = make_vec_env(num_envs, seed=seed + timesteps, config=config)
+    env.set_attr("episodes_begun", timesteps // (num_envs * config.num_uavs * config.num_slots))  # fairness_schedule
     model = load_mat(folder / "model.zip", env)
     if model.num_timesteps != timesteps:
         raise ValueError(f"{folder}: its model is at timestep {model.num_timesteps}, latest.yml says {timesteps}")

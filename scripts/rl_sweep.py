@@ -225,6 +225,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-k325-g2": _episode("rl-reach", 3.25, 4.0, 0.04, gradient_steps=2),
     # ... and with fairness weighted a little more (-e4-g2-pn's 5 seeds: f^e 0.846 at 0.68x)
     "rl-reach-episode-e4-k325-g2-pn": _episode("rl-reach", 3.25, 4.0, 0.04, **_G2_PN),
+    # rl-episode-energy-pn whose fairness exponent starts at 4 (the -e44-pn objective, which serves every UE) and falls
+    # linearly to 3 over each copy's first 125 episodes (the first quarter of 2000): fairness_schedule, a curriculum
+    "rl-reach-episode-e4-g2-pn-fs4": _episode(
+        "rl-reach", 3.0, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
+    ),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step

@@ -136,6 +136,11 @@ class MecConfig:
     :param reward_energy_exponent: j, the power of the mean UE energy in the reward (1: the paper): ``f^u (f^e)^k /
         E * (E_ref / E)^(j - 1)``, ``E_ref`` the energy of a mean task run locally (:attr:`local_task_energy`);
         opt-in, a learner's objective that weights the energy more (docs/MODEL.md).
+    :param fairness_schedule: ``None`` (the reward's fairness exponent is ``fairness_exponent`` throughout) or
+        ``(k_start, episodes)``: a training curriculum over the copy's own resets, the exponent ``k_start`` in its
+        first episode and moving linearly to ``fairness_exponent`` over its first ``episodes`` episodes, then kept
+        there (opt-in). A training distribution, like ``random_starts``: validation and evaluation learn nothing and
+        score with ``fairness_exponent`` (:meth:`as_evaluated`).
     """
 
     num_uavs: int = 4
@@ -176,6 +181,7 @@ class MecConfig:
     obs_nearest_ues: int = 0
     reward_horizon: str = "slot"
     reward_energy_exponent: float = 1.0
+    fairness_schedule: tuple[float, int] | None = None
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -251,6 +257,22 @@ class MecConfig:
             k = getattr(self, name)
             if isinstance(k, bool) or not isinstance(k, (int, float, np.floating)) or not (np.isfinite(k) and 0 < k <= 10):
                 _fail(name, k, "a number in (0, 10]")
+        schedule = self.fairness_schedule
+        if schedule is not None:
+            ok = (
+                isinstance(schedule, Sequence)
+                and not isinstance(schedule, str)
+                and len(schedule) == 2
+                and _is_real(schedule[0])
+                and math.isfinite(schedule[0])
+                and 0 < schedule[0] <= 10
+                and isinstance(schedule[1], (int, np.integer))
+                and not isinstance(schedule[1], bool)
+                and schedule[1] >= 1
+            )
+            if not ok:
+                _fail("fairness_schedule", schedule, "None or a pair (k_start in (0, 10], episodes an integer >= 1)")
+            object.__setattr__(self, "fairness_schedule", (float(schedule[0]), int(schedule[1])))
         if self.reward_credit != "shared":  # difference rewards compute the paper's per-slot term only
             if self.reward_energy_exponent != 1:
                 _fail("reward_energy_exponent", self.reward_energy_exponent, "1 with reward_credit='difference'")
@@ -313,8 +335,18 @@ class MecConfig:
         return config.replace(**fields) if fields else config
 
     def as_evaluated(self) -> MecConfig:
-        """The scenario as validation and evaluation fly it: every episode from ``uav_starts`` (``random_starts`` 0)."""
-        return self if self.random_starts == 0 else self.replace(random_starts=0.0)
+        """The scenario as validation and evaluation fly it: every episode from ``uav_starts`` (``random_starts`` 0)
+        and scored with ``fairness_exponent`` (no ``fairness_schedule``)."""
+        if self.random_starts == 0 and self.fairness_schedule is None:
+            return self
+        return self.replace(random_starts=0.0, fairness_schedule=None)
+
+    def fairness_exponent_at(self, episode: int) -> float:
+        """The reward's fairness exponent in a copy's ``episode``-th episode (0: its first), by ``fairness_schedule``."""
+        if self.fairness_schedule is None:
+            return self.fairness_exponent
+        start, episodes = self.fairness_schedule
+        return start + (self.fairness_exponent - start) * min(episode / episodes, 1.0)
 
     def replace(self, **changes: Any) -> MecConfig:
         """A copy with ``changes`` applied (validated like a new config)."""

@@ -188,6 +188,8 @@ class raw_env(ParallelEnv):
         self.t = 0
         self._energy_sum, self._objective = 0.0, 0.0  # the UEs' energy so far and J_t (reward_horizon="episode")
         self._energy_weight = (c.reward_energy_exponent, c.local_task_energy)  # j and E_ref of the reward
+        self.episodes_begun = 0  # resets so far: the step of c.fairness_schedule
+        self.fairness_exponent = c.fairness_exponent  # the reward's this episode
         self.trajectory: list[np.ndarray] = [self.positions.copy()]
         self._obs = np.zeros((c.num_uavs, self.obs_dim), np.float32)
         self._fig: Any = None
@@ -220,6 +222,8 @@ class raw_env(ParallelEnv):
         else:
             self.ue_positions = self._fixed_layout.copy()
         self.agents = self.possible_agents[:]
+        self.fairness_exponent = c.fairness_exponent_at(self.episodes_begun)
+        self.episodes_begun += 1
         self.positions = self._starts.copy()
         if c.random_starts > 0 and self._rng.random() < c.random_starts:  # exploring starts (training only)
             self.positions = self._random_starts()
@@ -283,9 +287,9 @@ class raw_env(ParallelEnv):
         if c.reward_horizon == "episode":
             reward = self._objective_gain(fairness_load, fairness_ue, total_energy) - penalties
         elif c.reward_credit == "difference":
-            reward = sm.difference_rewards(*feasible, served, load, penalties, c.fairness_exponent)
+            reward = sm.difference_rewards(*feasible, served, load, penalties, self.fairness_exponent)
         else:
-            reward = sm.reward(fairness_load, fairness_ue, energy, penalties, c.fairness_exponent, *self._energy_weight)
+            reward = sm.reward(fairness_load, fairness_ue, energy, penalties, self.fairness_exponent, *self._energy_weight)
 
         self._obs = self._observe()
         return self._outputs(reward, penalties, fairness_ue, fairness_load, total_energy, z, bits, cycles)
@@ -325,9 +329,9 @@ class raw_env(ParallelEnv):
             rewards = self._objective_gain(f_u, f_e, total_energy) - penalties
         elif c.reward_credit == "difference":
             options = self._feasible(self._options(out[:n], out[n : 2 * n]))  # the kernel's bits and cycles
-            rewards = sm.difference_rewards(*options, served, load, penalties, c.fairness_exponent)
-        elif c.fairness_exponent != 1 or c.reward_energy_exponent != 1:
-            fairness = f_u * f_e**c.fairness_exponent
+            rewards = sm.difference_rewards(*options, served, load, penalties, self.fairness_exponent)
+        elif self.fairness_exponent != 1 or c.reward_energy_exponent != 1:
+            fairness = f_u * f_e**self.fairness_exponent
             rewards = sm.energy_weighted(fairness, total_energy / n, *self._energy_weight) - penalties
         return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
 
@@ -337,7 +341,7 @@ class raw_env(ParallelEnv):
         c = self.config
         self._energy_sum += total_energy
         objective = sm.episode_objective(
-            fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, c.fairness_exponent, *self._energy_weight
+            fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, self.fairness_exponent, *self._energy_weight
         )
         gain, self._objective = objective - self._objective, objective
         return gain
