@@ -230,6 +230,16 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-g2-pn-fs4": _episode(
         "rl-reach", 3.0, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
     ),
+    # the same curriculum ending at fairness exponent 2.5: the basin found at 4, the energy weighted more within it
+    "rl-reach-episode-e4-g2-pn-fs4-k25": _episode(
+        "rl-reach", 2.5, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
+    ),
+    "rl-reach-episode-e4-g2-pn-fs4-k275": _episode(
+        "rl-reach", 2.75, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
+    ),
+    "rl-reach-episode-e4-g2-pn-fs4-k2875": _episode(
+        "rl-reach", 2.875, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
+    ),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step

@@ -139,8 +139,8 @@ class MecConfig:
     :param fairness_schedule: ``None`` (the reward's fairness exponent is ``fairness_exponent`` throughout) or
         ``(k_start, episodes)``: a training curriculum over the copy's own resets, the exponent ``k_start`` in its
         first episode and moving linearly to ``fairness_exponent`` over its first ``episodes`` episodes, then kept
-        there (opt-in). A training distribution, like ``random_starts``: validation and evaluation learn nothing and
-        score with ``fairness_exponent`` (:meth:`as_evaluated`).
+        there (opt-in). A training distribution, like ``random_starts``: validation and evaluation score with
+        ``fairness_exponent`` (:meth:`as_evaluated`).
     """
 
     num_uavs: int = 4

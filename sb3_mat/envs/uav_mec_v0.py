@@ -189,7 +189,7 @@ class raw_env(ParallelEnv):
         self._energy_sum, self._objective = 0.0, 0.0  # the UEs' energy so far and J_t (reward_horizon="episode")
         self._energy_weight = (c.reward_energy_exponent, c.local_task_energy)  # j and E_ref of the reward
         self.episodes_begun = 0  # resets so far: the step of c.fairness_schedule
-        self.fairness_exponent = c.fairness_exponent  # the reward's this episode
+        self.fairness_exponent = c.fairness_exponent  # the reward's fairness exponent this episode
         self.trajectory: list[np.ndarray] = [self.positions.copy()]
         self._obs = np.zeros((c.num_uavs, self.obs_dim), np.float32)
         self._fig: Any = None
