@@ -240,6 +240,10 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-g2-pn-fs4-k2875": _episode(
         "rl-reach", 2.875, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
     ),
+    # -e4-g2-pn-fs4 with three gradient steps per env step (-e4-g3-pn's): the basin of the start, a better optimizer in it
+    "rl-reach-episode-e4-g3-pn-fs4": _episode(
+        "rl-reach", 3.0, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **{**_G2_PN, "gradient_steps": 3}
+    ),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step
