@@ -54,6 +54,14 @@ def _episode(
 _NO_TIME = {"obs_time": None}
 _G95 = {"gamma": 0.95}
 _G2_PN = {"gradient_steps": 2, "parameter_noise": True}  # rl-episode-energy-pn's two changes
+
+
+def _fs4(fairness: float, **changes: Any) -> tuple[str, dict[str, Any]]:
+    """``rl-reach-episode-e4-g2-pn`` (rl-episode-energy-pn) ending at fairness exponent ``fairness`` after starting at
+    4 and falling linearly over each copy's first 125 episodes (``fairness_schedule``); ``changes`` further MAT keywords."""
+    return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **{**_G2_PN, **changes})
+
+
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {}),
@@ -226,24 +234,14 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # ... and with fairness weighted a little more (-e4-g2-pn's 5 seeds: f^e 0.846 at 0.68x)
     "rl-reach-episode-e4-k325-g2-pn": _episode("rl-reach", 3.25, 4.0, 0.04, **_G2_PN),
     # rl-episode-energy-pn whose fairness exponent starts at 4 (the -e44-pn objective, which serves every UE) and falls
-    # linearly to 3 over each copy's first 125 episodes (the first quarter of 2000): fairness_schedule, a curriculum
-    "rl-reach-episode-e4-g2-pn-fs4": _episode(
-        "rl-reach", 3.0, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
-    ),
-    # the same curriculum ending at fairness exponent 2.5: the basin found at 4, the energy weighted more within it
-    "rl-reach-episode-e4-g2-pn-fs4-k25": _episode(
-        "rl-reach", 2.5, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
-    ),
-    "rl-reach-episode-e4-g2-pn-fs4-k275": _episode(
-        "rl-reach", 2.75, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
-    ),
-    "rl-reach-episode-e4-g2-pn-fs4-k2875": _episode(
-        "rl-reach", 2.875, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **_G2_PN
-    ),
-    # -e4-g2-pn-fs4 with three gradient steps per env step (-e4-g3-pn's): the basin of the start, a better optimizer in it
-    "rl-reach-episode-e4-g3-pn-fs4": _episode(
-        "rl-reach", 3.0, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **{**_G2_PN, "gradient_steps": 3}
-    ),
+    # linearly to 3 over each copy's first 125 episodes (the first quarter of 2000): fairness_schedule, a curriculum;
+    # then the same curriculum ending lower (the basin found at 4, the energy weighted more within it), and with three
+    # gradient steps per env step (-e4-g3-pn's: a better optimizer in the basin of the start)
+    "rl-reach-episode-e4-g2-pn-fs4": _fs4(3.0),
+    "rl-reach-episode-e4-g2-pn-fs4-k25": _fs4(2.5),
+    "rl-reach-episode-e4-g2-pn-fs4-k275": _fs4(2.75),
+    "rl-reach-episode-e4-g2-pn-fs4-k2875": _fs4(2.875),
+    "rl-reach-episode-e4-g3-pn-fs4": _fs4(3.0, gradient_steps=3),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step
