@@ -54,6 +54,13 @@ def _episode(
 _NO_TIME = {"obs_time": None}
 _G95 = {"gamma": 0.95}
 _G2_PN = {"gradient_steps": 2, "parameter_noise": True}  # rl-episode-energy-pn's two changes
+# token pointer actors in place of relative waypoint actors (policy_kwargs token_pointer)
+_TOKEN_POINTER = {
+    "waypoint_relative": None,
+    "token_pointer": True,
+    "action_encoding": "cartesian",
+    "net_arch": {"pi": [64, 64], "qf": [128, 128]},
+}
 
 
 def _fs4(fairness: float, **changes: Any) -> tuple[str, dict[str, Any]]:
@@ -262,6 +269,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e2-g2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, **_G2_PN),
     "rl-any-reach-episode-e4-g2-pn": _episode("rl-any-reach", 3.0, 4.0, 0.04, **_G2_PN),
     "rl-any-reach-episode-e3-g2-pn": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN),
+    # ... with token pointer actors: each UAV flies toward a softmax-weighted mean of its 24 nearest UEs' offsets (and
+    # of a "here" token), scored by a [64, 64] network from each token's embedding and the whole encoding
+    "rl-any-reach-episode-e3-g2-pn-tp": _episode(
+        "rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, waypoint=False, policy_kwargs=_TOKEN_POINTER
+    ),
     # the rl-reach preset with one critic for all agents (share_critic)
     "rl-reach-shared-critic": ("rl-reach", {"policy_kwargs": {"share_critic": True}}),
     "rl-shared-critic-ues-reach": (

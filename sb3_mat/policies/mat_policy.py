@@ -67,6 +67,10 @@ class MATPolicy(BasePolicy):
         lists (:class:`MultiAgentCritic`'s ``reach``): a mapping of ``offsets`` (K, 2) and ``features`` (K, F)
         observation indices, and ``radius``, ``reach`` and ``softness`` > 0 in the offsets' units. For uav_mec_v0's
         ``obs_nearest_ues`` tokens, :func:`sb3_mat.envs.uav_mec_v0.nearest_ue_reach` gives it.
+    :param token_pointer: the actors point at the ``set_encoder``'s tokens (:class:`MultiAgentActor`): each flies toward
+        a softmax-weighted mean of the tokens' offsets (their first two scaled features, in units of the longest move)
+        and of a learned "here" token, so its move lies among what it sees; needs ``set_encoder``, a 2-d action and no
+        ``pointer`` or ``waypoint_reach``. The move is written in ``action_encoding``.
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -97,6 +101,7 @@ class MATPolicy(BasePolicy):
         critic_probes: dict[str, Any] | None = None,
         set_encoder: dict[str, Any] | None = None,
         critic_reach: dict[str, Any] | None = None,
+        token_pointer: bool = False,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -142,6 +147,7 @@ class MATPolicy(BasePolicy):
                 )
         critic_probes = _check_probes(critic_probes, int(observation_space.shape[0]), action_dim)
         set_encoder = _check_set_encoder(set_encoder, int(observation_space.shape[0]), pointer is not None)
+        _check_token_pointer(token_pointer, set_encoder, action_dim, waypoint_reach, periodic_actions)
         critic_reach = _check_reach(critic_reach, int(observation_space.shape[0]), action_dim)
         if not isinstance(actor_agent_id, (bool, np.bool_)):
             raise ValueError(f"actor_agent_id={actor_agent_id!r} is invalid: allowed True or False")
@@ -171,6 +177,7 @@ class MATPolicy(BasePolicy):
         self.critic_probes = critic_probes
         self.set_encoder = set_encoder
         self.critic_reach = critic_reach
+        self.token_pointer = bool(token_pointer)
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -185,6 +192,7 @@ class MATPolicy(BasePolicy):
             pointer,
             self.actor_agent_id,
             set_encoder,
+            self.token_pointer,
         )
         self._critic_args = (
             num_agents,
@@ -231,6 +239,7 @@ class MATPolicy(BasePolicy):
             critic_probes=self.critic_probes,
             set_encoder=self.set_encoder,
             critic_reach=self.critic_reach,
+            token_pointer=self.token_pointer,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
@@ -295,6 +304,21 @@ def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any
     indices of the observation."""
     offsets, features, context = _check_points("pointer", pointer, ("offsets", "features", "context"), obs_dim, action_dim)
     return {"offsets": offsets.tolist(), "features": features.tolist(), "context": context.tolist()}
+
+
+def _check_token_pointer(
+    token_pointer: Any, set_encoder: dict | None, action_dim: int, waypoint_reach: float | None, periodic: Any
+) -> None:
+    """``token_pointer`` is a bool, and True only with a set encoder, a 2-d action, no waypoint head nor periodic
+    actions."""
+    if not isinstance(token_pointer, (bool, np.bool_)):
+        raise ValueError(f"token_pointer={token_pointer!r} is invalid: allowed True or False")
+    if token_pointer and (set_encoder is None or action_dim != 2 or waypoint_reach is not None or periodic):
+        raise ValueError(
+            f"token_pointer=True is invalid with set_encoder={'None' if set_encoder is None else 'set'}, an action "
+            f"of size {action_dim}, waypoint_reach={waypoint_reach!r} and periodic_actions={periodic!r}: "
+            "allowed a set_encoder (the tokens it points at), a 2-d action, no waypoint_reach or periodic actions"
+        )
 
 
 def _check_set_encoder(encoder: Any, obs_dim: int, pointer: bool = False) -> dict[str, Any] | None:

@@ -157,12 +157,20 @@ class SetEncoder(nn.Module):
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """Observations (..., obs_dim) -> encodings (..., C + 2 H)."""
+        return self.embed(obs)[1]
+
+    def embed(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Observations (..., obs_dim) -> each token's embedding (..., K, H) and the encoding (..., C + 2 H)."""
         lead = obs.shape[:-1]
-        tokens = obs[..., self.token_index] * self.scale  # (..., K, F)
+        tokens = self.tokens(obs)
         k, f = tokens.shape[-2:]
         embedded = self.activation(self.phi(tokens.reshape(1, -1, f))).reshape(*lead, k, -1)
         pooled = [nn.functional.layer_norm(x, x.shape[-1:]) for x in (embedded.mean(dim=-2), embedded.amax(dim=-2))]
-        return th.cat((obs[..., self.context_index], *pooled), dim=-1)
+        return embedded, th.cat((obs[..., self.context_index], *pooled), dim=-1)
+
+    def tokens(self, obs: th.Tensor) -> th.Tensor:
+        """The tokens' features (..., K, F), scaled."""
+        return obs[..., self.token_index] * self.scale
 
 
 class MultiAgentActor(nn.Module):
@@ -200,6 +208,12 @@ class MultiAgentActor(nn.Module):
         a mapping of ``tokens`` (K, F) and ``context`` (C,) observation indices, ``hidden`` widths and an optional
         ``scale`` (F,). Its weights do not depend on K, and the actions do not change when the tokens are listed in
         another order.
+    :param token_pointer: the actor points at the ``set_encoder``'s tokens, whose first two (scaled) features are
+        each token's offset from the agent in units of the longest move: one network (``net_arch``) scores each token
+        from its embedding and the whole encoding, and a learned "here" token of offset 0; the agent flies toward the
+        softmax-weighted mean of the offsets, at most 1 (the longest move), written in ``action_encoding``. Where
+        ``pointer``'s candidates are fixed points, these move with what the agent sees (for uav_mec_v0, its nearest
+        UEs), so a weighted mean can put the UAV over any group of them.
     """
 
     agent_ids: th.Tensor
@@ -224,6 +238,7 @@ class MultiAgentActor(nn.Module):
         pointer: dict | None = None,
         agent_id: bool = True,
         set_encoder: dict | None = None,
+        token_pointer: bool = False,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
@@ -232,6 +247,9 @@ class MultiAgentActor(nn.Module):
             self.encoder = SetEncoder(
                 set_encoder["tokens"], set_encoder["context"], set_encoder["hidden"], activation_fn, set_encoder.get("scale")
             )
+        self.token_pointer = bool(token_pointer)
+        if self.token_pointer and (self.encoder is None or pointer is not None or waypoint_reach is not None or periodic):
+            raise ValueError("token_pointer needs a set_encoder, and no pointer, waypoint_reach or periodic actions")
         self.agent_id = shared and agent_id
         self.action_encoding = action_encoding
         self.waypoint_relative = waypoint_relative
@@ -245,6 +263,11 @@ class MultiAgentActor(nn.Module):
             self.register_buffer("context_index", th.as_tensor(pointer["context"], dtype=th.long), persistent=False)
             in_dim = self.feature_index.shape[1] + 2 + len(self.context_index)
             out_dim = 1
+        elif self.token_pointer:
+            assert self.encoder is not None
+            width = int(set_encoder["hidden"][-1])  # type: ignore[index]
+            self.here = nn.Parameter(th.zeros(width))  # the "here" token's embedding: offset 0, a hover
+            in_dim, out_dim = width + self.encoder.out_dim, 1
         else:
             in_dim, out_dim = (obs_dim if self.encoder is None else self.encoder.out_dim), action_dim
         self.mlp = BatchedMLP(
@@ -253,7 +276,7 @@ class MultiAgentActor(nn.Module):
             net_arch,
             out_dim,
             activation_fn,
-            squash=not self.periodic and waypoint_reach is None and pointer is None,
+            squash=not self.periodic and waypoint_reach is None and pointer is None and not self.token_pointer,
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
         mask = th.zeros(action_dim, dtype=th.bool)
@@ -279,7 +302,7 @@ class MultiAgentActor(nn.Module):
         one move, ``max(0, |point - position| / reach - 1)`` (then 0): there the move is a full one whatever the
         point's distance, so its length gets no gradient, and ``action_reg`` pulls the point back within reach (where
         the move is the same)."""
-        if self.pointer:
+        if self.pointer or self.token_pointer:
             moves = self._pointer_moves(obs)
             return encode_moves_t(moves, self.action_encoding), th.zeros_like(moves)
         if self.waypoint_reach is not None:
@@ -316,10 +339,28 @@ class MultiAgentActor(nn.Module):
         x = th.cat(parts, dim=-1)
         return self.mlp(x.reshape(1 if self.shared else m, -1, x.shape[-1])).reshape(m, b, k)
 
+    def token_scores(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """A token pointer's scores (M, B, K + 1), the K tokens' then the "here" token's, and the tokens' offsets
+        (M, B, K, 2), from own observations (M, B, obs_dim)."""
+        assert self.encoder is not None
+        embedded, encoding = self.encoder.embed(obs)  # (M, B, K, H), (M, B, D)
+        m, b, k, h = embedded.shape
+        candidates = th.cat((embedded, self.here.expand(m, b, 1, h)), dim=-2)
+        parts = [candidates, encoding[:, :, None, :].expand(-1, -1, k + 1, -1)]
+        if self.agent_id:
+            parts.append(self.agent_ids[:, None, None, :].expand(m, b, k + 1, -1))
+        x = th.cat(parts, dim=-1)
+        scores = self.mlp(x.reshape(1 if self.shared else m, -1, x.shape[-1])).reshape(m, b, k + 1)
+        return scores, self.encoder.tokens(obs)[..., :2]
+
     def _pointer_moves(self, obs: th.Tensor) -> th.Tensor:
         """A pointer actor's moves (M, B, 2): toward the offsets weighted by the softmax of the points' scores, at
         most 1 long."""
-        target = th.softmax(self.candidate_scores(obs), dim=-1) @ self.offsets
+        if self.token_pointer:
+            scores, offsets = self.token_scores(obs)
+            target = (th.softmax(scores, dim=-1)[..., :-1, None] * offsets).sum(dim=-2)  # "here" adds offset 0
+        else:
+            target = th.softmax(self.candidate_scores(obs), dim=-1) @ self.offsets
         length = th.linalg.vector_norm(target, dim=-1, keepdim=True)
         return target / length.clamp_min(1.0)
 
@@ -327,7 +368,7 @@ class MultiAgentActor(nn.Module):
         """The moves (M, B, 2) the actions make, in units of d^max (uav_mec_v0's ``d (cos alpha, sin alpha)``).
 
         A waypoint actor's are computed without its headings, so a loss on them has no seam or pole."""
-        if self.pointer:
+        if self.pointer or self.token_pointer:
             return self._pointer_moves(obs)
         if self.waypoint_reach is not None:
             return self._waypoint_moves(obs)[0]
