@@ -249,6 +249,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-g2-pn-fs4-k275": _fs4(2.75),
     "rl-reach-episode-e4-g2-pn-fs4-k2875": _fs4(2.875),
     "rl-reach-episode-e4-g3-pn-fs4": _fs4(3.0, gradient_steps=3),
+    # ... with token pointer actors (policy_kwargs token_pointer) in place of relative waypoint actors
+    "rl-reach-episode-e4-g2-pn-fs4-tp": _fs4(3.0, waypoint=False, policy_kwargs=_TOKEN_POINTER),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step

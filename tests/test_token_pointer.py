@@ -45,6 +45,22 @@ def test_moves_are_the_softmax_mean_of_the_scaled_offsets_with_here_at_zero():
     assert (norm > 1).any() and (norm < 1).any()  # the draw covers both branches
 
 
+def test_each_score_is_one_network_on_the_candidate_and_the_whole_encoding():
+    actor = _actor(shared=False)  # one network per agent
+    with th.no_grad():
+        actor.here.normal_()
+        obs = th.randn(2, 3, 10)
+        scores, _ = actor.token_scores(obs)
+        embedded, encoding = actor.encoder.embed(obs)  # (M, B, K, H), (M, B, 1 + 2 H)
+        candidates = th.cat((embedded, actor.here.expand(2, 3, 1, 4)), dim=-2)
+        mlp = actor.mlp  # net_arch [16]: relu([encoding, candidate] W0 + b0) W1 + b1, W0 = [W_enc; W_side]
+        for m in range(2):
+            w0 = th.cat((mlp.weights[0][m], mlp.side_weight[m]))
+            x = th.cat((encoding[m, :, None, :].expand(-1, 4, -1), candidates[m]), dim=-1)
+            expected = (th.relu(x @ w0 + mlp.biases[0][m]) @ mlp.weights[1][m] + mlp.biases[1][m])[..., 0]
+            th.testing.assert_close(scores[m], expected)
+
+
 def test_the_move_does_not_depend_on_the_tokens_order_and_scores_follow_them():
     actor = _actor()
     obs = th.randn(2, 5, 10)

@@ -248,6 +248,7 @@ class MultiAgentActor(nn.Module):
                 set_encoder["tokens"], set_encoder["context"], set_encoder["hidden"], activation_fn, set_encoder.get("scale")
             )
         self.token_pointer = bool(token_pointer)
+        side_dim = 0
         if self.token_pointer and (self.encoder is None or pointer is not None or waypoint_reach is not None or periodic):
             raise ValueError("token_pointer needs a set_encoder, and no pointer, waypoint_reach or periodic actions")
         self.agent_id = shared and agent_id
@@ -267,7 +268,7 @@ class MultiAgentActor(nn.Module):
             assert self.encoder is not None
             width = int(set_encoder["hidden"][-1])  # type: ignore[index]
             self.here = nn.Parameter(th.zeros(width))  # the "here" token's embedding: offset 0, a hover
-            in_dim, out_dim = width + self.encoder.out_dim, 1
+            in_dim, out_dim, side_dim = self.encoder.out_dim, 1, width  # each candidate is a side input
         else:
             in_dim, out_dim = (obs_dim if self.encoder is None else self.encoder.out_dim), action_dim
         self.mlp = BatchedMLP(
@@ -277,6 +278,7 @@ class MultiAgentActor(nn.Module):
             out_dim,
             activation_fn,
             squash=not self.periodic and waypoint_reach is None and pointer is None and not self.token_pointer,
+            side_dim=side_dim,
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
         mask = th.zeros(action_dim, dtype=th.bool)
@@ -284,8 +286,10 @@ class MultiAgentActor(nn.Module):
         self.register_buffer("periodic_mask", mask, persistent=False)
 
     def _inputs(self, obs: th.Tensor) -> th.Tensor:
-        if self.encoder is not None:
-            obs = self.encoder(obs)
+        return self._inputs_of(obs if self.encoder is None else self.encoder(obs))
+
+    def _inputs_of(self, obs: th.Tensor) -> th.Tensor:
+        """The network's input from the (encoded) observations: with the agent id, if it sees one."""
         if self.agent_id:
             return th.cat((obs, self.agent_ids[:, None, :].expand(-1, obs.shape[1], -1)), dim=-1)
         return obs
@@ -346,12 +350,10 @@ class MultiAgentActor(nn.Module):
         embedded, encoding = self.encoder.embed(obs)  # (M, B, K, H), (M, B, D)
         m, b, k, h = embedded.shape
         candidates = th.cat((embedded, self.here.expand(m, b, 1, h)), dim=-2)
-        parts = [candidates, encoding[:, :, None, :].expand(-1, -1, k + 1, -1)]
-        if self.agent_id:
-            parts.append(self.agent_ids[:, None, None, :].expand(m, b, k + 1, -1))
-        x = th.cat(parts, dim=-1)
-        scores = self.mlp(x.reshape(1 if self.shared else m, -1, x.shape[-1])).reshape(m, b, k + 1)
-        return scores, self.encoder.tokens(obs)[..., :2]
+        x = self._inputs_of(encoding)
+        groups = 1 if self.shared else m  # the encoding's share of the first layer is computed once per agent
+        scores = self.mlp.forward_sides(x.reshape(groups, -1, x.shape[-1]), candidates.reshape(groups, -1, k + 1, h))
+        return scores.reshape(m, b, k + 1), self.encoder.tokens(obs)[..., :2]
 
     def _pointer_moves(self, obs: th.Tensor) -> th.Tensor:
         """A pointer actor's moves (M, B, 2): toward the offsets weighted by the softmax of the points' scores, at
