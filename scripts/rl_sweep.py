@@ -69,6 +69,13 @@ def _fs4(fairness: float, **changes: Any) -> tuple[str, dict[str, Any]]:
     return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **{**_G2_PN, **changes})
 
 
+def _fs4_two_phase(fairness: float) -> tuple[str, dict[str, Any]]:
+    """``-fs4`` (4 falling to 3 over each copy's first 125 episodes), then 3 falling to ``fairness`` by its episode 375
+    (knots of ``fairness_schedule``): the kind of path chosen at 3, then the objective moving toward energy."""
+    schedule = ((0, 4.0), (125, 3.0), (375, fairness))
+    return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": schedule}, **_G2_PN)
+
+
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "paper": ("paper", {}),
     "fast": ("fast", {}),
@@ -249,6 +256,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-g2-pn-fs4-k275": _fs4(2.75),
     "rl-reach-episode-e4-g2-pn-fs4-k2875": _fs4(2.875),
     "rl-reach-episode-e4-g3-pn-fs4": _fs4(3.0, gradient_steps=3),
+    # ... from 4 to 3 by episode 125, then to 2.875 by episode 375 of each copy's 500
+    "rl-reach-episode-e4-g2-pn-fs4-h2875": _fs4_two_phase(2.875),
     # ... with token pointer actors (policy_kwargs token_pointer) in place of relative waypoint actors
     "rl-reach-episode-e4-g2-pn-fs4-tp": _fs4(3.0, waypoint=False, policy_kwargs=_TOKEN_POINTER),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample

@@ -1,5 +1,5 @@
 """The fairness exponent's curriculum (``MecConfig(fairness_schedule=(k_start, episodes))``): the reward's exponent
-moves linearly from ``k_start`` to ``fairness_exponent`` over a copy's first episodes; validation, evaluation and the
+moves linearly from ``k_start`` to ``fairness_exponent`` over a copy's first episodes (or between knots); validation, evaluation and the
 paper's scoring never see it. Checked against the same episodes flown at a fixed exponent and by hand."""
 
 import numpy as np
@@ -30,6 +30,21 @@ def test_the_exponent_by_episode_by_hand():
     assert MecConfig(**EPISODE).fairness_exponent_at(0) == 3.0  # no schedule: the exponent throughout
 
 
+def test_knots_by_episode_by_hand():
+    # 4 -> 3 over episodes 0..4, then 3 -> 2.5 over episodes 4..8, then 2.5 (the config's exponent)
+    config = MecConfig(**{**EPISODE, "fairness_exponent": 2.5}, fairness_schedule=[(0, 4.0), (4, 3.0), (8, 2.5)])
+    assert config.fairness_schedule == ((0, 4.0), (4, 3.0), (8, 2.5))  # normalized to a tuple of pairs
+    expected = [4.0, 3.75, 3.5, 3.25, 3.0, 2.875, 2.75, 2.625, 2.5, 2.5, 2.5]
+    assert [config.fairness_exponent_at(e) for e in range(11)] == expected
+    env = uav_mec_v0.parallel_env(num_uavs=3, config=config)
+    seen = []
+    for seed in range(6):
+        env.reset(seed=seed)
+        seen.append(env.fairness_exponent)
+    assert seen == expected[:6]
+    assert config.as_evaluated().fairness_schedule is None
+
+
 @pytest.mark.parametrize("backend", ["numpy", "numba"])
 def test_each_episode_is_rewarded_as_at_its_fixed_exponent(backend):
     scheduled = uav_mec_v0.parallel_env(backend=backend, num_uavs=3, fairness_schedule=(5.0, 2), **EPISODE)
@@ -53,6 +68,9 @@ def test_validation_and_scoring_drop_the_schedule():
     assert config.as_evaluated() == MecConfig(**EPISODE)
     assert config.replace(**PAPER_REWARD) == MecConfig() and paper_view(config) == MecConfig()
     assert MecConfig.from_kwargs(**config.to_dict()) == config  # the env_config.yml round trip
+    knots = MecConfig(**EPISODE, fairness_schedule=[[0, 4], [10, 3.5], [20, 3]])  # as YAML gives them back
+    assert knots.fairness_schedule == ((0, 4.0), (10, 3.5), (20, 3.0))
+    assert MecConfig.from_kwargs(**knots.to_dict()) == knots and knots.as_evaluated() == MecConfig(**EPISODE)
 
 
 class Killed(Exception):
@@ -89,8 +107,22 @@ def test_a_resumed_run_goes_on_where_the_schedule_was(tmp_path, monkeypatch):
     assert begun == [[2, 2, 2, 2]]  # 2 episodes of each copy were flown: k 3.67 next
 
 
-@pytest.mark.parametrize("value", [(0.0, 5), (4.0, 0), (4.0, 2.5), (11.0, 5), (4.0,), "4", (4.0, True)])
+@pytest.mark.parametrize(
+    "value",
+    [
+        (0.0, 5), (4.0, 0), (4.0, 2.5), (11.0, 5), (4.0,), "4", (4.0, True),
+        ((0, 4.0),),  # one knot
+        ((1, 4.0), (10, 3.0)),  # not from episode 0
+        ((0, 4.0), (10, 3.5), (10, 3.0)),  # episodes not increasing
+        ((0, 4.0), (10, 2.5)),  # the last exponent not fairness_exponent
+        ((0, 4.0), (10, 3.0, 1)),  # a knot of three
+        ((0, 12.0), (10, 3.0)),  # an exponent outside (0, 10]
+        ((0, 4.0), (2.5, 3.0)),  # an episode not an integer
+    ],
+)  # fmt: skip
 def test_bad_schedule_is_a_one_line_error(value):
-    allowed = r"allowed None or a pair \(k_start in \(0, 10\], episodes an integer >= 1\)"
-    with pytest.raises(ValueError, match=f"MecConfig.fairness_schedule=.* is invalid: {allowed}"):
-        MecConfig(fairness_schedule=value)
+    allowed = r"allowed None, a pair \(k_start in \(0, 10\], episodes an integer >= 1\) or knots \(\(0, k_0\), \.\.\., "
+    allowed += r"\(e_n, fairness_exponent=3\)\)"
+    with pytest.raises(ValueError, match=f"MecConfig.fairness_schedule=.* is invalid: {allowed}") as info:
+        MecConfig(fairness_exponent=3.0, fairness_schedule=value)
+    assert "\n" not in str(info.value)

@@ -6,6 +6,7 @@ Every field is validated when the dataclass is built; an invalid value raises
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -139,8 +140,10 @@ class MecConfig:
     :param fairness_schedule: ``None`` (the reward's fairness exponent is ``fairness_exponent`` throughout) or
         ``(k_start, episodes)``: a training curriculum over the copy's own resets, the exponent ``k_start`` in its
         first episode and moving linearly to ``fairness_exponent`` over its first ``episodes`` episodes, then kept
-        there (opt-in). A training distribution, like ``random_starts``: validation and evaluation score with
-        ``fairness_exponent`` (:meth:`as_evaluated`).
+        there (opt-in); or knots ``((0, k_0), (e_1, k_1), ..., (e_n, fairness_exponent))``, episodes increasing
+        from 0: the exponent linear between knots, ``fairness_exponent`` from ``e_n`` on (a curriculum of phases).
+        A training distribution, like ``random_starts``: validation and evaluation score with ``fairness_exponent``
+        (:meth:`as_evaluated`).
     """
 
     num_uavs: int = 4
@@ -181,7 +184,7 @@ class MecConfig:
     obs_nearest_ues: int = 0
     reward_horizon: str = "slot"
     reward_energy_exponent: float = 1.0
-    fairness_schedule: tuple[float, int] | None = None
+    fairness_schedule: tuple[float, int] | tuple[tuple[int, float], ...] | None = None
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -257,22 +260,8 @@ class MecConfig:
             k = getattr(self, name)
             if isinstance(k, bool) or not isinstance(k, (int, float, np.floating)) or not (np.isfinite(k) and 0 < k <= 10):
                 _fail(name, k, "a number in (0, 10]")
-        schedule = self.fairness_schedule
-        if schedule is not None:
-            ok = (
-                isinstance(schedule, Sequence)
-                and not isinstance(schedule, str)
-                and len(schedule) == 2
-                and _is_real(schedule[0])
-                and math.isfinite(schedule[0])
-                and 0 < schedule[0] <= 10
-                and isinstance(schedule[1], (int, np.integer))
-                and not isinstance(schedule[1], bool)
-                and schedule[1] >= 1
-            )
-            if not ok:
-                _fail("fairness_schedule", schedule, "None or a pair (k_start in (0, 10], episodes an integer >= 1)")
-            object.__setattr__(self, "fairness_schedule", (float(schedule[0]), int(schedule[1])))
+        if self.fairness_schedule is not None:
+            object.__setattr__(self, "fairness_schedule", self._checked_schedule(self.fairness_schedule))
         if self.reward_credit != "shared":  # difference rewards compute the paper's per-slot term only
             if self.reward_energy_exponent != 1:
                 _fail("reward_energy_exponent", self.reward_energy_exponent, "1 with reward_credit='difference'")
@@ -341,12 +330,44 @@ class MecConfig:
             return self
         return self.replace(random_starts=0.0, fairness_schedule=None)
 
+    def _checked_schedule(self, schedule: Any) -> tuple[float, int] | tuple[tuple[int, float], ...]:
+        """``fairness_schedule`` checked and normalized: a pair ``(k_start, episodes)`` or knots ``(episode,
+        exponent)`` from episode 0, episodes increasing, the last exponent ``fairness_exponent``."""
+
+        def episode(e: Any, least: int) -> bool:
+            return bool(isinstance(e, (int, np.integer)) and not isinstance(e, bool) and e >= least)
+
+        def exponent(k: Any) -> bool:
+            return bool(_is_real(k) and math.isfinite(k) and 0 < k <= 10)
+
+        allowed = (
+            "None, a pair (k_start in (0, 10], episodes an integer >= 1) or knots ((0, k_0), ..., (e_n, "
+            f"fairness_exponent={self.fairness_exponent:g})), episodes increasing, exponents in (0, 10]"
+        )
+        if not isinstance(schedule, Sequence) or isinstance(schedule, str):
+            _fail("fairness_schedule", schedule, allowed)
+        if len(schedule) == 2 and not isinstance(schedule[0], Sequence):  # the pair
+            if not (exponent(schedule[0]) and episode(schedule[1], 1)):
+                _fail("fairness_schedule", schedule, allowed)
+            return float(schedule[0]), int(schedule[1])
+        knots = [tuple(knot) if isinstance(knot, Sequence) and not isinstance(knot, str) else () for knot in schedule]
+        ok = len(knots) >= 2 and all(len(knot) == 2 and episode(knot[0], 0) and exponent(knot[1]) for knot in knots)
+        if not ok or knots[0][0] != 0 or any(a[0] >= b[0] for a, b in itertools.pairwise(knots)):
+            _fail("fairness_schedule", schedule, allowed)
+        if abs(knots[-1][1] - self.fairness_exponent) > 1e-9:
+            _fail("fairness_schedule", schedule, allowed)
+        return tuple((int(e), float(k)) for e, k in knots)
+
     def fairness_exponent_at(self, episode: int) -> float:
         """The reward's fairness exponent in a copy's ``episode``-th episode (0: its first), by ``fairness_schedule``."""
-        if self.fairness_schedule is None:
+        schedule = self.fairness_schedule
+        if schedule is None:
             return self.fairness_exponent
-        start, episodes = self.fairness_schedule
-        return start + (self.fairness_exponent - start) * min(episode / episodes, 1.0)
+        if not isinstance(schedule[0], tuple):  # (k_start, episodes)
+            start, episodes = schedule
+            return start + (self.fairness_exponent - start) * min(episode / episodes, 1.0)
+        knots = np.asarray(schedule, dtype=np.float64)  # (n, 2): episode, exponent
+        return float(np.interp(episode, knots[:, 0], knots[:, 1]))  # the last exponent after the last knot
 
     def replace(self, **changes: Any) -> MecConfig:
         """A copy with ``changes`` applied (validated like a new config)."""
