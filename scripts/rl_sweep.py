@@ -54,6 +54,11 @@ def _episode(
 _NO_TIME = {"obs_time": None}
 _G95 = {"gamma": 0.95}
 _G2_PN = {"gradient_steps": 2, "parameter_noise": True}  # rl-episode-energy-pn's two changes
+# GREEDY's demonstrations in the replay only: the critics learn from its transitions, the actors clone nothing
+_GREEDY_REPLAY = {
+    "planner": "GREEDY", "clean_episodes": 10, "noisy_episodes": 30, "noise": 0.05, "pretrain_steps": 0,
+    "pretrain_learning_rate": 1e-3, "dagger_rounds": 0, "dagger_episodes": 0, "dagger_steps": 0, "select_episodes": 0,
+}  # fmt: skip
 # token pointer actors in place of relative waypoint actors (policy_kwargs token_pointer)
 _TOKEN_POINTER = {
     "waypoint_relative": None,
@@ -280,6 +285,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e2-g2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, **_G2_PN),
     "rl-any-reach-episode-e4-g2-pn": _episode("rl-any-reach", 3.0, 4.0, 0.04, **_G2_PN),
     "rl-any-reach-episode-e3-g2-pn": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN),
+    # ... with GREEDY's episodes in the replay and nothing cloned (demo_coef 0, no pretraining, no DAgger): 40
+    # episodes per env copy (30 of them with DART noise 0.05), each on its own layout, planned for it
+    "rl-any-reach-episode-e3-g2-pn-replay": _episode(
+        "rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, demonstrations=_GREEDY_REPLAY, demo_loss="move"
+    ),
     # ... with token pointer actors: each UAV flies toward a softmax-weighted mean of its 24 nearest UEs' offsets (and
     # of a "here" token), scored by a [64, 64] network from each token's embedding and the whole encoding
     "rl-any-reach-episode-e3-g2-pn-tp": _episode(

@@ -1,6 +1,7 @@
 """The fairness exponent's curriculum (``MecConfig(fairness_schedule=(k_start, episodes))``): the reward's exponent
-moves linearly from ``k_start`` to ``fairness_exponent`` over a copy's first episodes (or between knots); validation, evaluation and the
-paper's scoring never see it. Checked against the same episodes flown at a fixed exponent and by hand."""
+moves linearly from ``k_start`` to ``fairness_exponent`` over a copy's first episodes (or between knots);
+validation, evaluation and the paper's scoring never see it. Checked against the same episodes flown at a fixed
+exponent and by hand."""
 
 import numpy as np
 import pytest

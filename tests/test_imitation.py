@@ -127,6 +127,17 @@ def test_learn_from_demonstrations_runs_its_stages():
         learn_from_demonstrations(model, config, {**spec, "planner_kwargs": 1.5})
 
 
+def test_no_pretraining_only_fills_the_replay():
+    model = small_model()
+    before = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    outcome = learn_from_demonstrations(model, MecConfig(**SMALL), tiny_recipe(pretrain_steps=0, dagger_rounds=0), seed=0)
+    assert outcome["demo_losses"] == {} and outcome["kept"] == "pretrain" and outcome["demonstration_episodes"] == 4
+    assert model.replay_buffer.size() == 2 * SMALL["num_slots"]  # 2 episodes of 5 slots, the 2 copies side by side
+    assert all(th.equal(before[k], v) for k, v in model.policy.state_dict().items())  # nothing learned, nothing cloned
+    with pytest.raises(ValueError, match="pretrain_steps=-1 is invalid: allowed an integer >= 0"):
+        learn_from_demonstrations(model, MecConfig(**SMALL), tiny_recipe(pretrain_steps=-1))
+
+
 def test_learn_from_demonstrations_passes_planner_kwargs():
     model = small_model()
     config = MecConfig(**SMALL)

@@ -35,17 +35,16 @@ def learn_from_demonstrations(
 
     ``spec`` holds ``planner`` (a baseline name of :mod:`sb3_mat.baselines`; optional ``planner_kwargs``
     for its constructor; on a random-layout scenario, GREEDY or ROLLOUT planned for each episode's layout,
-    :class:`~sb3_mat.baselines.PlannerPerLayout`), ``clean_episodes`` and
-    ``noisy_episodes`` (per env copy, flown by the planner without and with ``noise``), ``pretrain_steps``
-    (at the actors' ``pretrain_learning_rate``), and ``dagger_rounds`` rounds of ``dagger_episodes``
-    episodes flown by the model (with ``noise``) and labelled by the planner, each followed by
-    ``dagger_steps`` more pretraining updates. With ``select_episodes`` > 0, the deterministic policy
-    flies that many validation episodes after each stage (reset seeds from ``seed + 10_000``, as the
-    evaluations of :func:`train`) and the stage with the highest mean return is kept at the end, as
-    EvalCallback keeps ``best_model`` (cloning does not improve monotonically; 0: keep the last
-    stage). Returns the demonstration losses (the mean of the last 100 updates after each stage), the
-    validation returns and f^e at T, the stage kept, and the episodes flown. ``callback(stage, model)``,
-    if given, runs after each stage (``"pretrain"``, ``"dagger_1"``, ...).
+    :class:`~sb3_mat.baselines.PlannerPerLayout`), ``clean_episodes`` and ``noisy_episodes`` (per env copy, flown
+    by the planner without and with ``noise``), ``pretrain_steps`` (at the actors' ``pretrain_learning_rate``; 0:
+    none, the demonstrations only fill the replay), and ``dagger_rounds`` rounds of ``dagger_episodes`` episodes
+    flown by the model (with ``noise``) and labelled by the planner, each followed by ``dagger_steps`` more
+    pretraining updates. With ``select_episodes`` > 0, the deterministic policy flies that many validation episodes
+    after each stage (reset seeds from ``seed + 10_000``, as the evaluations of :func:`train`) and the stage with the
+    highest mean return is kept at the end, as EvalCallback keeps ``best_model`` (cloning does not improve
+    monotonically; 0: keep the last stage). Returns the demonstration losses (the mean of the last 100 updates
+    after each stage), the validation returns and f^e at T, the stage kept, and the episodes flown.
+    ``callback(stage, model)``, if given, runs after each stage (``"pretrain"``, ``"dagger_1"``, ...).
     """
     unknown = sorted(set(spec) - set(DEMONSTRATION_KEYS) - set(OPTIONAL_DEMONSTRATION_KEYS))
     missing = sorted(set(DEMONSTRATION_KEYS) - set(spec))
@@ -82,7 +81,8 @@ def learn_from_demonstrations(
 
     def end_of(stage: str, updates: list[float]) -> None:
         nonlocal best
-        losses[stage] = float(np.mean(updates[-100:]))
+        if updates:  # none with pretrain_steps 0
+            losses[stage] = float(np.mean(updates[-100:]))
         if select > 0:
             metrics = run_episodes(model, config, select, seed=seed + VALIDATION_SEED_OFFSET, name="MAT")
             score = float(metrics.reward.sum(axis=1).mean())
@@ -96,7 +96,10 @@ def learn_from_demonstrations(
     stages.set_postfix_str(f"{name} flies {copies * (spec['clean_episodes'] + spec['noisy_episodes'])} episodes")
     model.add_demonstrations(planner, spec["clean_episodes"], noise=0.0, seed=seed + 1000)
     model.add_demonstrations(planner, spec["noisy_episodes"], noise=spec["noise"], seed=seed + 1001)
-    end_of("pretrain", model.pretrain(spec["pretrain_steps"], rate, progress_bar=progress_bar))
+    steps = spec["pretrain_steps"]
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+        raise ValueError(f"demonstrations pretrain_steps={steps!r} is invalid: allowed an integer >= 0")
+    end_of("pretrain", model.pretrain(steps, rate, progress_bar=progress_bar) if steps else [])  # 0: replay only
     stages.update(1)
     for r in range(spec["dagger_rounds"]):
         stages.set_postfix_str(f"DAgger round {r + 1}")
@@ -104,7 +107,7 @@ def learn_from_demonstrations(
         end_of(f"dagger_{r + 1}", model.pretrain(spec["dagger_steps"], rate, progress_bar=progress_bar))
         stages.update(1)
     stages.close()
-    kept = list(losses)[-1]
+    kept = list(losses)[-1] if losses else "pretrain"
     if best is not None:
         _, kept, state = best
         model.policy.load_state_dict(state)
