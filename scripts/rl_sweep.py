@@ -261,8 +261,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-g2-pn-fs4-k275": _fs4(2.75),
     "rl-reach-episode-e4-g2-pn-fs4-k2875": _fs4(2.875),
     "rl-reach-episode-e4-g3-pn-fs4": _fs4(3.0, gradient_steps=3),
-    # ... from 4 to 3 by episode 125, then to 2.875 (2.5) by episode 375 of each copy's 500
+    # ... from 4 to 3 by episode 125, then to 2.875 (2.75, 2.5) by episode 375 of each copy's 500
     "rl-reach-episode-e4-g2-pn-fs4-h2875": _fs4_two_phase(2.875),
+    "rl-reach-episode-e4-g2-pn-fs4-h275": _fs4_two_phase(2.75),
     "rl-reach-episode-e4-g2-pn-fs4-h25": _fs4_two_phase(2.5),
     # ... with token pointer actors (policy_kwargs token_pointer) in place of relative waypoint actors
     "rl-reach-episode-e4-g2-pn-fs4-tp": _fs4(3.0, waypoint=False, policy_kwargs=_TOKEN_POINTER),

@@ -56,6 +56,9 @@ def learn_from_demonstrations(
     select = spec["select_episodes"]
     if isinstance(select, bool) or not isinstance(select, int) or select < 0:
         raise ValueError(f"demonstrations select_episodes={select!r} is invalid: allowed an integer >= 0")
+    steps = spec["pretrain_steps"]
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+        raise ValueError(f"demonstrations pretrain_steps={steps!r} is invalid: allowed an integer >= 0")
     planner_kwargs = spec.get("planner_kwargs") or {}
     if not isinstance(planner_kwargs, dict):
         raise ValueError(
@@ -96,9 +99,6 @@ def learn_from_demonstrations(
     stages.set_postfix_str(f"{name} flies {copies * (spec['clean_episodes'] + spec['noisy_episodes'])} episodes")
     model.add_demonstrations(planner, spec["clean_episodes"], noise=0.0, seed=seed + 1000)
     model.add_demonstrations(planner, spec["noisy_episodes"], noise=spec["noise"], seed=seed + 1001)
-    steps = spec["pretrain_steps"]
-    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
-        raise ValueError(f"demonstrations pretrain_steps={steps!r} is invalid: allowed an integer >= 0")
     end_of("pretrain", model.pretrain(steps, rate, progress_bar=progress_bar) if steps else [])  # 0: replay only
     stages.update(1)
     for r in range(spec["dagger_rounds"]):
