@@ -24,13 +24,16 @@ from sb3_mat.experiments import paper_view
 
 
 class SeenGreedy(GreedyPlanner):
-    """GREEDY over each UAV's ``view`` nearest UEs, the UAVs choosing all at once (``at_once``) or in turn."""
+    """GREEDY over each UAV's ``view`` nearest UEs, the UAVs choosing all at once (``at_once``) or in turn; at once
+    and with ``anticipate``, each takes the others to repeat their last move (where they will be, guessed from what
+    it sees: their positions now and a slot ago). One episode per instance (it keeps the last positions)."""
 
     name = "GREEDY (seen)"
 
-    def __init__(self, *args, view: int = 24, at_once: bool = True, **kwargs) -> None:
+    def __init__(self, *args, view: int = 24, at_once: bool = True, anticipate: bool = False, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        self.view, self.at_once = view, at_once
+        self.view, self.at_once, self.anticipate = view, at_once, anticipate
+        self._last: np.ndarray | None = None
 
     def plan_batch(self, positions, served, first=0, taken=None, covered=None):
         c = self.config
@@ -40,9 +43,13 @@ class SeenGreedy(GreedyPlanner):
         rows = np.arange(b)
         reach2 = (c.coverage_radius + c.max_flight) ** 2
         now = np.linalg.norm(self.ue_positions[None, None] - positions[:, :, None], axis=-1)  # (B, M, N)
+        guess = positions
+        if self.anticipate and self._last is not None and self._last.shape == positions.shape:
+            guess = np.clip(2 * positions - self._last, 0.0, c.side_length)  # the last move repeated
+        self._last = positions.copy()
         for m in range(m_all):
-            # at once: the others where they are now; in turn: the points the earlier UAVs chose this slot
-            others = positions[:, [j for j in range(m_all) if j != m]] if self.at_once else points[:, :m]
+            # at once: the others where they are now (or will be, guessed); in turn: the points chosen before this one
+            others = guess[:, [j for j in range(m_all) if j != m]] if self.at_once else points[:, :m]
             near = np.linalg.norm(self.ue_positions[None, None] - others[:, :, None], axis=-1)
             cover = (near <= c.coverage_radius).any(axis=1)  # (B, N): covered by another UAV
             seen = np.zeros((b, c.num_ues), dtype=bool)
@@ -78,6 +85,9 @@ def main() -> None:
         f"GREEDY over the {view} nearest UEs, in turn": lambda ues: SeenGreedy(config, ues, view=view, at_once=False),
         f"GREEDY over the {view} nearest UEs, all at once": lambda ues: SeenGreedy(config, ues, view=view),
         "GREEDY over every UE, all at once": lambda ues: SeenGreedy(config, ues, view=config.num_ues),
+        f"GREEDY over the {view} nearest UEs, all at once, the others' last moves repeated": lambda ues: SeenGreedy(
+            config, ues, view=view, anticipate=True
+        ),
     }
     print(f"| {args.layouts} held-out layouts, M = {args.num_uavs} | f^e at T | f^u | energy / RANDOM | serves per UE |")
     print("|---|---|---|---|---|")
