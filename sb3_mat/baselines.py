@@ -232,21 +232,28 @@ class GreedyPlanner(_Baseline):
             assert taken is not None and covered is not None
             points[:, :first] = taken
         covered = np.zeros((b, c.num_ues), dtype=bool) if covered is None else covered.copy()
-        rows = np.arange(b)
-        reach2 = (c.coverage_radius + c.max_flight) ** 2
         for m in range(first, c.num_uavs):
-            cand = positions[:, m, None, :] + self.offsets[None]  # (B, C, 2)
-            ok = self.allowed(cand, points[:, :m])
-            ok[:, 0] |= ~ok.any(axis=1)  # nowhere to go: hover
-            delta = self.ue_positions[None, None, :, :] - cand[:, :, None, :]
-            dist2 = (delta * delta).sum(axis=-1)  # (B, C, N)
-            open_weights = np.where(covered, 0.0, weights)[:, None, :]
-            in_range = dist2 <= c.coverage_radius**2
-            score = (in_range * open_weights).sum(axis=-1) + self.lookahead * ((dist2 <= reach2) * open_weights).sum(axis=-1)
-            best = np.where(ok, score, -np.inf).argmax(axis=1)
-            points[:, m] = cand[rows, best]
-            covered |= in_range[rows, best]
+            points[:, m], reached = self.choose(positions[:, m], np.where(covered, 0.0, weights), points[:, :m])
+            covered |= reached
         return points, covered
+
+    def choose(self, position: np.ndarray, open_weights: np.ndarray, chosen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One UAV's step of GREEDY for B copies: from ``position`` (B, 2), the candidate point of highest score
+        under the UE weights ``open_weights`` (B, N; 0 for a UE covered already), at least R^u from the points
+        ``chosen`` (B, J, 2) (none allowed: hover). Returns the points (B, 2) and the UEs they cover (B, N)."""
+        c = self.config
+        cand = position[:, None, :] + self.offsets[None]  # (B, C, 2)
+        ok = self.allowed(cand, chosen)
+        ok[:, 0] |= ~ok.any(axis=1)  # nowhere to go: hover
+        delta = self.ue_positions[None, None, :, :] - cand[:, :, None, :]
+        dist2 = (delta * delta).sum(axis=-1)  # (B, C, N)
+        in_range = dist2 <= c.coverage_radius**2
+        reach2 = (c.coverage_radius + c.max_flight) ** 2
+        weights = open_weights[:, None, :]
+        score = (in_range * weights).sum(axis=-1) + self.lookahead * ((dist2 <= reach2) * weights).sum(axis=-1)
+        best = np.where(ok, score, -np.inf).argmax(axis=1)
+        rows = np.arange(len(position))
+        return cand[rows, best], in_range[rows, best]
 
     def next_points(self, positions: np.ndarray, served: np.ndarray, slots_flown: int) -> np.ndarray:
         """The points (M, 2) to fly to next, from the UAV positions (M, 2), S_n (N,) and the slots flown so far."""

@@ -41,7 +41,6 @@ class SeenGreedy(GreedyPlanner):
         weights = (1.0 + served) ** -self.fairness  # (B, N)
         points = positions.copy()
         rows = np.arange(b)
-        reach2 = (c.coverage_radius + c.max_flight) ** 2
         now = np.linalg.norm(self.ue_positions[None, None] - positions[:, :, None], axis=-1)  # (B, M, N)
         guess = positions
         if self.anticipate and self._last is not None and self._last.shape == positions.shape:
@@ -54,14 +53,7 @@ class SeenGreedy(GreedyPlanner):
             cover = (near <= c.coverage_radius).any(axis=1)  # (B, N): covered by another UAV
             seen = np.zeros((b, c.num_ues), dtype=bool)
             seen[rows[:, None], np.argsort(now[:, m], axis=1)[:, : self.view]] = True
-            cand = positions[:, m, None, :] + self.offsets[None]  # (B, C, 2)
-            ok = self.allowed(cand, others)
-            ok[:, 0] |= ~ok.any(axis=1)  # nowhere to go: hover
-            dist2 = ((self.ue_positions[None, None] - cand[:, :, None]) ** 2).sum(axis=-1)  # (B, C, N)
-            open_weights = np.where(cover | ~seen, 0.0, weights)[:, None, :]
-            score = ((dist2 <= c.coverage_radius**2) * open_weights).sum(-1)
-            score = score + self.lookahead * ((dist2 <= reach2) * open_weights).sum(-1)
-            points[:, m] = cand[rows, np.where(ok, score, -np.inf).argmax(axis=1)]
+            points[:, m] = self.choose(positions[:, m], np.where(cover | ~seen, 0.0, weights), others)[0]
         return points, None
 
 

@@ -68,17 +68,17 @@ _TOKEN_POINTER = {
 }
 
 
-def _fs4(fairness: float, **changes: Any) -> tuple[str, dict[str, Any]]:
-    """``rl-reach-episode-e4-g2-pn`` (rl-episode-energy-pn) ending at fairness exponent ``fairness`` after starting at
-    4 and falling linearly over each copy's first 125 episodes (``fairness_schedule``); ``changes`` further MAT keywords."""
-    return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": (4.0, 125)}, **{**_G2_PN, **changes})
+def _fs4(fairness: float, schedule: Any = (4.0, 125), **changes: Any) -> tuple[str, dict[str, Any]]:
+    """``rl-reach-episode-e4-g2-pn`` (rl-episode-energy-pn) ending at fairness exponent ``fairness`` by
+    ``fairness_schedule`` ``schedule`` (default: starting at 4 and falling linearly over each copy's first 125
+    episodes); ``changes`` further MAT keywords."""
+    return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": schedule}, **{**_G2_PN, **changes})
 
 
 def _fs4_two_phase(fairness: float) -> tuple[str, dict[str, Any]]:
-    """``-fs4`` (4 falling to 3 over each copy's first 125 episodes), then 3 falling to ``fairness`` by its episode 375
-    (knots of ``fairness_schedule``): the kind of path chosen at 3, then the objective moving toward energy."""
-    schedule = ((0, 4.0), (125, 3.0), (375, fairness))
-    return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": schedule}, **_G2_PN)
+    """``-fs4`` (4 falling to 3 over each copy's first 125 episodes), then 3 falling to ``fairness`` by its episode 375:
+    the kind of path chosen at 3, then the objective moving toward energy."""
+    return _fs4(fairness, schedule=((0, 4.0), (125, 3.0), (375, fairness)))
 
 
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {

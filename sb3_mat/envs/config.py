@@ -351,10 +351,14 @@ class MecConfig:
                 _fail("fairness_schedule", schedule, allowed)
             return float(schedule[0]), int(schedule[1])
         knots = [tuple(knot) if isinstance(knot, Sequence) and not isinstance(knot, str) else () for knot in schedule]
-        ok = len(knots) >= 2 and all(len(knot) == 2 and episode(knot[0], 0) and exponent(knot[1]) for knot in knots)
-        if not ok or knots[0][0] != 0 or any(a[0] >= b[0] for a, b in itertools.pairwise(knots)):
-            _fail("fairness_schedule", schedule, allowed)
-        if abs(knots[-1][1] - self.fairness_exponent) > 1e-9:
+        ok = (
+            len(knots) >= 2
+            and all(len(knot) == 2 and episode(knot[0], 0) and exponent(knot[1]) for knot in knots)
+            and knots[0][0] == 0
+            and all(a[0] < b[0] for a, b in itertools.pairwise(knots))
+            and abs(knots[-1][1] - self.fairness_exponent) <= 1e-9
+        )
+        if not ok:
             _fail("fairness_schedule", schedule, allowed)
         return tuple((int(e), float(k)) for e, k in knots)
 
@@ -363,9 +367,8 @@ class MecConfig:
         schedule = self.fairness_schedule
         if schedule is None:
             return self.fairness_exponent
-        if not isinstance(schedule[0], tuple):  # (k_start, episodes)
-            start, episodes = schedule
-            return start + (self.fairness_exponent - start) * min(episode / episodes, 1.0)
+        if not isinstance(schedule[0], tuple):  # (k_start, episodes): the knots (0, k_start), (episodes, k)
+            schedule = ((0, schedule[0]), (int(schedule[1]), self.fairness_exponent))
         knots = np.asarray(schedule, dtype=np.float64)  # (n, 2): episode, exponent
         return float(np.interp(episode, knots[:, 0], knots[:, 1]))  # the last exponent after the last knot
 

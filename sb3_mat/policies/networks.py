@@ -159,10 +159,11 @@ class SetEncoder(nn.Module):
         """Observations (..., obs_dim) -> encodings (..., C + 2 H)."""
         return self.embed(obs)[1]
 
-    def embed(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Observations (..., obs_dim) -> each token's embedding (..., K, H) and the encoding (..., C + 2 H)."""
+    def embed(self, obs: th.Tensor, tokens: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
+        """Observations (..., obs_dim) -> each token's embedding (..., K, H) and the encoding (..., C + 2 H); ``tokens``
+        are :meth:`tokens` of ``obs`` if the caller has them already."""
         lead = obs.shape[:-1]
-        tokens = self.tokens(obs)
+        tokens = self.tokens(obs) if tokens is None else tokens
         k, f = tokens.shape[-2:]
         embedded = self.activation(self.phi(tokens.reshape(1, -1, f))).reshape(*lead, k, -1)
         pooled = [nn.functional.layer_norm(x, x.shape[-1:]) for x in (embedded.mean(dim=-2), embedded.amax(dim=-2))]
@@ -347,13 +348,14 @@ class MultiAgentActor(nn.Module):
         """A token pointer's scores (M, B, K + 1), the K tokens' then the "here" token's, and the tokens' offsets
         (M, B, K, 2), from own observations (M, B, obs_dim)."""
         assert self.encoder is not None
-        embedded, encoding = self.encoder.embed(obs)  # (M, B, K, H), (M, B, D)
+        tokens = self.encoder.tokens(obs)  # (M, B, K, F), the offsets first
+        embedded, encoding = self.encoder.embed(obs, tokens)  # (M, B, K, H), (M, B, D)
         m, b, k, h = embedded.shape
         candidates = th.cat((embedded, self.here.expand(m, b, 1, h)), dim=-2)
         x = self._inputs_of(encoding)
         groups = 1 if self.shared else m  # the encoding's share of the first layer is computed once per agent
         scores = self.mlp.forward_sides(x.reshape(groups, -1, x.shape[-1]), candidates.reshape(groups, -1, k + 1, h))
-        return scores.reshape(m, b, k + 1), self.encoder.tokens(obs)[..., :2]
+        return scores.reshape(m, b, k + 1), tokens[..., :2]
 
     def _pointer_moves(self, obs: th.Tensor) -> th.Tensor:
         """A pointer actor's moves (M, B, 2): toward the offsets weighted by the softmax of the points' scores, at
