@@ -273,8 +273,13 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # ... then the fairness exponent adapted to hold the deterministic policy at 0.70 of RANDOM's UE energy
     # (energy_budget; the best model the fairest within it)
     "rl-reach-episode-e4-g2-pn-fs4-b70": _fs4(3.0, budget=0.70),
+    # ... the same, the exponent held at 3 until episode 250 of each copy before the budget moves it
+    "rl-reach-episode-e4-g2-pn-fs4-w250-b70": _fs4(3.0, schedule=((0, 4.0), (125, 3.0), (250, 3.0)), budget=0.70),
     # ... with token pointer actors (policy_kwargs token_pointer) in place of relative waypoint actors
     "rl-reach-episode-e4-g2-pn-fs4-tp": _fs4(3.0, waypoint=False, policy_kwargs=_TOKEN_POINTER),
+    # -e4-g2-pn flying a running average of the actors' weights when deterministic (policy_average: 0.001 an
+    # update, about the last 25 episodes of each copy at 40 updates an episode)
+    "rl-reach-episode-e4-g2-pn-avg": _episode("rl-reach", 3.0, 4.0, 0.04, **_G2_PN, policy_average=0.001),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step

@@ -128,6 +128,11 @@ class MAT(SavingMixin, DDPG):
         the paper). Resets counter the primacy bias (Nikishin et al., "The Primacy Bias in Deep Reinforcement
         Learning", ICML 2022): networks fitted to the first experience stay near what they learned first, while
         fresh ones relearn from all the experience gathered since.
+    :param policy_average: a rate ``eta`` in (0, 1] keeps a running average of the actors' weights,
+        ``w_avg <- (1 - eta) w_avg + eta w`` after each actor update (as the target actor's, at its own rate), which
+        deterministic predictions (validation, evaluation, deployment) fly; exploration flies the actors themselves
+        (Polyak averaging of the iterates, Polyak and Juditsky 1992; in deep RL, Nikishin et al. 2018, "Improving
+        Stability in Deep Reinforcement Learning with Weight Averaging"). 0: off, as the paper.
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
@@ -182,6 +187,7 @@ class MAT(SavingMixin, DDPG):
         action_search_ascent: float = 0.0,
         policy_gradient: str = "per-agent",
         reset_interval: int = 0,
+        policy_average: float = 0.0,
         num_agents: int | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -232,6 +238,9 @@ class MAT(SavingMixin, DDPG):
         self.action_search_ascent = action_search_ascent
         self.policy_gradient = policy_gradient
         self.reset_interval = reset_interval
+        if isinstance(policy_average, bool) or not isinstance(policy_average, (int, float)) or not 0 <= policy_average <= 1:
+            raise ValueError(f"policy_average={policy_average!r} is invalid: allowed a rate in [0, 1] (0: off)")
+        self.policy_average = policy_average
         self.reward_average: list[float] | None = None  # r_bar per agent (reward_centering), set by the first update
         self.save_optimizers = True
         self.save_critics = True
@@ -312,9 +321,15 @@ class MAT(SavingMixin, DDPG):
         super()._setup_model()
         self.n_steps = n_steps
         self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
+        self._setup_average()
         self._setup_noise()
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
+
+    def _setup_average(self) -> None:
+        """The running average of the actors that deterministic predictions fly (``policy_average``)."""
+        if self.policy_average > 0:
+            self.policy.add_average_actor()
 
     def _setup_noise(self) -> None:
         """The default exploration noise (unless ``action_noise`` was given) and the parameter noise."""
@@ -367,6 +382,8 @@ class MAT(SavingMixin, DDPG):
             network.load_state_dict(getattr(fresh, name).state_dict())
             target.load_state_dict(network.state_dict())
             network.optimizer.state.clear()
+        if self.policy.actor_average is not None:
+            self.policy.actor_average.load_state_dict(self.actor.state_dict())
 
     def _update_learning_rates(self, actor_learning_rate: float | None = None) -> None:
         update_learning_rate(self.critic.optimizer, self.lr_schedule(self._current_progress_remaining))
@@ -465,6 +482,10 @@ class MAT(SavingMixin, DDPG):
     def _update_targets(self) -> None:
         polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
         polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+        if self.policy_average > 0:  # the deployed actor: a slower running average than the target's
+            average = self.policy.actor_average
+            assert average is not None  # added by _setup_model
+            polyak_update(self.actor.parameters(), average.parameters(), self.policy_average)
 
     def _record(self, logs: dict[str, list[th.Tensor]]) -> None:
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
@@ -574,6 +595,10 @@ class MAT(SavingMixin, DDPG):
                 )
         new.policy.actor.load_state_dict(policy.actor.state_dict())
         new.policy.actor_target.load_state_dict(policy.actor_target.state_dict())
+        if self.policy_average > 0:  # the deployed actor goes along
+            new.policy_average = self.policy_average
+            new.policy.add_average_actor()
+            new.policy.actor_average.load_state_dict(policy.actor_average.state_dict())  # type: ignore[union-attr]
         return new
 
     def _decaying_noises(self) -> list[DecayingNormalNoise]:

@@ -77,6 +77,7 @@ class MATPolicy(BasePolicy):
 
     actor: MultiAgentActor
     actor_target: MultiAgentActor
+    actor_average: MultiAgentActor | None
     critic: MultiAgentCritic
     critic_target: MultiAgentCritic
 
@@ -115,6 +116,7 @@ class MATPolicy(BasePolicy):
             squash_output=True,
             normalize_images=False,
         )
+        self.actor_average = None  # MAT(policy_average=...)'s running average of the actor (add_average_actor)
         if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
             raise ValueError(f"observation_space={observation_space} is not supported by MATPolicy: allowed a flat Box")
         if isinstance(num_agents, bool) or not isinstance(num_agents, int) or num_agents < 1:
@@ -253,10 +255,21 @@ class MATPolicy(BasePolicy):
     def forward(self, obs: th.Tensor, deterministic: bool = True) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic)
 
+    def add_average_actor(self) -> None:
+        """Add ``actor_average``, a copy of the actor that MAT keeps as a running average of its weights
+        (``MAT(policy_average=...)``) and that deterministic predictions use; exploration keeps the actor."""
+        average = MultiAgentActor(*self._actor_args)
+        average.load_state_dict(self.actor.state_dict())
+        average.requires_grad_(False)
+        average.train(False)
+        self.actor_average = average
+
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
-        """Decentralized execution: each agent's actor sees only its own observation. (K * M, obs) -> (K * M, act)."""
+        """Decentralized execution: each agent's actor sees only its own observation. (K * M, obs) -> (K * M, act).
+        Deterministic predictions use ``actor_average`` when there is one."""
         assert isinstance(observation, th.Tensor)
-        actions = self.actor(self.agent_major(observation))  # (M, K, act)
+        actor = self.actor_average if deterministic and self.actor_average is not None else self.actor
+        actions = actor(self.agent_major(observation))  # (M, K, act)
         return actions.transpose(0, 1).reshape(-1, self.action_dim)  # back to per-sub-env rows
 
     def set_training_mode(self, mode: bool) -> None:
