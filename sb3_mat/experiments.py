@@ -119,21 +119,13 @@ VIEW_FIELDS = (
     "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "coverage_rings",
     "coverage_directions", "action_encoding", "reward_credit", "fairness_exponent", "obs_others", "random_starts",
     "obs_nearest_ues", "reward_horizon", "reward_energy_exponent", "fairness_schedule",
-    "energy_budget",
 )  # fmt: skip
 
 
 # The reward fields at the paper's eq. 26: a run's episodes flown with these are its own, scored on the paper's reward.
 PAPER_REWARD = {
     name: MecConfig.__dataclass_fields__[name].default
-    for name in (
-        "fairness_exponent",
-        "reward_credit",
-        "reward_horizon",
-        "reward_energy_exponent",
-        "fairness_schedule",
-        "energy_budget",
-    )
+    for name in ("fairness_exponent", "reward_credit", "reward_horizon", "reward_energy_exponent", "fairness_schedule")
 }
 
 

@@ -9,7 +9,7 @@ from typing import Any
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from sb3_mat.callbacks import EnergyBudgetCallback, PaperMetricsCallback
+from sb3_mat.callbacks import PaperMetricsCallback
 from sb3_mat.checkpoints import (
     CHECKPOINTS,
     RunCheckpointCallback,
@@ -223,14 +223,9 @@ def _callbacks(
     from_start: bool,
     after_eval: BaseCallback | None = None,
 ) -> tuple[list[BaseCallback], EvalCallback | None]:
-    """The run's callbacks: the paper's metrics in the logs, validation (``best_model.zip``; with an
-    ``energy_budget``, the budget's callback keeps it instead) and checkpoints."""
+    """The run's callbacks: the paper's metrics in the logs, validation (``best_model.zip``) and checkpoints."""
     callbacks: list[BaseCallback] = [PaperMetricsCallback()]
     evaluation: EvalCallback | None = None
-    budgeted = config.energy_budget is not None
-    if budgeted:
-        episodes = max(schedule["eval_episodes"], 1)
-        callbacks.append(EnergyBudgetCallback(config, run, seed=seed + VALIDATION_SEED_OFFSET, episodes=episodes))
     if schedule["eval_every"] > 0:
         # validation scores the paper's reward, whatever credit the agents learn from (reward_credit), from uav_starts
         validation = config.as_evaluated().replace(reward_credit="shared")
@@ -241,7 +236,7 @@ def _callbacks(
             n_eval_episodes=schedule["eval_episodes"] * config.num_uavs,  # SB3 counts the episodes of each sub-env
             eval_freq=schedule["eval_every"] * config.num_slots,  # in VecEnv steps
             log_path=str(run),
-            best_model_save_path=None if budgeted else str(run),
+            best_model_save_path=str(run),
             deterministic=True,
             verbose=verbose,
             callback_after_eval=after_eval,

@@ -68,16 +68,11 @@ _TOKEN_POINTER = {
 }
 
 
-def _fs4(
-    fairness: float, schedule: Any = (4.0, 125), budget: float | None = None, **changes: Any
-) -> tuple[str, dict[str, Any]]:
+def _fs4(fairness: float, schedule: Any = (4.0, 125), **changes: Any) -> tuple[str, dict[str, Any]]:
     """``rl-reach-episode-e4-g2-pn`` (rl-episode-energy-pn) ending at fairness exponent ``fairness`` by
     ``fairness_schedule`` ``schedule`` (default: starting at 4 and falling linearly over each copy's first 125
-    episodes), then held at ``energy_budget`` ``budget`` if given; ``changes`` further MAT keywords."""
-    env: dict[str, Any] = {"fairness_schedule": schedule}
-    if budget is not None:
-        env["energy_budget"] = budget
-    return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs=env, **{**_G2_PN, **changes})
+    episodes); ``changes`` further MAT keywords."""
+    return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": schedule}, **{**_G2_PN, **changes})
 
 
 def _fs4_two_phase(fairness: float) -> tuple[str, dict[str, Any]]:
@@ -270,11 +265,6 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-g2-pn-fs4-h2875": _fs4_two_phase(2.875),
     "rl-reach-episode-e4-g2-pn-fs4-h275": _fs4_two_phase(2.75),
     "rl-reach-episode-e4-g2-pn-fs4-h25": _fs4_two_phase(2.5),
-    # ... then the fairness exponent adapted to hold the deterministic policy at 0.70 of RANDOM's UE energy
-    # (energy_budget; the best model the fairest within it)
-    "rl-reach-episode-e4-g2-pn-fs4-b70": _fs4(3.0, budget=0.70),
-    # ... the same, the exponent held at 3 until episode 250 of each copy before the budget moves it
-    "rl-reach-episode-e4-g2-pn-fs4-w250-b70": _fs4(3.0, schedule=((0, 4.0), (125, 3.0), (250, 3.0)), budget=0.70),
     # ... with token pointer actors (policy_kwargs token_pointer) in place of relative waypoint actors
     "rl-reach-episode-e4-g2-pn-fs4-tp": _fs4(3.0, waypoint=False, policy_kwargs=_TOKEN_POINTER),
     # -e4-g2-pn flying a running average of the actors' weights when deterministic (policy_average: 0.001 an

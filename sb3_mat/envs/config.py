@@ -144,11 +144,6 @@ class MecConfig:
         from 0: the exponent linear between knots, ``fairness_exponent`` from ``e_n`` on (a curriculum of phases).
         A training distribution, like ``random_starts``: validation and evaluation score with ``fairness_exponent``
         (:meth:`as_evaluated`).
-    :param energy_budget: ``None`` or a fraction of RANDOM's UE energy in (0, 1] (opt-in, a training target): the
-        run adapts the reward's fairness exponent so that its deterministic policy spends this share of RANDOM's
-        energy, and keeps as ``best_model`` the fairest policy within it
-        (:class:`~sb3_mat.callbacks.EnergyBudgetCallback`). From the end of ``fairness_schedule`` on, if any. Like
-        ``fairness_schedule``, training only: validation and evaluation score with ``fairness_exponent``.
     """
 
     num_uavs: int = 4
@@ -190,7 +185,6 @@ class MecConfig:
     reward_horizon: str = "slot"
     reward_energy_exponent: float = 1.0
     fairness_schedule: tuple[float, int] | tuple[tuple[int, float], ...] | None = None
-    energy_budget: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -268,11 +262,6 @@ class MecConfig:
                 _fail(name, k, "a number in (0, 10]")
         if self.fairness_schedule is not None:
             object.__setattr__(self, "fairness_schedule", self._checked_schedule(self.fairness_schedule))
-        if self.energy_budget is not None:
-            b = self.energy_budget
-            if not (_is_real(b) and math.isfinite(b) and 0 < b <= 1):
-                _fail("energy_budget", b, "None or a fraction of RANDOM's UE energy in (0, 1]")
-            object.__setattr__(self, "energy_budget", float(b))
         if self.reward_credit != "shared":  # difference rewards compute the paper's per-slot term only
             if self.reward_energy_exponent != 1:
                 _fail("reward_energy_exponent", self.reward_energy_exponent, "1 with reward_credit='difference'")
@@ -336,10 +325,10 @@ class MecConfig:
 
     def as_evaluated(self) -> MecConfig:
         """The scenario as validation and evaluation fly it: every episode from ``uav_starts`` (``random_starts`` 0)
-        and scored with ``fairness_exponent`` (no ``fairness_schedule``, no ``energy_budget``)."""
-        if self.random_starts == 0 and self.fairness_schedule is None and self.energy_budget is None:
+        and scored with ``fairness_exponent`` (no ``fairness_schedule``)."""
+        if self.random_starts == 0 and self.fairness_schedule is None:
             return self
-        return self.replace(random_starts=0.0, fairness_schedule=None, energy_budget=None)
+        return self.replace(random_starts=0.0, fairness_schedule=None)
 
     def _checked_schedule(self, schedule: Any) -> tuple[float, int] | tuple[tuple[int, float], ...]:
         """``fairness_schedule`` checked and normalized: a pair ``(k_start, episodes)`` or knots ``(episode,
@@ -372,14 +361,6 @@ class MecConfig:
         if not ok:
             _fail("fairness_schedule", schedule, allowed)
         return tuple((int(e), float(k)) for e, k in knots)
-
-    @property
-    def schedule_episodes(self) -> int:
-        """The copy's episodes that ``fairness_schedule`` spans (its last knot; 0 without one)."""
-        schedule = self.fairness_schedule
-        if schedule is None:
-            return 0
-        return int(schedule[-1][0]) if isinstance(schedule[0], tuple) else int(schedule[1])
 
     def fairness_exponent_at(self, episode: int) -> float:
         """The reward's fairness exponent in a copy's ``episode``-th episode (0: its first), by ``fairness_schedule``."""

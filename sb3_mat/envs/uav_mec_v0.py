@@ -190,7 +190,6 @@ class raw_env(ParallelEnv):
         self._energy_weight = (c.reward_energy_exponent, c.local_task_energy)  # j and E_ref of the reward
         self.episodes_begun = 0  # resets so far: the step of c.fairness_schedule
         self.fairness_exponent = c.fairness_exponent  # the reward's fairness exponent this episode
-        self.fairness_exponent_set: float | None = None  # set_fairness_exponent's, in place of the schedule's
         self.trajectory: list[np.ndarray] = [self.positions.copy()]
         self._obs = np.zeros((c.num_uavs, self.obs_dim), np.float32)
         self._fig: Any = None
@@ -223,9 +222,7 @@ class raw_env(ParallelEnv):
         else:
             self.ue_positions = self._fixed_layout.copy()
         self.agents = self.possible_agents[:]
-        self.fairness_exponent = (
-            c.fairness_exponent_at(self.episodes_begun) if self.fairness_exponent_set is None else self.fairness_exponent_set
-        )
+        self.fairness_exponent = c.fairness_exponent_at(self.episodes_begun)
         self.episodes_begun += 1
         self.positions = self._starts.copy()
         if c.random_starts > 0 and self._rng.random() < c.random_starts:  # exploring starts (training only)
@@ -243,17 +240,6 @@ class raw_env(ParallelEnv):
         if self.render_mode == "human":
             self.render()
         return observations, infos
-
-    def set_fairness_exponent(self, exponent: float | None) -> None:
-        """The reward's fairness exponent k from the next reset on, in place of ``fairness_exponent`` and its
-        ``fairness_schedule`` (None: theirs again). A training control, e.g. an energy budget's
-        (:class:`~sb3_mat.callbacks.EnergyBudgetCallback`); through a VecEnv, ``env_method("set_fairness_exponent", k)``."""
-        if exponent is not None and not (
-            isinstance(exponent, (int, float, np.floating)) and not isinstance(exponent, bool)
-            and np.isfinite(exponent) and 0 < exponent <= 10
-        ):  # fmt: skip
-            raise ValueError(f"set_fairness_exponent({exponent!r}) is invalid: allowed None or a number in (0, 10]")
-        self.fairness_exponent_set = None if exponent is None else float(exponent)
 
     def _random_starts(self) -> np.ndarray:
         """M start positions drawn uniformly over the area from the env's RNG, redrawn until at least R^u apart."""
