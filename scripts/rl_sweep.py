@@ -270,6 +270,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # -e4-g2-pn flying a running average of the actors' weights when deterministic (policy_average: 0.001 an
     # update, about the last 25 episodes of each copy at 40 updates an episode)
     "rl-reach-episode-e4-g2-pn-avg": _episode("rl-reach", 3.0, 4.0, 0.04, **_G2_PN, policy_average=0.001),
+    # ... and with the fairness exponent's curriculum (-fs4: 4 falling to 3 over each copy's first 125 episodes)
+    "rl-reach-episode-e4-g2-pn-fs4-avg": _fs4(3.0, policy_average=0.001),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step
