@@ -82,6 +82,11 @@ def test_the_average_is_saved_loaded_reset_and_carried_to_other_m(tmp_path):
     for a, b in zip(_weights(model.policy.actor_average), _weights(loaded.policy.actor_average), strict=True):
         th.testing.assert_close(a, b)
     assert loaded.policy_average == 0.1
+    model.save(tmp_path / "policy.zip", policy_only=True)  # ships the flown actors: the average
+    shipped = MAT.load(tmp_path / "policy.zip")
+    obs = np.random.default_rng(0).uniform(0, 1, (4, model.observation_space.shape[0])).astype(np.float32)
+    np.testing.assert_allclose(shipped.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+    assert not np.allclose(model.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=False)[0])
     other = model.with_agents(make_vec_env(1, seed=0, num_uavs=3, num_ues=5, **VIEW))
     for a, b in zip(_weights(model.policy.actor_average), _weights(other.policy.actor_average), strict=True):
         th.testing.assert_close(a, b)

@@ -26,9 +26,10 @@ class SavingMixin(DDPG):
     ) -> None:
         """SB3's ``save``; ``optimizers=False`` leaves the Adam states out (a checkpoint about half the size):
         such a model loads and predicts as it was saved, and training it again starts with fresh optimizer
-        states. ``policy_only=True`` (for shipping) keeps the actors alone, without optimizers, critics or
-        target networks: the model loads and predicts exactly as saved, with freshly initialized critics
-        (``critics_loaded`` is then False), so training it further relearns the values first.
+        states. ``policy_only=True`` (for shipping) keeps the actors alone (with ``policy_average``, the
+        running average that deterministic predictions fly), without optimizers, critics or target networks:
+        the model loads and predicts exactly as saved, with freshly initialized critics (``critics_loaded`` is
+        then False), so training it further relearns the values first.
 
         A save to a path is atomic: the zip is written to a temporary file beside it and renamed over
         ``path`` only once complete, so an interrupted or failed save leaves any earlier file as it was."""
@@ -98,12 +99,14 @@ class SavingMixin(DDPG):
     def get_parameters(self) -> dict[str, dict]:
         params = super().get_parameters()
         if not getattr(self, "save_critics", True):
-            params["policy"] = {k: v for k, v in params["policy"].items() if k.startswith("actor.")}
+            # the deployed actors: the running average of the actors' weights when there is one (policy_average)
+            source = "actor_average." if getattr(self.policy, "actor_average", None) is not None else "actor."
+            params["policy"] = {"actor." + k[len(source) :]: v for k, v in params["policy"].items() if k.startswith(source)}
         return params
 
     def set_parameters(self, load_path_or_dict: Any, exact_match: bool = True, device: th.device | str = "auto") -> None:
         """SB3's ``set_parameters``; a policy-only checkpoint (:meth:`save`) gets this model's own fresh critics
-        and its actor as the actor target."""
+        and its actor as the actor target (and as the running average, with ``policy_average``)."""
         self.critics_loaded = True
         if isinstance(load_path_or_dict, dict) and not getattr(self, "save_critics", True):
             saved = load_path_or_dict["policy"]
@@ -112,7 +115,8 @@ class SavingMixin(DDPG):
             if unknown:
                 raise ValueError(f"a policy-only checkpoint holds {unknown[:3]}: allowed only the actors' weights")
             state.update(saved)
-            state.update({"actor_target." + k[len("actor.") :]: v for k, v in saved.items()})
+            for copy in ("actor_target.", "actor_average.") if self.policy.actor_average is not None else ("actor_target.",):
+                state.update({copy + k[len("actor.") :]: v for k, v in saved.items()})
             load_path_or_dict = {**load_path_or_dict, "policy": state}
             self.save_critics = True
             self.critics_loaded = False
