@@ -292,6 +292,8 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e2-g2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, **_G2_PN),
     "rl-any-reach-episode-e4-g2-pn": _episode("rl-any-reach", 3.0, 4.0, 0.04, **_G2_PN),
     "rl-any-reach-episode-e3-g2-pn": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN),
+    # ... flying a running average of the actors' weights when deterministic (policy_average, as -e4-g2-pn-avg)
+    "rl-any-reach-episode-e3-g2-pn-avg": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, policy_average=0.001),
     # ... with GREEDY's episodes in the replay and nothing cloned (demo_coef 0, no pretraining, no DAgger): 40
     # episodes per env copy (30 of them with DART noise 0.05), each on its own layout, planned for it
     "rl-any-reach-episode-e3-g2-pn-replay": _episode(
