@@ -482,10 +482,8 @@ class MAT(SavingMixin, DDPG):
     def _update_targets(self) -> None:
         polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
         polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
-        if self.policy_average > 0:  # the deployed actor: a slower running average than the target's
-            average = self.policy.actor_average
-            assert average is not None  # added by _setup_model
-            polyak_update(self.actor.parameters(), average.parameters(), self.policy_average)
+        if self.policy.actor_average is not None:  # the deployed actor: a slower running average than the target's
+            polyak_update(self.actor.parameters(), self.policy.actor_average.parameters(), self.policy_average)
 
     def _record(self, logs: dict[str, list[th.Tensor]]) -> None:
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
@@ -581,6 +579,7 @@ class MAT(SavingMixin, DDPG):
             buffer_size=1,
             learning_starts=0,
             prioritized=False,
+            policy_average=self.policy_average,
             policy_kwargs={k: v for k, v in self.policy_kwargs.items() if k != "num_agents"},
             device=self.device,
         )
@@ -595,10 +594,8 @@ class MAT(SavingMixin, DDPG):
                 )
         new.policy.actor.load_state_dict(policy.actor.state_dict())
         new.policy.actor_target.load_state_dict(policy.actor_target.state_dict())
-        if self.policy_average > 0:  # the deployed actor goes along
-            new.policy_average = self.policy_average
-            new.policy.add_average_actor()
-            new.policy.actor_average.load_state_dict(policy.actor_average.state_dict())  # type: ignore[union-attr]
+        if policy.actor_average is not None and new.policy.actor_average is not None:  # the deployed actor goes along
+            new.policy.actor_average.load_state_dict(policy.actor_average.state_dict())
         return new
 
     def _decaying_noises(self) -> list[DecayingNormalNoise]:

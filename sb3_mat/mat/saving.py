@@ -100,7 +100,7 @@ class SavingMixin(DDPG):
         params = super().get_parameters()
         if not getattr(self, "save_critics", True):
             # the deployed actors: the running average of the actors' weights when there is one (policy_average)
-            source = "actor_average." if getattr(self.policy, "actor_average", None) is not None else "actor."
+            source = "actor." if self.policy.actor_average is None else "actor_average."
             params["policy"] = {"actor." + k[len(source) :]: v for k, v in params["policy"].items() if k.startswith(source)}
         return params
 
@@ -115,7 +115,8 @@ class SavingMixin(DDPG):
             if unknown:
                 raise ValueError(f"a policy-only checkpoint holds {unknown[:3]}: allowed only the actors' weights")
             state.update(saved)
-            for copy in ("actor_target.", "actor_average.") if self.policy.actor_average is not None else ("actor_target.",):
+            copies = ["actor_target."] + (["actor_average."] if self.policy.actor_average is not None else [])
+            for copy in copies:
                 state.update({copy + k[len("actor.") :]: v for k, v in saved.items()})
             load_path_or_dict = {**load_path_or_dict, "policy": state}
             self.save_critics = True
