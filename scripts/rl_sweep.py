@@ -272,6 +272,9 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-reach-episode-e4-g2-pn-avg": _episode("rl-reach", 3.0, 4.0, 0.04, **_G2_PN, policy_average=0.001),
     # ... and with the fairness exponent's curriculum (-fs4: 4 falling to 3 over each copy's first 125 episodes)
     "rl-reach-episode-e4-g2-pn-fs4-avg": _fs4(3.0, policy_average=0.001),
+    # ... ending a little lower (-fs4-avg's 5-seed mean lies on the fairness side of the M = 3 bar)
+    "rl-reach-episode-e4-g2-pn-fs4-k295-avg": _fs4(2.95, policy_average=0.001),
+    "rl-reach-episode-e4-g2-pn-fs4-k2875-avg": _fs4(2.875, policy_average=0.001),
     # -e4-g2-pn with 8 env copies, not 4: twice the perturbed actors flying at once, half the updates per sample
     "rl-reach-episode-e4-g2-pn-n8": _episode("rl-reach", 3.0, 4.0, 0.04, num_envs=8, **_G2_PN),
     # -e4-g2-pn with three gradient steps per env step
