@@ -74,7 +74,8 @@ def slim(run: Path, keep: str | None, policy_only: bool) -> None:
         tmp = path.with_suffix(".slim.zip")
         model.save(tmp, optimizers=False, policy_only=policy_only)
         obs = env.reset()
-        same = np.array_equal(MAT.load(tmp, env=env, device="cpu").predict(obs)[0], model.predict(obs)[0])
+        slim_model = MAT.load(tmp, env=env, device="cpu")  # as deployed: deterministic (the running average, if any)
+        same = np.array_equal(slim_model.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
         if not same:
             tmp.unlink()
             raise SystemExit(f"{path}: the slim model does not predict as the original; left it as it was")

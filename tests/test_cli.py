@@ -231,6 +231,24 @@ def test_slim_checkpoints_policy_only_keeps_one_model_per_run(trained, tmp_path)
     assert not model.critics_loaded
 
 
+def test_slim_checkpoints_ships_the_running_average(tmp_path):
+    """A run with ``policy_average``: the policy-only model predicts deterministically as the run's model did, which
+    flies the average (not the actor, which it lags)."""
+    from sb3_mat import MAT
+    from sb3_mat.envs import make_vec_env
+    from sb3_mat.training import train
+
+    averaged = {"policy_average": 0.05, "learning_starts": 50}
+    run = train("UavMec-M2-v0", "fast", episodes=12, folder=tmp_path, eval_every=0, overrides=averaged)
+    env = make_vec_env(1, seed=0, num_uavs=2)
+    obs = env.reset()
+    model = MAT.load(run / "UavMec-M2-v0.zip", env=env)
+    average = model.predict(obs, deterministic=True)[0]
+    assert not np.array_equal(average, model.predict(obs, deterministic=False)[0])  # the average lags the actor
+    assert run_script("slim_checkpoints.py", run.parent, "--policy-only", "--keep", "final") == 0
+    np.testing.assert_array_equal(MAT.load(run / "UavMec-M2-v0.zip", env=env).predict(obs, deterministic=True)[0], average)
+
+
 def test_slim_checkpoints_rounds_the_monitor_csv(tmp_path, capsys):
     run = tmp_path / "mat" / "UavMec-M2-v0_1"
     run.mkdir(parents=True)
