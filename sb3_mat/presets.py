@@ -206,6 +206,14 @@ RL_EPISODE_ENERGY["replay_buffer_kwargs"]["reward_scale"] = 0.04
 # 5 seeds); docs/experiments.md, "Parameter noise and two gradient steps".
 RL_EPISODE_ENERGY_PN: dict[str, Any] = copy.deepcopy(RL_EPISODE_ENERGY)
 RL_EPISODE_ENERGY_PN.update(parameter_noise=True, gradient_steps=2)
+# ``rl-episode-energy-pn`` whose fairness exponent starts at 4 and falls to 2.95 over each env copy's first 125
+# episodes (``fairness_schedule``: the kind of path that serves every UE is found at 4, the energy weighted more
+# within it), flying a running average of the actors' weights when deterministic (``policy_average`` 0.001, about
+# each copy's last 25 episodes): the shipped M = 3 RL-only checkpoints, 3000 episodes (docs/experiments.md, "A running
+# average of the actors' weights").
+RL_EPISODE_ENERGY_AVG: dict[str, Any] = copy.deepcopy(RL_EPISODE_ENERGY_PN)
+RL_EPISODE_ENERGY_AVG["env_kwargs"].update(fairness_exponent=2.95, fairness_schedule=(4.0, 125))
+RL_EPISODE_ENERGY_AVG["policy_average"] = 0.001
 # ``rl-reach``'s tokens and critics with ``rl-any-m``'s view (nothing per UE or per UAV beyond the tokens, no agent id):
 # one policy for any layout, any N and any M; train it on ``UavMec-M<M>-random-v0``.
 RL_ANY_REACH: dict[str, Any] = copy.deepcopy(RL_ANY_M)
@@ -399,6 +407,7 @@ PRESETS: dict[str, Preset] = {
         "rl-episode-e3": RL_EPISODE_E3,
         "rl-episode-energy": RL_EPISODE_ENERGY,
         "rl-episode-energy-pn": RL_EPISODE_ENERGY_PN,
+        "rl-episode-energy-avg": RL_EPISODE_ENERGY_AVG,
         "rl-any-reach": RL_ANY_REACH,
         "demo-any-reach": DEMO_ANY_REACH,
         "demo-any": DEMO_ANY,

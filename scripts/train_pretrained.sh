@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Trains the shipped checkpoints (rl-zoo3 layout), seeds 0, 1, 2, two runs at a time with one torch thread
 # each (a 2-core machine):
-#   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: reinforcement learning alone, 2000 episodes (the `rl-episode-energy-pn`
-#     preset for M = 3, `rl-episode-e3` for M = 4);
+#   sb3_mat/pretrained/rl/mat/UavMec-M{3,4}-v0_{1,2,3}: reinforcement learning alone (the `rl-episode-energy-avg`
+#     preset for M = 3, 3000 episodes; `rl-episode-e3` for M = 4, 2000 episodes);
 #   sb3_mat/pretrained/mat/UavMec-M{3,4}-v0_{1,2,3}: waypoint actors imitating ROLLOUT (`energy` for M = 3, the default
 #     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes;
 #   sb3_mat/pretrained/any/mat/UavMec-M{3,4}-random-v0_{1,2,3}: the `demo-any` preset on random layouts: GREEDY's
@@ -19,10 +19,11 @@ RL_EPISODES=${RL_EPISODES:-2000}
 DEMO_EPISODES=${DEMO_EPISODES:-300}
 ANY_EPISODES=${ANY_EPISODES:-400}
 declare -A PRESET=([3]=energy [4]=waypoint)
-declare -A RL_PRESET=([3]=rl-episode-energy-pn [4]=rl-episode-e3)
+declare -A RL_PRESET=([3]=rl-episode-energy-avg [4]=rl-episode-e3)
+declare -A RL_BUDGET=([3]=${RL_EPISODES_M3:-3000} [4]=$RL_EPISODES)
 for seed in 0 1 2; do
   for m in 3 4; do
-    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "$RL_EPISODES" --seed "$seed" --preset "${RL_PRESET[$m]}" \
+    "$BIN/sb3-mat" train --num-uavs "$m" --episodes "${RL_BUDGET[$m]}" --seed "$seed" --preset "${RL_PRESET[$m]}" \
       --folder sb3_mat/pretrained/rl --eval-every 25 --eval-episodes 5 --threads 1 --no-progress &
   done
   wait

@@ -8,10 +8,13 @@
   - obs_coverage: true
     obs_time: true
     action_encoding: cartesian
-    fairness_exponent: 3.0
+    fairness_exponent: 2.95
     obs_nearest_ues: 24
     reward_horizon: episode
     reward_energy_exponent: 4.0
+    fairness_schedule:
+    - 4.0
+    - 125
 - - gamma
   - 0.99
 - - gradient_steps
@@ -21,7 +24,7 @@
 - - learning_starts
   - 2000
 - - n_timesteps
-  - 120000
+  - 180000
 - - noise_decay
   - 0.995
 - - noise_decay_unit
@@ -34,6 +37,8 @@
   - 4
 - - parameter_noise
   - true
+- - policy_average
+  - 0.001
 - - policy_delay
   - 2
 - - policy_kwargs

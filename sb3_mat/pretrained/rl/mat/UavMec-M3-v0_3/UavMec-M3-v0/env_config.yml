@@ -23,7 +23,10 @@
 - - energy_exponent
   - 3.0
 - - fairness_exponent
-  - 3.0
+  - 2.95
+- - fairness_schedule
+  - - 4.0
+    - 125
 - - g0
   - 0.000142
 - - layout_seed
