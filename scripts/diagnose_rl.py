@@ -260,11 +260,14 @@ def deviation_values(model, config, episodes: int, every: int = 2, random_moves:
     }
 
 
-def heldout_moves(model, config, layouts: int) -> dict[str, float]:
+def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str, float]:
     """The table "Moves on layouts never seen" for a random-layout ``config`` (the run's view): per (state, agent)
-    the next slot's team reward and the agent's critic Q of its own move, GREEDY's and a hover."""
-    rows = []
+    the next slot's team reward and the agent's critic Q of its own move, GREEDY's and a hover; and of the move the
+    critic ranks first among ``candidates`` uniform random ones (0: none), the search a greedy step on the critic
+    would make."""
+    rows, searched = [], []
     hover = sm.encode_moves(np.zeros(2), config.action_encoding)
+    rng = np.random.default_rng(0)
     for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
         planner = GreedyPlanner(paper_view(config), layout_for_seed(config, seed), seed=0)
         env = uav_mec_v0.parallel_env(config=config)
@@ -286,10 +289,31 @@ def heldout_moves(model, config, layouts: int) -> dict[str, float]:
                 per_agent = np.broadcast_to(np.stack(joints)[:, None], (3, config.num_uavs, *own.shape))
                 q = critic_q(model, np.broadcast_to(joint_obs, (3, *joint_obs.shape)), per_agent.transpose(1, 0, 2, 3))
                 rows.append([*row, *q[k]])
+                if candidates:
+                    joint = np.repeat(own[None], candidates, axis=0)
+                    joint[:, k] = rng.uniform(-1, 1, (candidates, own.shape[1]))
+                    per_agent = np.broadcast_to(joint[:, None], (candidates, config.num_uavs, *own.shape))
+                    states = np.broadcast_to(joint_obs, (candidates, *joint_obs.shape))
+                    q_candidates = critic_q(model, states, per_agent.transpose(1, 0, 2, 3))[k]
+                    best = int(np.argmax(q_candidates))
+                    picked = dict(zip(env.agents, joint[best].astype(np.float32), strict=True))
+                    _, rewards, *_ = copy.deepcopy(env).step(picked)
+                    distance = float(np.linalg.norm(joint[best, k] - own[k]))
+                    searched.append([float(np.mean(list(rewards.values()))), float(q_candidates[best]), distance])
             obs, *_ = env.step(dict(zip(env.agents, own.astype(np.float32), strict=True)))
     r = np.array(rows)  # reward own, greedy, hover; Q own, greedy, hover
     pays = r[:, 1] > r[:, 0]
+    found = {}
+    if searched:
+        b = np.array(searched)  # the critic's pick of the candidates: reward, Q, distance from the own move
+        found = {
+            "reward_search": float(b[:, 0].mean()),
+            "critic_search": float((b[:, 1] > r[:, 3]).mean()),
+            "search_pays": float((b[:, 0] > r[:, 0]).mean()),
+            "search_distance": float(np.median(b[:, 2])),
+        }
     return {
+        **found,
         "cases": len(r),
         "greedy_pays": float(pays.mean()),
         "reward_own": float(r[:, 0].mean()),
@@ -308,9 +332,14 @@ def main() -> None:
     parser.add_argument("--model", default="final", choices=["final", "best"], help="which checkpoint")
     parser.add_argument("--deviations", type=int, default=1, help="episodes of the one-step deviations table (0: skip)")
     parser.add_argument("--layouts", type=int, default=6, help="held-out layouts of a random-layout run (1..20)")
+    parser.add_argument(
+        "--candidates", type=int, default=64, help="uniform random moves the critic picks from, random-layout runs (0: none)"
+    )
     args = parser.parse_args()
     if not 1 <= args.layouts <= 20:
         parser.error(f"--layouts {args.layouts} is invalid: allowed 1..20")
+    if args.candidates < 0:
+        parser.error(f"--candidates {args.candidates} is invalid: allowed 0 or more")
     random_runs = [run for run in args.runs if load_env_config(run, run_env_name(run)).ue_layout == "random"]
     if random_runs:
         print(
@@ -318,16 +347,29 @@ def main() -> None:
             "GREEDY / hover | critic: Q(GREEDY) > Q(own) | ... where GREEDY earns more | critic: Q(own) > Q(hover) |"
         )
         print("|---|---|---|---|---|---|---|")
+        searches = []
         for run in random_runs:
             env_id = run_env_name(run)
             config = load_env_config(run, env_id).as_evaluated()
             model = load_model(run / (f"{env_id}.zip" if args.model == "final" else "best_model.zip"), config)
-            h = heldout_moves(model, config, args.layouts)
+            h = heldout_moves(model, config, args.layouts, args.candidates)
             print(
                 f"| {run} | {h['cases']} | {h['greedy_pays']:.2f} | {h['reward_own']:.0f} / {h['reward_greedy']:.0f} / "
                 f"{h['reward_hover']:.0f} | {h['critic_greedy']:.2f} | {h['critic_greedy_where_pays']:.2f} | "
                 f"{h['critic_own_over_hover']:.2f} |"
             )
+            searches.append((run, h))
+        if args.candidates:
+            print(
+                f"\n| run: the critic's pick of {args.candidates} random moves | its next-slot reward (own's) | "
+                "its Q > Q(own) | it earns more than own next slot | median distance from own (action units) |"
+            )
+            print("|---|---|---|---|---|")
+            for run, h in searches:
+                print(
+                    f"| {run} | {h['reward_search']:.1f} ({h['reward_own']:.1f}) | {h['critic_search']:.2f} | "
+                    f"{h['search_pays']:.2f} | {h['search_distance']:.2f} |"
+                )
         args.runs = [run for run in args.runs if run not in random_runs]
         if not args.runs:
             return

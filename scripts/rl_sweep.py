@@ -68,11 +68,13 @@ _TOKEN_POINTER = {
 }
 
 
-def _fs4(fairness: float, schedule: Any = (4.0, 125), **changes: Any) -> tuple[str, dict[str, Any]]:
-    """``rl-reach-episode-e4-g2-pn`` (rl-episode-energy-pn) ending at fairness exponent ``fairness`` by
-    ``fairness_schedule`` ``schedule`` (default: starting at 4 and falling linearly over each copy's first 125
-    episodes); ``changes`` further MAT keywords."""
-    return _episode("rl-reach", fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": schedule}, **{**_G2_PN, **changes})
+def _fs4(
+    fairness: float, schedule: Any = (4.0, 125), preset: str = "rl-reach", **changes: Any
+) -> tuple[str, dict[str, Any]]:
+    """``rl-reach-episode-e4-g2-pn`` (rl-episode-energy-pn; or ``preset`` learning the same) ending at fairness
+    exponent ``fairness`` by ``fairness_schedule`` ``schedule`` (default: starting at 4 and falling linearly over each
+    copy's first 125 episodes); ``changes`` further MAT keywords."""
+    return _episode(preset, fairness, 4.0, 0.04, env_kwargs={"fairness_schedule": schedule}, **{**_G2_PN, **changes})
 
 
 def _fs4_two_phase(fairness: float) -> tuple[str, dict[str, Any]]:
@@ -295,8 +297,13 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e2-g2-pn": _episode("rl-any-reach", 4.0, 2.0, 0.08, **_G2_PN),
     "rl-any-reach-episode-e4-g2-pn": _episode("rl-any-reach", 3.0, 4.0, 0.04, **_G2_PN),
     "rl-any-reach-episode-e3-g2-pn": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN),
+    # ... over 8 env copies, not 4: twice the samples per update (run at twice the episodes, the same updates)
+    "rl-any-reach-episode-e3-g2-pn-n8": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, num_envs=8),
     # ... flying a running average of the actors' weights when deterministic (policy_average, as -e4-g2-pn-avg)
     "rl-any-reach-episode-e3-g2-pn-avg": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, policy_average=0.001),
+    # ... and the M = 3 preset's recipe (rl-episode-energy-avg: / E^4, the fairness exponent falling from 4 over each
+    # copy's first 125 episodes, the running average), ending at 3
+    "rl-any-reach-episode-e4-g2-pn-fs4-k3-avg": _fs4(3.0, preset="rl-any-reach", policy_average=0.001),
     # ... with GREEDY's episodes in the replay and nothing cloned (demo_coef 0, no pretraining, no DAgger): 40
     # episodes per env copy (30 of them with DART noise 0.05), each on its own layout, planned for it
     "rl-any-reach-episode-e3-g2-pn-replay": _episode(

@@ -61,3 +61,24 @@ def test_heldout_moves_score_the_policys_own_episode(diagnose):
     assert moves["reward_own"] == pytest.approx(np.mean([r.reward[0] for r in flown]), rel=1e-9)
     for key in ("greedy_pays", "critic_greedy", "critic_own_over_hover"):
         assert 0 <= moves[key] <= 1
+
+
+def test_heldout_search_takes_the_critics_first_choice(diagnose, monkeypatch):
+    """The searched move is the candidate the agent's critic ranks first: with a critic that scores a move by minus
+    its distance from a point c, the pick lies next to c, so it outranks the own move (never within 0.05 of c here)."""
+    config = MecConfig(num_uavs=2, num_ues=10, ue_layout="random", obs_coverage=True, obs_time=True,
+                       action_encoding="cartesian")  # fmt: skip
+    model = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), seed=0, policy_kwargs={"net_arch": [16]})
+    c = np.array([0.3, -0.2])
+
+    def near_c(_model, states, joints):
+        m = joints.shape[0]
+        return np.stack([-np.linalg.norm(joints[k, :, k] - c, axis=-1) for k in range(m)])
+
+    monkeypatch.setattr(diagnose, "critic_q", near_c)
+    own = diagnose.heldout_moves(model, config, layouts=1, candidates=0)
+    assert "critic_search" not in own
+    moves = diagnose.heldout_moves(model, config, layouts=1, candidates=2000)
+    assert moves["critic_search"] == 1.0
+    assert moves["reward_own"] == own["reward_own"] and moves["critic_greedy"] == own["critic_greedy"]
+    assert 0 < moves["search_distance"] <= 2 * np.sqrt(2) and np.isfinite(moves["reward_search"])
