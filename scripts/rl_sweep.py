@@ -68,9 +68,7 @@ _TOKEN_POINTER = {
 }
 
 
-def _fs4(
-    fairness: float, schedule: Any = (4.0, 125), preset: str = "rl-reach", **changes: Any
-) -> tuple[str, dict[str, Any]]:
+def _fs4(fairness: float, schedule: Any = (4.0, 125), preset: str = "rl-reach", **changes: Any) -> tuple[str, dict[str, Any]]:
     """``rl-reach-episode-e4-g2-pn`` (rl-episode-energy-pn; or ``preset`` learning the same) ending at fairness
     exponent ``fairness`` by ``fairness_schedule`` ``schedule`` (default: starting at 4 and falling linearly over each
     copy's first 125 episodes); ``changes`` further MAT keywords."""
