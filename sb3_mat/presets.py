@@ -219,6 +219,15 @@ RL_EPISODE_ENERGY_AVG["policy_average"] = 0.001
 RL_ANY_REACH: dict[str, Any] = copy.deepcopy(RL_ANY_M)
 RL_ANY_REACH["env_kwargs"].update(obs_nearest_ues=24, fairness_exponent=4.0)
 RL_ANY_REACH["policy_kwargs"].update(set_encoder="nearest_ues", critic_reach="nearest_ues")
+# ``rl-any-reach`` learning the episode's objective ``f^u_T (f^e_T)^4 / E^3`` (``reward_horizon="episode"``, as
+# ``rl-episode-e3``), exploring with noise on the actors' weights and taking two gradient steps per env step (as
+# ``rl-episode-energy-pn``): the shipped random-layout RL-only checkpoints, 2000 episodes. On the 20 held-out layouts it
+# flies fairer than GREEDY planned per layout (f^e 0.922 against 0.915 over 3 seeds) at 0.86x RANDOM's energy (GREEDY:
+# 0.73x); docs/experiments.md, "Parameter noise and two gradient steps on random layouts".
+RL_ANY_EPISODE: dict[str, Any] = copy.deepcopy(RL_ANY_REACH)
+RL_ANY_EPISODE["env_kwargs"].update(reward_horizon="episode", fairness_exponent=4.0, reward_energy_exponent=3.0)
+RL_ANY_EPISODE["replay_buffer_kwargs"]["reward_scale"] = 0.04
+RL_ANY_EPISODE.update(parameter_noise=True, gradient_steps=2)
 # ``rl-any`` with pointer actors over the coverage observation's probe points (``policy_kwargs`` ``pointer``, filled
 # in from the scenario by Preset.mat_kwargs): one small network scores each probe from its two sums, its offset, the
 # slot and the other UAVs' offsets, and the UAV flies toward the softmax-weighted mean of the probes.
@@ -409,6 +418,7 @@ PRESETS: dict[str, Preset] = {
         "rl-episode-energy-pn": RL_EPISODE_ENERGY_PN,
         "rl-episode-energy-avg": RL_EPISODE_ENERGY_AVG,
         "rl-any-reach": RL_ANY_REACH,
+        "rl-any-episode": RL_ANY_EPISODE,
         "demo-any-reach": DEMO_ANY_REACH,
         "demo-any": DEMO_ANY,
     }.items()

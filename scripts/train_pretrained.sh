@@ -7,7 +7,7 @@
 #     `waypoint` for M = 4): 400 episodes of demonstrations and DAgger over the 4 env copies, then 300 RL episodes;
 #   sb3_mat/pretrained/any/mat/UavMec-M{3,4}-random-v0_{1,2,3}: the `demo-any` preset on random layouts: GREEDY's
 #     demonstrations planned for every layout (480 episodes with DAgger), then 400 RL episodes (best_model: the clone);
-#   sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_{1,2,3}: the `rl-any-reach` preset on random layouts, RL alone,
+#   sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_{1,2,3}: the `rl-any-episode` preset on random layouts, RL alone,
 #     2000 episodes (it flies any M and N).
 # Then each run keeps one model, its best_model.zip, saved policy-only (the actors alone), its training curve is
 # rounded to 4 decimals, and the TensorBoard logs are left out, to keep the repository small (docs/experiments.md says how a retrain avoids growing the
@@ -37,7 +37,7 @@ for seed in 0 1 2; do
       --folder sb3_mat/pretrained/any --eval-every 100000 --eval-episodes 5 --checkpoint-every 0 --threads 1 --no-progress &
   done
   wait
-  "$BIN/sb3-mat" train --env UavMec-M3-random-v0 --episodes "$RL_EPISODES" --seed "$seed" --preset rl-any-reach \
+  "$BIN/sb3-mat" train --env UavMec-M3-random-v0 --episodes "$RL_EPISODES" --seed "$seed" --preset rl-any-episode \
     --folder sb3_mat/pretrained/anym --eval-every 25 --eval-episodes 5 --threads 1 --no-progress
 done
 rm -rf sb3_mat/pretrained/anym/mat/*/tb sb3_mat/pretrained/mat/*/tb sb3_mat/pretrained/rl/mat/*/tb sb3_mat/pretrained/any/mat/*/tb

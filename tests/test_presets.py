@@ -166,6 +166,7 @@ def test_rl_episode_presets_are_the_measured_variants():
         ("rl-episode-energy", "rl-reach-episode-e4"),
         ("rl-episode-energy-pn", "rl-reach-episode-e4-g2-pn"),
         ("rl-episode-energy-avg", "rl-reach-episode-e4-g2-pn-fs4-k295-avg"),
+        ("rl-any-episode", "rl-any-reach-episode-e3-g2-pn"),
     ):
         base, changes = overrides_of(variant)
         assert preset(name) == {**preset(base), **changes}

@@ -4,9 +4,15 @@
   - 100
 - - env
   - UavMec-M3-random-v0
+- - episodes
+  - 2000
 - - eval_episodes
   - 5
 - - eval_every
   - 25
+- - folder
+  - /work/stage/anym
+- - preset
+  - rl-any-episode
 - - seed
   - 0

@@ -24,6 +24,8 @@
   - 3.0
 - - fairness_exponent
   - 4.0
+- - fairness_schedule
+  - null
 - - g0
   - 0.000142
 - - layout_seed
@@ -60,6 +62,10 @@
   - 0.0
 - - reward_credit
   - shared
+- - reward_energy_exponent
+  - 3.0
+- - reward_horizon
+  - episode
 - - side_length
   - 100.0
 - - slot_duration

@@ -12,10 +12,12 @@
     obs_served: false
     obs_others: probes
     obs_nearest_ues: 24
+    reward_horizon: episode
+    reward_energy_exponent: 3.0
 - - gamma
   - 0.99
 - - gradient_steps
-  - 1
+  - 2
 - - learning_rate
   - 0.001
 - - learning_starts
@@ -32,6 +34,8 @@
   - 0.3
 - - num_envs
   - 4
+- - parameter_noise
+  - true
 - - policy_delay
   - 2
 - - policy_kwargs
@@ -412,15 +416,16 @@
     action_encoding: cartesian
     num_agents: 3
 - - preset
-  - rl-any-m
+  - rl-any-episode
 - - prioritized
   - true
 - - replay_buffer_kwargs
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    reward_scale: 0.01
+    reward_scale: 0.04
     num_agents: 3
+    gamma: 0.99
 - - reward_centering
   - 0.001
 - - target_noise_clip
