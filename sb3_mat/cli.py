@@ -406,9 +406,9 @@ def _heldout_report(
 ) -> None:
     """The latest ``seeds`` runs of each folder and scenario on ``layouts`` held-out UE layouts, against GREEDY
     planned per layout: printed, and appended to the report. ``anywhere`` holds folders of runs trained on the
-    random-layout scenarios (``UavMec-M<M>-random-v0``); the first of their runs is also drawn on several layouts.
-    ``any_m`` holds such folders whose runs fly any number of UAVs (``rl-any-m``): where one has no run of a
-    scenario's M, its runs of another M of ``uav_counts`` fly it."""
+    random-layout scenarios (``UavMec-M<M>-random-v0``). ``any_m`` holds such folders whose runs fly any number of UAVs
+    (the shipped ``anym/``): where one has no run of a scenario's M, its runs of another M of ``uav_counts`` fly it.
+    One run is also drawn on several layouts: the first of ``any_m``'s, else the first of ``anywhere``'s."""
     from sb3_mat.heldout import evaluate_heldout
     from sb3_mat.zoo import ALGO
 
@@ -420,11 +420,12 @@ def _heldout_report(
         runs: list[Path] = []
         labels: list[str] = []
         across: int | None = None
+        across_any_m = False
         for kind in kinds:
             name, latest = kind.latest(m, uav_counts)
             ids = _latest_ids(latest, seeds)
-            if kind.random_layout and across is None and ids:
-                across = len(runs)
+            if kind.random_layout and ids and (across is None or (kind.any_m and not across_any_m)):
+                across, across_any_m = len(runs), kind.any_m
             runs += [kind.folder / ALGO / f"{name}_{i}" for i in ids]
             labels += [kind.label] * len(ids)
         summary = evaluate_heldout(
@@ -443,7 +444,8 @@ def _heldout_report(
         figure = f"heldout/heldout_{summary['env']}_layout0.png"
         section = f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n\n![trajectories]({figure})\n"
         if across is not None:
-            section += f"\n![one policy on several layouts](heldout/heldout_{summary['env']}_across.png)\n"
+            drawn = f"{labels[across]} ({runs[across].name})"
+            section += f"\n![one policy on several layouts: {drawn}](heldout/heldout_{summary['env']}_across.png)\n"
         sections.append(section)
     with open(out / "report.md", "a") as f:
         f.write("\n" + "\n".join(sections))

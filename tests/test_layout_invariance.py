@@ -102,7 +102,14 @@ def test_run_reports_random_layout_runs_and_draws_one_on_several_layouts(anywher
     report = (tmp_path / "report.md").read_text()
     assert "| MAT, RL on random layouts (UavMec-M2-random-v0_1) |" in report and "| GREEDY |" in report
     assert "heldout/heldout_UavMec-M2-random-v0_across.png" in report
+    assert "several layouts: MAT, RL on random layouts (UavMec-M2-random-v0_1)]" in report
     assert (tmp_path / "heldout" / "heldout_UavMec-M2-random-v0_across.png").is_file()
+    # with runs that fly any M too, those are drawn (the anym/ checkpoints, not the any/ ones)
+    (tmp_path / "report.md").write_text("# report\n")
+    _heldout_report([], tmp_path, 1, 2, True, False, [2], [("from GREEDY", root)], [("RL, any M", root)])
+    report = (tmp_path / "report.md").read_text()
+    assert "| from GREEDY (UavMec-M2-random-v0_1) |" in report and "| RL, any M (UavMec-M2-random-v0_1) |" in report
+    assert "several layouts: RL, any M (UavMec-M2-random-v0_1)]" in report
 
 
 def test_path_stats_by_hand():
