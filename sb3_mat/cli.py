@@ -419,15 +419,16 @@ def _heldout_report(
     for m in uav_counts:
         runs: list[Path] = []
         labels: list[str] = []
-        across: int | None = None
-        across_any_m = False
+        first: dict[_Kind, int] = {}  # each random-layout kind with runs: the index of its first one
         for kind in kinds:
             name, latest = kind.latest(m, uav_counts)
             ids = _latest_ids(latest, seeds)
-            if kind.random_layout and ids and (across is None or (kind.any_m and not across_any_m)):
-                across, across_any_m = len(runs), kind.any_m
+            if kind.random_layout and ids:
+                first[kind] = len(runs)
             runs += [kind.folder / ALGO / f"{name}_{i}" for i in ids]
             labels += [kind.label] * len(ids)
+        candidates = sorted(first, key=lambda kind: not kind.any_m)  # the any-M kinds first, else in order
+        across = first[candidates[0]] if candidates else None
         summary = evaluate_heldout(
             runs,
             out / "heldout",

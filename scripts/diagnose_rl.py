@@ -260,6 +260,18 @@ def deviation_values(model, config, episodes: int, every: int = 2, random_moves:
     }
 
 
+def next_reward(env, joint: np.ndarray) -> float:
+    """The next slot's team reward if the agents play ``joint`` (M, action) now; ``env`` is left as it is."""
+    _, rewards, *_ = copy.deepcopy(env).step(dict(zip(env.agents, joint.astype(np.float32), strict=True)))
+    return float(np.mean(list(rewards.values())))
+
+
+def agent_q(model, joint_obs: np.ndarray, joints: np.ndarray, k: int) -> np.ndarray:
+    """Agent ``k``'s critic on each joint action of ``joints`` (S, M, action), all from the observations ``joint_obs``."""
+    per_agent = np.broadcast_to(joints[None], (joint_obs.shape[0], *joints.shape))  # (M, S, M, action)
+    return critic_q(model, np.broadcast_to(joint_obs, (len(joints), *joint_obs.shape)), per_agent)[k]
+
+
 def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str, float]:
     """The table "Moves on layouts never seen" for a random-layout ``config`` (the run's view): per (state, agent)
     the next slot's team reward and the agent's critic Q of its own move, GREEDY's and a hover; and of the move the
@@ -278,28 +290,16 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
             targets = planner.next_points(env.positions.copy(), env.served.copy(), env.t)
             greedy = encode_moves(polar_to_moves(planner.to_actions(env.positions.copy(), targets)), config.action_encoding)
             for k in range(config.num_uavs):
-                row = []
-                joints = []
-                for move in (own[k], np.clip(greedy[k], -1, 1), hover):
-                    joint = own.copy()
-                    joint[k] = move
-                    _, rewards, *_ = copy.deepcopy(env).step(dict(zip(env.agents, joint.astype(np.float32), strict=True)))
-                    row.append(float(np.mean(list(rewards.values()))))
-                    joints.append(joint)
-                per_agent = np.broadcast_to(np.stack(joints)[:, None], (3, config.num_uavs, *own.shape))
-                q = critic_q(model, np.broadcast_to(joint_obs, (3, *joint_obs.shape)), per_agent.transpose(1, 0, 2, 3))
-                rows.append([*row, *q[k]])
+                joints = np.repeat(own[None], 3, axis=0)  # agent k's own move, GREEDY's, a hover
+                joints[:, k] = (own[k], np.clip(greedy[k], -1, 1), hover)
+                rows.append([*(next_reward(env, joint) for joint in joints), *agent_q(model, joint_obs, joints, k)])
                 if candidates:
-                    joint = np.repeat(own[None], candidates, axis=0)
-                    joint[:, k] = rng.uniform(-1, 1, (candidates, own.shape[1]))
-                    per_agent = np.broadcast_to(joint[:, None], (candidates, config.num_uavs, *own.shape))
-                    states = np.broadcast_to(joint_obs, (candidates, *joint_obs.shape))
-                    q_candidates = critic_q(model, states, per_agent.transpose(1, 0, 2, 3))[k]
-                    best = int(np.argmax(q_candidates))
-                    picked = dict(zip(env.agents, joint[best].astype(np.float32), strict=True))
-                    _, rewards, *_ = copy.deepcopy(env).step(picked)
-                    distance = float(np.linalg.norm(joint[best, k] - own[k]))
-                    searched.append([float(np.mean(list(rewards.values()))), float(q_candidates[best]), distance])
+                    joints = np.repeat(own[None], candidates, axis=0)
+                    joints[:, k] = rng.uniform(-1, 1, (candidates, own.shape[1]))
+                    q = agent_q(model, joint_obs, joints, k)
+                    best = int(np.argmax(q))
+                    distance = float(np.linalg.norm(joints[best, k] - own[k]))
+                    searched.append([next_reward(env, joints[best]), float(q[best]), distance])
             obs, *_ = env.step(dict(zip(env.agents, own.astype(np.float32), strict=True)))
     r = np.array(rows)  # reward own, greedy, hover; Q own, greedy, hover
     pays = r[:, 1] > r[:, 0]
@@ -325,6 +325,18 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
     }
 
 
+def load_run(run: Path, which: str):
+    """The run's scenario id, its evaluated scenario and its final or best model, with the critics it was trained
+    with: every table here reads them."""
+    env_id = run_env_name(run)
+    config = load_env_config(run, env_id).as_evaluated()
+    path = run / (f"{env_id}.zip" if which == "final" else "best_model.zip")
+    model = load_model(path, config)
+    if not model.critics_loaded:
+        raise SystemExit(f"{path}: saved policy-only (no critics), as shipped checkpoints are; diagnose the full run")
+    return env_id, config, model
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders (<folder>/mat/<env>_<N>)")
@@ -340,7 +352,8 @@ def main() -> None:
         parser.error(f"--layouts {args.layouts} is invalid: allowed 1..20")
     if args.candidates < 0:
         parser.error(f"--candidates {args.candidates} is invalid: allowed 0 or more")
-    random_runs = [run for run in args.runs if load_env_config(run, run_env_name(run)).ue_layout == "random"]
+    loaded = {run: load_run(run, args.model) for run in args.runs}
+    random_runs = [run for run in args.runs if loaded[run][1].ue_layout == "random"]
     if random_runs:
         print(
             "| run (layouts never seen) | (state, agent) cases | GREEDY's move earns more next slot | reward own / "
@@ -349,9 +362,7 @@ def main() -> None:
         print("|---|---|---|---|---|---|---|")
         searches = []
         for run in random_runs:
-            env_id = run_env_name(run)
-            config = load_env_config(run, env_id).as_evaluated()
-            model = load_model(run / (f"{env_id}.zip" if args.model == "final" else "best_model.zip"), config)
+            _, config, model = loaded[run]
             h = heldout_moves(model, config, args.layouts, args.candidates)
             print(
                 f"| {run} | {h['cases']} | {h['greedy_pays']:.2f} | {h['reward_own']:.0f} / {h['reward_greedy']:.0f} / "
@@ -381,9 +392,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     scales, served, deviations = [], [], []
     for run in args.runs:
-        env_id = run_env_name(run)
-        config = load_env_config(run, env_id).as_evaluated()
-        model = load_model(run / (f"{env_id}.zip" if args.model == "final" else "best_model.zip"), config)
+        env_id, config, model = loaded[run]
         states, greedy = greedy_states(config, args.episodes)
         rank = critic_ranking(model, states, greedy, config.action_encoding)
         saturated, refused, fe, counts = actor_saturation(model, config, args.episodes)

@@ -82,3 +82,15 @@ def test_heldout_search_takes_the_critics_first_choice(diagnose, monkeypatch):
     assert moves["critic_search"] == 1.0
     assert moves["reward_own"] == own["reward_own"] and moves["critic_greedy"] == own["critic_greedy"]
     assert 0 < moves["search_distance"] <= 2 * np.sqrt(2) and np.isfinite(moves["reward_search"])
+
+
+def test_a_policy_only_checkpoint_is_refused(diagnose, tmp_path):
+    """Every table reads the critics: a model saved without them (as shipped) would be scored by fresh ones."""
+    from sb3_mat.training import train
+
+    run = train("UavMec-M2-v0", "fast", episodes=4, folder=tmp_path, eval_every=0)
+    env_id, config, model = diagnose.load_run(run, "final")
+    assert env_id == "UavMec-M2-v0" and config.num_uavs == 2 and model.critics_loaded
+    model.save(run / f"{env_id}.zip", policy_only=True)
+    with pytest.raises(SystemExit, match="saved policy-only"):
+        diagnose.load_run(run, "final")
