@@ -307,6 +307,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e3-g2-pn-replay": _episode(
         "rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, demonstrations=_GREEDY_REPLAY, demo_loss="move"
     ),
+    # ... with difference rewards (reward_credit="difference"): each UAV learns what its own service of the slot added
+    # to the episode's objective, J_t - J^{-m}_t, not the team's J_t - J_{t-1}
+    "rl-any-reach-episode-e3-g2-pn-diff": _episode(
+        "rl-any-reach", 4.0, 3.0, 0.04, env_kwargs={"reward_credit": "difference"}, **_G2_PN
+    ),
     # ... with token pointer actors: each UAV flies toward a softmax-weighted mean of its 24 nearest UEs' offsets (and
     # of a "here" token), scored by a [64, 64] network from each token's embedding and the whole encoding
     "rl-any-reach-episode-e3-g2-pn-tp": _episode(

@@ -19,6 +19,13 @@ def jain(x):
 def team_term(c: MecConfig, ues, uavs, bits, cycles, served, load, absent=None):
     """f^u f^e / mean(E) of one slot, written from the paper's eqs. 3, 19, 20, 26 and 31 in plain loops; UAV
     ``absent`` cannot be offloaded to."""
+    fairness_load, fairness_ue, energies = slot_outcome(c, ues, uavs, bits, cycles, served, load, absent)
+    return fairness_load * fairness_ue / np.mean(energies)
+
+
+def slot_outcome(c: MecConfig, ues, uavs, bits, cycles, served, load, absent=None):
+    """f^u and f^e after one slot and the UEs' energies in it (the same plain loops); UAV ``absent`` cannot be
+    offloaded to."""
     rho = c.g0 * c.G0 / (10 ** (c.noise_dbm / 10) / 1000)
     served, load = np.array(served, float), np.array(load, float)
     energies = []
@@ -34,7 +41,7 @@ def team_term(c: MecConfig, ues, uavs, bits, cycles, served, load, absent=None):
         if choice is not None:
             served[n] += 1
             load[choice] += 1 / len(ues)
-    return jain(load) * jain(served) / np.mean(energies)
+    return jain(load), jain(served), energies
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -114,3 +121,53 @@ def test_validation_scores_the_paper_reward(tmp_path):
     _, evaluation = _callbacks(tmp_path, "UavMec-M2-v0", config, 0, schedule, 40, 0, False)
     assert evaluation.eval_env.config.reward_credit == "shared"
     assert evaluation.eval_env.config == MecConfig(num_uavs=2)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("horizon", ["episode", "slot"])
+def test_weighted_difference_rewards_match_an_independent_counterfactual(backend, horizon):
+    # With reward_horizon="episode" the team's reward is J_t - J_{t-1}; without uav_m in slot t it would have been
+    # J^{-m}_t - J_{t-1}, so r_m = J_t - J^{-m}_t - p_m. J here is f^u (f^e)^k / Ebar * (E_ref / Ebar)^(j - 1), Ebar
+    # the UEs' mean energy over the slots so far; written out from the plain loops above. With the slot horizon J is
+    # the same of the slot alone (Ebar its own mean energy) and J_{t-1} is 0.
+    k, j = 4.0, 3.0
+    kw = {"num_uavs": 3, "action_encoding": "cartesian", "reward_horizon": horizon}
+    kw.update(fairness_exponent=k, reward_energy_exponent=j)
+    config = MecConfig(reward_credit="difference", **kw)
+    env, team = uav_mec_v0.parallel_env(backend=backend, config=config), uav_mec_v0.parallel_env(backend=backend, **kw)
+    env.reset(seed=7)
+    team.reset(seed=7)
+    e_ref, n = config.local_task_energy, config.num_ues
+
+    def objective(fairness_load, fairness_ue, energy_sum, slots):
+        if horizon == "slot":
+            energy_sum, slots = energy_sum - energy_before, 1  # this slot's energy only
+        mean = energy_sum / (n * slots)
+        return fairness_load * fairness_ue**k / mean * (e_ref / mean) ** (j - 1)
+
+    rng = np.random.default_rng(2)
+    served, load, energy_sum, before, t, checked = np.zeros(n), np.zeros(3), 0.0, 0.0, 0, 0
+    while env.agents:
+        energy_before = energy_sum
+        actions = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
+        _, rewards, _, _, infos = env.step(actions)
+        _, shared, _, _, _ = team.step(actions)
+        t += 1
+        info = infos["uav_0"]
+        uavs = [infos[f"uav_{m}"]["position"] for m in range(3)]
+        slot = (config, env.ue_positions, uavs, info["task_bits"], info["task_cycles"], served, load)
+        f_u, f_e, energies = slot_outcome(*slot)
+        full = objective(f_u, f_e, energy_sum + sum(energies), t)
+        for m in range(3):
+            penalty = infos[f"uav_{m}"]["penalty"]
+            assert shared[f"uav_{m}"] == pytest.approx(full - before - penalty, rel=1e-7, abs=1e-9)
+            f_u_m, f_e_m, energies_m = slot_outcome(*slot, absent=m)
+            absent = objective(f_u_m, f_e_m, energy_sum + sum(energies_m), t)
+            assert rewards[f"uav_{m}"] == pytest.approx(full - absent - penalty, rel=1e-7, abs=1e-9)
+            checked += full - absent > 1e-6
+        z = info["offload"]
+        served += z > 0
+        load += np.bincount(z, minlength=4)[1:] / n
+        energy_sum += sum(energies)
+        before = full if horizon == "episode" else 0.0
+    assert checked > 10  # the check is not only of zeros

@@ -77,11 +77,6 @@ def test_reward_horizon_errors(value):
         MecConfig(reward_horizon=value)
 
 
-def test_the_episode_horizon_takes_the_shared_credit():
-    with pytest.raises(ValueError, match=r"reward_horizon='episode' is invalid: allowed 'slot' with reward_credit"):
-        MecConfig(reward_horizon="episode", reward_credit="difference")
-
-
 # The energy's exponent (``reward_energy_exponent`` j): f^u (f^e)^k / E * (E_ref / E)^(j - 1).
 E_REF = 1e-28 * 1e9**2 * (12_000 * 1900)  # k_n (f^l)^(v - 1) times a mean task: 12 kbit x 1900 cycles per bit
 
@@ -122,8 +117,6 @@ def test_energy_exponent_one_is_the_papers_reward():
 def test_energy_exponent_errors(value):
     with pytest.raises(ValueError, match=r"reward_energy_exponent=.* is invalid: allowed a number in \(0, 10\]"):
         MecConfig(reward_energy_exponent=value)
-    with pytest.raises(ValueError, match=r"reward_energy_exponent=2.0 is invalid: allowed 1 with reward_credit='difference'"):
-        MecConfig(reward_energy_exponent=2.0, reward_credit="difference")
 
 
 def test_runs_are_scored_on_the_papers_reward_whatever_they_learnt():

@@ -262,11 +262,6 @@ class MecConfig:
                 _fail(name, k, "a number in (0, 10]")
         if self.fairness_schedule is not None:
             object.__setattr__(self, "fairness_schedule", self._checked_schedule(self.fairness_schedule))
-        if self.reward_credit != "shared":  # difference rewards compute the paper's per-slot term only
-            if self.reward_energy_exponent != 1:
-                _fail("reward_energy_exponent", self.reward_energy_exponent, "1 with reward_credit='difference'")
-            if self.reward_horizon != "slot":
-                _fail("reward_horizon", self.reward_horizon, "'slot' with reward_credit='difference'")
 
     def _check_starts(self) -> None:
         starts = self.uav_starts

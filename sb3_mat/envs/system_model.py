@@ -9,6 +9,7 @@ times in s, powers in W, energies in J.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -274,14 +275,15 @@ def difference_rewards(
     load: np.ndarray,
     penalties: np.ndarray,
     fairness_exponent: float = 1.0,
+    value: Callable[[float, float, float], float] | None = None,
 ) -> np.ndarray:
     """Difference rewards (Wolpert and Tumer 2002): ``r_m = R - R_{-m} - p_m``, shape (M,).
 
-    ``R`` is the first term of eq. 26 for the slot, ``f^u f^e / mean(E)``; ``R_{-m}`` is the same term had
-    ``uav_m`` not been there this slot: the UEs it served take their next best feasible option (eq. 31 without
-    its column), it adds no load, and ``S`` and ``C`` grow by what the other UAVs served. ``R_{-m}`` does not
-    depend on ``uav_m``'s move, so the move changes ``r_m`` exactly as it changes ``R``; what the other UAVs do
-    mostly cancels out. A slot that some UE could not finish without ``uav_m`` gives ``R_{-m} = 0``.
+    ``R`` is the team's term for the slot, by default the first term of eq. 26, ``f^u f^e / mean(E)``; ``R_{-m}``
+    is the same term had ``uav_m`` not been there this slot: the UEs it served take their next best feasible option
+    (eq. 31 without its column), it adds no load, and ``S`` and ``C`` grow by what the other UAVs served. ``R_{-m}``
+    does not depend on ``uav_m``'s move, so the move changes ``r_m`` exactly as it changes ``R``; what the other UAVs
+    do mostly cancels out. A slot that some UE could not finish without ``uav_m`` gives ``R_{-m} = 0``.
 
     :param local_energy: E^C_n, shape (N,).
     :param local_feasible: T^C_n <= T^max, shape (N,).
@@ -290,16 +292,24 @@ def difference_rewards(
     :param served: S_n before the slot, shape (N,).
     :param load: C_m before the slot, shape (M,).
     :param penalties: p_m, shape (M,).
-    :param fairness_exponent: the power of f^e in ``R`` (:func:`reward`).
+    :param fairness_exponent: the power of f^e in the default ``R`` (:func:`reward`).
+    :param value: the team's term from the slot's ``f^u``, ``f^e`` and total UE energy (J), in place of eq. 26's:
+        the env passes the reward it pays, e.g. the episode's objective so far, whose ``J_{t-1}`` cancels in
+        ``R - R_{-m}`` (``reward_horizon="episode"``, docs/MODEL.md "Difference rewards").
     """
     num_uavs = offload_energy.shape[1]
+    if value is None:
+        num_ues = len(local_energy)
+
+        def value(fairness_load: float, fairness_ue: float, total_energy: float) -> float:
+            return fairness_load * fairness_ue**fairness_exponent / (total_energy / num_ues)
 
     def team(feasible: np.ndarray) -> float:
         z, energy = offloading_decision(local_energy, local_feasible, offload_energy, feasible)
-        mean = float(energy.mean())
-        if not np.isfinite(mean):
+        total = float(energy.sum())
+        if not np.isfinite(total):
             return 0.0
-        return jain_index(load + ue_load(z, num_uavs)) * jain_index(served + (z > LOCAL)) ** fairness_exponent / mean
+        return value(jain_index(load + ue_load(z, num_uavs)), jain_index(served + (z > LOCAL)), total)
 
     full = team(offload_feasible)
     absent = np.empty(num_uavs)

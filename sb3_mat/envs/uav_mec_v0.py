@@ -90,6 +90,7 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import gymnasium
@@ -284,10 +285,12 @@ class raw_env(ParallelEnv):
         fairness_load = sm.jain_index(self.load)  # f^u_t
         fairness_ue = sm.jain_index(self.served)  # f^e_t
         total_energy = float(energy.sum())
-        if c.reward_horizon == "episode":
+        if c.reward_credit == "difference":
+            reward = sm.difference_rewards(*feasible, served, load, penalties, value=self._team_value())
+            if c.reward_horizon == "episode":
+                self._objective_gain(fairness_load, fairness_ue, total_energy)
+        elif c.reward_horizon == "episode":
             reward = self._objective_gain(fairness_load, fairness_ue, total_energy) - penalties
-        elif c.reward_credit == "difference":
-            reward = sm.difference_rewards(*feasible, served, load, penalties, self.fairness_exponent)
         else:
             reward = sm.reward(fairness_load, fairness_ue, energy, penalties, self.fairness_exponent, *self._energy_weight)
 
@@ -325,15 +328,33 @@ class raw_env(ParallelEnv):
             obs[:, self._nearest_start :] = self._nearest_ues()
         self.t += 1
         rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]  # the kernel's: the paper's reward
-        if c.reward_horizon == "episode":
-            rewards = self._objective_gain(f_u, f_e, total_energy) - penalties
-        elif c.reward_credit == "difference":
+        if c.reward_credit == "difference":
             options = self._feasible(self._options(out[:n], out[n : 2 * n]))  # the kernel's bits and cycles
-            rewards = sm.difference_rewards(*options, served, load, penalties, self.fairness_exponent)
+            rewards = sm.difference_rewards(*options, served, load, penalties, value=self._team_value())
+            if c.reward_horizon == "episode":
+                self._objective_gain(f_u, f_e, total_energy)
+        elif c.reward_horizon == "episode":
+            rewards = self._objective_gain(f_u, f_e, total_energy) - penalties
         elif self.fairness_exponent != 1 or c.reward_energy_exponent != 1:
             fairness = f_u * f_e**self.fairness_exponent
             rewards = sm.energy_weighted(fairness, total_energy / n, *self._energy_weight) - penalties
         return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
+
+    def _team_value(self) -> Callable[[float, float, float], float]:
+        """The team's term of this slot's reward from its f^u, f^e and total UE energy, for the counterfactual slots
+        of difference rewards (called after the slot's ``t`` and before :meth:`_objective_gain`): the slot's
+        ``f^u (f^e)^k / mean(E)`` weighted by ``reward_energy_exponent``, or with ``reward_horizon="episode"`` the
+        episode's objective so far, ``J_t`` (its ``J_{t-1}`` is the same with or without any one UAV)."""
+        c, k, energy_before = self.config, self.fairness_exponent, self._energy_sum
+
+        def value(fairness_load: float, fairness_ue: float, total_energy: float) -> float:
+            if c.reward_horizon == "episode":
+                return sm.episode_objective(
+                    fairness_load, fairness_ue, energy_before + total_energy, c.num_ues, self.t, k, *self._energy_weight
+                )
+            return sm.energy_weighted(fairness_load * fairness_ue**k, total_energy / c.num_ues, *self._energy_weight)
+
+        return value
 
     def _objective_gain(self, fairness_load: float, fairness_ue: float, total_energy: float) -> float:
         """``J_t - J_{t-1}`` (``reward_horizon="episode"``), after the slot's ``t`` and energy: the episode's
