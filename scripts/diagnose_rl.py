@@ -36,7 +36,11 @@ For each run folder given:
   others keeping the policy's moves) or a hover. It prints how often GREEDY's move earns more in the next slot (the
   training reward, the same env draws), the mean rewards, and how often the agent's critic ranks GREEDY's move
   above its own, over all cases and where GREEDY's earns more. A critic that ranks its own moves first where the
-  next slot says otherwise is the value at fault.
+  next slot says otherwise is the value at fault. The rewards are the team's, whatever credit the run learns from.
+* **What moves an agent's reward** (random-layout runs, ``--noise SIGMA``, 0 skips it). On the same states: how
+  much agent k's next-slot reward spreads when noise of std SIGMA is added to k's own move, and when it is added
+  to the others' moves instead, for the team's reward and for k's difference reward (``reward_credit``
+  "difference"). Under the shared credit each agent's critic must tell its own move's effect from the others'.
 
     python scripts/diagnose_rl.py runs/sweep/fast/mat/UavMec-M3-v0_1 runs/sweep/rl/mat/UavMec-M3-v0_1
 """
@@ -282,7 +286,8 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
     rng = np.random.default_rng(0)
     for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
         planner = GreedyPlanner(paper_view(config), layout_for_seed(config, seed), seed=0)
-        env = uav_mec_v0.parallel_env(config=config)
+        # the team's reward, whatever credit the run learns from: a difference reward ranks agent k's moves as it does
+        env = uav_mec_v0.parallel_env(config=config.replace(reward_credit="shared"))
         obs, _ = env.reset(seed=seed)
         for _ in range(config.num_slots):
             joint_obs = np.stack([obs[a] for a in env.agents])
@@ -325,6 +330,50 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
     }
 
 
+def credit_noise(model, config, layouts: int, sigma: float = 0.1, samples: int = 8) -> dict[str, float]:
+    """The table "What moves an agent's reward" for a random-layout ``config``: on every state the policy visits on
+    the held-out layouts, for each agent k, the spread (std over ``samples`` draws) of k's next-slot reward when
+    Gaussian noise of std ``sigma`` (action units) is added to k's own move, the others keeping theirs, and when it
+    is added to the others' moves instead; for the team's reward (the shared credit) and for k's difference reward,
+    both without k's penalty (its own, under either credit). Medians over the cases of the spreads and of the ratio
+    others / own."""
+    rng = np.random.default_rng(0)
+    ratios: dict[str, list[float]] = {"shared": [], "difference": []}
+    spreads: dict[str, list[list[float]]] = {"shared": [], "difference": []}
+    for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
+        envs = {credit: uav_mec_v0.parallel_env(config=config.replace(reward_credit=credit)) for credit in ratios}
+        obs = {credit: env.reset(seed=seed)[0] for credit, env in envs.items()}["shared"]
+        for _ in range(config.num_slots):
+            joint_obs = np.stack([obs[a] for a in envs["shared"].agents])
+            own = model.predict(joint_obs, deterministic=True)[0]
+            for k in range(config.num_uavs):
+                mine, others = np.zeros_like(own), rng.normal(0.0, sigma, (samples, *own.shape))
+                mine = np.repeat(mine[None], samples, axis=0)
+                mine[:, k] = others[:, k]
+                others[:, k] = 0.0
+                for credit, env in envs.items():
+                    agent = env.agents[k]
+                    std = []
+                    for noise in (mine, others):
+                        rewards = []
+                        for d in noise:
+                            joint = dict(zip(env.agents, np.clip(own + d, -1, 1).astype(np.float32), strict=True))
+                            _, reward, _, _, infos = copy.deepcopy(env).step(joint)
+                            rewards.append(reward[agent] + infos[agent]["penalty"])  # the team's term, k's share of it
+                        std.append(float(np.std(rewards)))
+                    spreads[credit].append(std)
+                    if std[0] > 0:
+                        ratios[credit].append(std[1] / std[0])
+            actions = dict(zip(envs["shared"].agents, own.astype(np.float32), strict=True))
+            obs = {credit: env.step(actions)[0] for credit, env in envs.items()}["shared"]
+    out = {"cases": len(spreads["shared"])}
+    for credit in ratios:
+        sd = np.array(spreads[credit])
+        out.update({f"{credit}_own": float(np.median(sd[:, 0])), f"{credit}_others": float(np.median(sd[:, 1]))})
+        out[f"{credit}_ratio"] = float(np.median(ratios[credit]))
+    return out
+
+
 def load_run(run: Path, which: str):
     """The run's scenario id, its evaluated scenario and its final or best model, with the critics it was trained
     with: every table here reads them."""
@@ -337,6 +386,50 @@ def load_run(run: Path, which: str):
     return env_id, config, model
 
 
+def random_layout_tables(runs: list[Path], loaded: dict, args: argparse.Namespace) -> None:
+    """The tables of random-layout runs: moves on layouts never seen, the critic's pick, what moves a reward."""
+    print(
+        "| run (layouts never seen) | (state, agent) cases | GREEDY's move earns more next slot | reward own / "
+        "GREEDY / hover | critic: Q(GREEDY) > Q(own) | ... where GREEDY earns more | critic: Q(own) > Q(hover) |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    searches = []
+    for run in runs:
+        _, config, model = loaded[run]
+        h = heldout_moves(model, config, args.layouts, args.candidates)
+        print(
+            f"| {run} | {h['cases']} | {h['greedy_pays']:.2f} | {h['reward_own']:.0f} / {h['reward_greedy']:.0f} / "
+            f"{h['reward_hover']:.0f} | {h['critic_greedy']:.2f} | {h['critic_greedy_where_pays']:.2f} | "
+            f"{h['critic_own_over_hover']:.2f} |"
+        )
+        searches.append((run, h))
+    if args.candidates:
+        print(
+            f"\n| run: the critic's pick of {args.candidates} random moves | its next-slot reward (own's) | "
+            "its Q > Q(own) | it earns more than own next slot | median distance from own (action units) |"
+        )
+        print("|---|---|---|---|---|")
+        for run, h in searches:
+            print(
+                f"| {run} | {h['reward_search']:.1f} ({h['reward_own']:.1f}) | {h['critic_search']:.2f} | "
+                f"{h['search_pays']:.2f} | {h['search_distance']:.2f} |"
+            )
+    if args.noise:
+        print(
+            f"\n| run: what moves agent k's next-slot reward (noise std {args.noise:g}) | cases | team reward: "
+            "spread from k's own noise / the others' / median ratio | k's difference reward: the same |"
+        )
+        print("|---|---|---|---|")
+        for run in runs:
+            _, config, model = loaded[run]
+            c = credit_noise(model, config, args.layouts, args.noise)
+            print(
+                f"| {run} | {c['cases']} | {c['shared_own']:.2f} / {c['shared_others']:.2f} / "
+                f"{c['shared_ratio']:.2f} | {c['difference_own']:.2f} / {c['difference_others']:.2f} / "
+                f"{c['difference_ratio']:.2f} |"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders (<folder>/mat/<env>_<N>)")
@@ -347,40 +440,20 @@ def main() -> None:
     parser.add_argument(
         "--candidates", type=int, default=64, help="uniform random moves the critic picks from, random-layout runs (0: none)"
     )
+    parser.add_argument(
+        "--noise", type=float, default=0.1, help="std of the action noise of the credit table, random-layout runs (0: skip)"
+    )
     args = parser.parse_args()
     if not 1 <= args.layouts <= 20:
         parser.error(f"--layouts {args.layouts} is invalid: allowed 1..20")
     if args.candidates < 0:
         parser.error(f"--candidates {args.candidates} is invalid: allowed 0 or more")
+    if not (np.isfinite(args.noise) and 0 <= args.noise <= 2):
+        parser.error(f"--noise {args.noise} is invalid: allowed a number in [0, 2]")
     loaded = {run: load_run(run, args.model) for run in args.runs}
     random_runs = [run for run in args.runs if loaded[run][1].ue_layout == "random"]
     if random_runs:
-        print(
-            "| run (layouts never seen) | (state, agent) cases | GREEDY's move earns more next slot | reward own / "
-            "GREEDY / hover | critic: Q(GREEDY) > Q(own) | ... where GREEDY earns more | critic: Q(own) > Q(hover) |"
-        )
-        print("|---|---|---|---|---|---|---|")
-        searches = []
-        for run in random_runs:
-            _, config, model = loaded[run]
-            h = heldout_moves(model, config, args.layouts, args.candidates)
-            print(
-                f"| {run} | {h['cases']} | {h['greedy_pays']:.2f} | {h['reward_own']:.0f} / {h['reward_greedy']:.0f} / "
-                f"{h['reward_hover']:.0f} | {h['critic_greedy']:.2f} | {h['critic_greedy_where_pays']:.2f} | "
-                f"{h['critic_own_over_hover']:.2f} |"
-            )
-            searches.append((run, h))
-        if args.candidates:
-            print(
-                f"\n| run: the critic's pick of {args.candidates} random moves | its next-slot reward (own's) | "
-                "its Q > Q(own) | it earns more than own next slot | median distance from own (action units) |"
-            )
-            print("|---|---|---|---|---|")
-            for run, h in searches:
-                print(
-                    f"| {run} | {h['reward_search']:.1f} ({h['reward_own']:.1f}) | {h['critic_search']:.2f} | "
-                    f"{h['search_pays']:.2f} | {h['search_distance']:.2f} |"
-                )
+        random_layout_tables(random_runs, loaded, args)
         args.runs = [run for run in args.runs if run not in random_runs]
         if not args.runs:
             return

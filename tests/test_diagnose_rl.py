@@ -94,3 +94,15 @@ def test_a_policy_only_checkpoint_is_refused(diagnose, tmp_path):
     model.save(run / f"{env_id}.zip", policy_only=True)
     with pytest.raises(SystemExit, match="saved policy-only"):
         diagnose.load_run(run, "final")
+
+
+def test_credit_noise_own_spread_is_the_same_under_either_credit(diagnose):
+    """``R_{-k}`` does not depend on agent k's move, so the same draws of k's own noise spread its difference reward
+    exactly as they spread the team's; the others' noise spreads the team's reward, which every agent gets."""
+    config = MecConfig(num_uavs=2, num_ues=40, num_slots=6, ue_layout="random", obs_coverage=True, obs_time=True,
+                       action_encoding="cartesian", reward_horizon="episode")  # fmt: skip
+    model = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), seed=0, policy_kwargs={"net_arch": [16]})
+    c = diagnose.credit_noise(model, config, layouts=1, sigma=0.5, samples=4)
+    assert c["cases"] == config.num_slots * config.num_uavs
+    assert c["shared_own"] > 0 and c["difference_own"] == pytest.approx(c["shared_own"], rel=1e-9)
+    assert c["shared_others"] > 0 and c["difference_others"] != c["shared_others"]
