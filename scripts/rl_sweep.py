@@ -312,6 +312,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e3-g2-pn-diff": _episode(
         "rl-any-reach", 4.0, 3.0, 0.04, env_kwargs={"reward_credit": "difference"}, **_G2_PN
     ),
+    # ... with split critics (critic_split): Q_m = V_m(s) + A_m(joint action, what each move reaches), so the moves are
+    # ranked by what they reach, not beside the whole joint state
+    "rl-any-reach-episode-e3-g2-pn-split": _episode(
+        "rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, policy_kwargs={"critic_split": True}
+    ),
     # ... with token pointer actors: each UAV flies toward a softmax-weighted mean of its 24 nearest UEs' offsets (and
     # of a "here" token), scored by a [64, 64] network from each token's embedding and the whole encoding
     "rl-any-reach-episode-e3-g2-pn-tp": _episode(

@@ -71,6 +71,9 @@ class MATPolicy(BasePolicy):
         a softmax-weighted mean of the tokens' offsets (their first two scaled features, in units of the longest move)
         and of a learned "here" token, so its move lies among what it sees; needs ``set_encoder``, a 2-d action and no
         ``pointer`` or ``waypoint_reach``. The move is written in ``action_encoding``.
+    :param critic_split: each critic is ``V_m(s) + A_m(a, what the moves reach)`` (:class:`MultiAgentCritic`'s
+        ``split``): the joint action enters only beside what ``critic_probes`` or ``critic_reach`` (one is needed)
+        read where each move ends, not beside the joint state.
     :param optimizer_class: optimizer.
     :param optimizer_kwargs: its extra arguments.
     """
@@ -103,6 +106,7 @@ class MATPolicy(BasePolicy):
         set_encoder: dict[str, Any] | None = None,
         critic_reach: dict[str, Any] | None = None,
         token_pointer: bool = False,
+        critic_split: bool = False,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -153,6 +157,7 @@ class MATPolicy(BasePolicy):
         critic_reach = _check_reach(critic_reach, int(observation_space.shape[0]), action_dim)
         if not isinstance(actor_agent_id, (bool, np.bool_)):
             raise ValueError(f"actor_agent_id={actor_agent_id!r} is invalid: allowed True or False")
+        _check_split(critic_split, critic_probes is not None or critic_reach is not None)
         if action_encoding not in ACTION_ENCODINGS:
             raise ValueError(f"action_encoding={action_encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
         if net_arch is None:
@@ -180,6 +185,7 @@ class MATPolicy(BasePolicy):
         self.set_encoder = set_encoder
         self.critic_reach = critic_reach
         self.token_pointer = bool(token_pointer)
+        self.critic_split = bool(critic_split)
         self._actor_args = (
             num_agents,
             self.obs_dim,
@@ -207,6 +213,7 @@ class MATPolicy(BasePolicy):
             bool(critic_layer_norm),
             None if critic_probes is None else {**critic_probes, "action_encoding": action_encoding},
             None if critic_reach is None else {**critic_reach, "action_encoding": action_encoding},
+            self.critic_split,
         )
         self._build(lr_schedule)
 
@@ -242,6 +249,7 @@ class MATPolicy(BasePolicy):
             set_encoder=self.set_encoder,
             critic_reach=self.critic_reach,
             token_pointer=self.token_pointer,
+            critic_split=self.critic_split,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )
@@ -317,6 +325,12 @@ def _check_pointer(pointer: Any, obs_dim: int, action_dim: int) -> dict[str, Any
     indices of the observation."""
     offsets, features, context = _check_points("pointer", pointer, ("offsets", "features", "context"), obs_dim, action_dim)
     return {"offsets": offsets.tolist(), "features": features.tolist(), "context": context.tolist()}
+
+
+def _check_split(split: Any, reaches: bool) -> None:
+    """``critic_split`` needs what the moves reach (``critic_probes`` or ``critic_reach``) for its action stream."""
+    if not isinstance(split, (bool, np.bool_)) or (split and not reaches):
+        raise ValueError(f"critic_split={split!r} is invalid: allowed False, or True with critic_probes or critic_reach")
 
 
 def _check_token_pointer(

@@ -402,6 +402,11 @@ class MultiAgentCritic(nn.Module):
         ``action_encoding``. For each agent's move ``d`` the critic gets ``sum_k sigma((radius - |offset_k - reach d|)
         / softness) [1, features_k]``: how many points the move's end covers and what they hold, exact where the
         probes interpolate, and smooth in the action.
+    :param split: each critic is the sum of two networks, ``Q_m(s, a) = V_m(s) + A_m(a, what the moves reach)``:
+        ``V_m`` sees the joint state and no action, ``A_m`` the joint action with what ``probes`` and ``reach`` read
+        where each move ends, and nothing else of the state (with ``shared``, the one-hot id of m too). The moves
+        are then ranked by egocentric features whatever the layout, and the state's value cannot swamp them
+        (the split of dueling networks, Wang et al. 2016, with the action's stream restricted to what moves reach).
     """
 
     agent_ids: th.Tensor
@@ -423,10 +428,12 @@ class MultiAgentCritic(nn.Module):
         layer_norm: bool = False,
         probes: dict | None = None,
         reach: dict | None = None,
+        split: bool = False,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
         self.shared = shared
+        self.split = bool(split)
         # how actions write moves, for probes and reach (both carry the policy's action_encoding)
         self.action_encoding = (probes or reach or {}).get("action_encoding", "polar")
         in_dim = state_dim + (num_agents if shared else 0)
@@ -445,10 +452,21 @@ class MultiAgentCritic(nn.Module):
             self.reach_radius, self.reach_scale = float(reach["radius"]), float(reach["reach"])
             self.reach_softness = float(reach["softness"])
             side_dim += num_agents * (1 + self.reach_features.shape[1])
-        self.q_networks = nn.ModuleList(
-            BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=side_dim, layer_norm=layer_norm)
-            for _ in range(n_critics)
-        )
+        if self.split:  # V_m(s) in q_networks, A_m(side) in a_networks
+            if not (self.probes or self.reach):
+                raise ValueError("split=True is invalid without probes or reach: allowed with what the moves reach")
+            self.q_networks = nn.ModuleList(
+                BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, layer_norm=layer_norm) for _ in range(n_critics)
+            )
+            a_dim = side_dim + (num_agents if shared else 0)
+            self.a_networks = nn.ModuleList(
+                BatchedMLP(groups, a_dim, net_arch, 1, activation_fn, layer_norm=layer_norm) for _ in range(n_critics)
+            )
+        else:
+            self.q_networks = nn.ModuleList(
+                BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=side_dim, layer_norm=layer_norm)
+                for _ in range(n_critics)
+            )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
 
     def reached(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
@@ -489,22 +507,39 @@ class MultiAgentCritic(nn.Module):
             return th.cat((state, self.agent_ids[:, None, :].expand(-1, state.shape[1], -1)), dim=-1)
         return state
 
+    def _advantage(self, i: int, side: th.Tensor) -> th.Tensor:
+        """With ``split``: critic ``i``'s ``A_m`` on ``side`` (M, B, side_dim) -> (M, B, 1)."""
+        if self.shared:
+            side = th.cat((side, self.agent_ids[:, None, :].expand(-1, side.shape[1], -1)), dim=-1)
+        return self.a_networks[i](side)
+
+    def _q(self, i: int, state: th.Tensor, side: th.Tensor) -> th.Tensor:
+        x = self._state_input(state)
+        if self.split:
+            return self.q_networks[i](x) + self._advantage(i, side)
+        return self.q_networks[i](x, side)
+
     def forward(self, state: th.Tensor, joint_action: th.Tensor) -> tuple[th.Tensor, ...]:
         """``state`` (M, B, state_dim), ``joint_action`` (M, B, joint_action_dim) -> n_critics x (M, B, 1).
 
-        The input of each Q_m is ``[s, a]`` (plus the one-hot id of m when shared).
+        The input of each Q_m is ``[s, a]`` (plus the one-hot id of m when shared); with ``split``, ``s`` goes to
+        ``V_m`` and ``a`` with what the moves reach to ``A_m``.
         """
-        x, side = self._state_input(state), self._side(state, joint_action)
-        return tuple(q(x, side) for q in self.q_networks)
+        side = self._side(state, joint_action)
+        return tuple(self._q(i, state, side) for i in range(len(self.q_networks)))
 
     def q1_forward(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
         """The first critic only (for the actor update), (M, B, 1)."""
-        return self.q_networks[0](self._state_input(state), self._side(state, joint_action))
+        return self._q(0, state, self._side(state, joint_action))
 
     def q1_candidates(self, state: th.Tensor, joint_actions: th.Tensor) -> th.Tensor:
         """The first critic on each of ``K`` joint actions per state: ``state`` (M, B, state_dim), ``joint_actions``
         (M, B, K, joint_action_dim) -> (M, B, K); the state's share of the first layer is computed once."""
         side = self._side(state[:, :, None], joint_actions)
+        if self.split:
+            m, b, k = side.shape[:3]
+            advantage = self._advantage(0, side.reshape(m, b * k, -1)).view(m, b, k)
+            return self.q_networks[0](self._state_input(state)) + advantage
         first: BatchedMLP = self.q_networks[0]  # type: ignore[assignment]  # ModuleList items are Modules
         return first.forward_sides(self._state_input(state), side)[..., 0]
 
