@@ -286,8 +286,9 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
     rng = np.random.default_rng(0)
     for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
         planner = GreedyPlanner(paper_view(config), layout_for_seed(config, seed), seed=0)
-        # the team's reward, whatever credit the run learns from: a difference reward ranks agent k's moves as it does
-        env = uav_mec_v0.parallel_env(config=config.replace(reward_credit="shared"))
+        # the team's reward, whatever credit the run learns from: a difference reward ranks agent k's moves as it does;
+        # the numpy backend, which copies fast (a copy of the numba one pickles its compiled slot)
+        env = uav_mec_v0.parallel_env(backend="numpy", config=config.replace(reward_credit="shared"))
         obs, _ = env.reset(seed=seed)
         for _ in range(config.num_slots):
             joint_obs = np.stack([obs[a] for a in env.agents])
@@ -341,7 +342,9 @@ def credit_noise(model, config, layouts: int, sigma: float = 0.1, samples: int =
     ratios: dict[str, list[float]] = {"shared": [], "difference": []}
     spreads: dict[str, list[list[float]]] = {"shared": [], "difference": []}
     for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
-        envs = {credit: uav_mec_v0.parallel_env(config=config.replace(reward_credit=credit)) for credit in ratios}
+        envs = {
+            credit: uav_mec_v0.parallel_env(backend="numpy", config=config.replace(reward_credit=credit)) for credit in ratios
+        }
         obs = {credit: env.reset(seed=seed)[0] for credit, env in envs.items()}["shared"]
         for _ in range(config.num_slots):
             joint_obs = np.stack([obs[a] for a in envs["shared"].agents])
