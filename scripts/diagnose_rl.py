@@ -331,6 +331,51 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
     }
 
 
+def heldout_deviations(model, config, layouts: int, every: int = 2, candidates: int = 64) -> dict[str, float]:
+    """The table "True values of moves on layouts never seen" for a random-layout ``config``: on the policy's own
+    episodes on the held-out layouts, every ``every`` slot, each agent in turn plays GREEDY's move (planned for that
+    layout from the state) or the move its critic ranks first among ``candidates`` uniform random ones, and then every
+    UAV follows the policy to T. The discounted return from that slot (the team's reward) is the move's true
+    ``Q^pi(s, a)``, as the one-step deviations table has it on the fixed layout; against it, the critic's ranking."""
+    env = uav_mec_v0.parallel_env(backend="numpy", config=config.replace(reward_credit="shared"))
+    agents, rng = env.possible_agents, np.random.default_rng(0)
+    rows = []
+    for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
+        planner = GreedyPlanner(paper_view(config), layout_for_seed(config, seed), seed=0)
+        obs, _ = env.reset(seed=seed)
+        prefix = []
+        for _ in range(config.num_slots):
+            prefix.append(np.array(model.predict(np.stack([obs[a] for a in agents]), deterministic=True)[0]))
+            obs, *_ = env.step(dict(zip(agents, prefix[-1], strict=True)))
+        for t in range(0, config.num_slots, every):
+            base, (stacked, own, positions, served) = replayed_return(model, env, seed, prefix, t)
+            greedy = encode_moves(
+                polar_to_moves(planner.to_actions(positions, planner.next_points(positions, served, t))),
+                config.action_encoding,
+            )
+            for k in range(config.num_uavs):
+                joints = np.repeat(own[None], candidates + 2, axis=0)  # own, GREEDY's, then the random ones
+                joints[1, k] = np.clip(greedy[k], -1, 1)
+                joints[2:, k] = rng.uniform(-1, 1, (candidates, own.shape[1]))
+                q = agent_q(model, stacked, joints, k)
+                pick = 2 + int(np.argmax(q[2:]))
+                true_greedy = replayed_return(model, env, seed, prefix, t, k, joints[1, k].astype(np.float32))[0]
+                true_pick = replayed_return(model, env, seed, prefix, t, k, joints[pick, k].astype(np.float32))[0]
+                rows.append([base, true_greedy, true_pick, q[0], q[1], q[pick]])
+    r = np.array(rows)  # true own, GREEDY, pick; Q own, GREEDY, pick
+    pays = r[:, 1] > r[:, 0]
+    return {
+        "cases": len(r),
+        "greedy_pays": float(pays.mean()),
+        "greedy_gain": float(np.mean((r[:, 1] - r[:, 0]) / np.abs(r[:, 0]))),
+        "critic_greedy": float((r[:, 4] > r[:, 3]).mean()),
+        "critic_greedy_where_pays": float((r[pays, 4] > r[pays, 3]).mean()) if pays.any() else float("nan"),
+        "critic_agrees": float(((r[:, 4] > r[:, 3]) == pays).mean()),
+        "pick_pays": float((r[:, 2] > r[:, 0]).mean()),
+        "pick_gain": float(np.mean((r[:, 2] - r[:, 0]) / np.abs(r[:, 0]))),
+    }
+
+
 def credit_noise(model, config, layouts: int, sigma: float = 0.1, samples: int = 8) -> dict[str, float]:
     """The table "What moves an agent's reward" for a random-layout ``config``: on every state the policy visits on
     the held-out layouts, for each agent k, the spread (std over ``samples`` draws) of k's next-slot reward when
@@ -416,6 +461,21 @@ def random_layout_tables(runs: list[Path], loaded: dict, args: argparse.Namespac
             print(
                 f"| {run} | {h['reward_search']:.1f} ({h['reward_own']:.1f}) | {h['critic_search']:.2f} | "
                 f"{h['search_pays']:.2f} | {h['search_distance']:.2f} |"
+            )
+    if args.deviations > 0:
+        print(
+            "\n| run: true values of moves (the policy flying on to T) | cases | GREEDY's move raises the return | its "
+            "mean gain | critic: Q(GREEDY) > Q(own), where it does | critic agrees with the true order | the critic's "
+            f"pick of {args.candidates} raises the return | its mean gain |"
+        )
+        print("|---|---|---|---|---|---|---|---|")
+        for run in runs:
+            _, config, model = loaded[run]
+            d = heldout_deviations(model, config, args.layouts, candidates=max(args.candidates, 1))
+            print(
+                f"| {run} | {d['cases']} | {d['greedy_pays']:.2f} | {d['greedy_gain']:+.3f} | "
+                f"{d['critic_greedy_where_pays']:.2f} | {d['critic_agrees']:.2f} | {d['pick_pays']:.2f} | "
+                f"{d['pick_gain']:+.3f} |"
             )
     if args.noise:
         print(

@@ -317,6 +317,17 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e3-g2-pn-split": _episode(
         "rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, policy_kwargs={"critic_split": True}
     ),
+    # ... whose actors regress onto the best of 16 moves the split critic scores around their own (action_search)
+    "rl-any-reach-episode-e3-g2-pn-split-search": _episode(
+        "rl-any-reach",
+        4.0,
+        3.0,
+        0.04,
+        **_G2_PN,
+        policy_kwargs={"critic_split": True},
+        action_search=16,
+        action_search_sigma=1.0,
+    ),
     # ... with token pointer actors: each UAV flies toward a softmax-weighted mean of its 24 nearest UEs' offsets (and
     # of a "here" token), scored by a [64, 64] network from each token's embedding and the whole encoding
     "rl-any-reach-episode-e3-g2-pn-tp": _episode(
