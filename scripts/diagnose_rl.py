@@ -37,6 +37,9 @@ For each run folder given:
   training reward, the same env draws), the mean rewards, and how often the agent's critic ranks GREEDY's move
   above its own, over all cases and where GREEDY's earns more. A critic that ranks its own moves first where the
   next slot says otherwise is the value at fault. The rewards are the team's, whatever credit the run learns from.
+  With ``--deviations`` above 0, the same moves' true values too: every other slot, GREEDY's move and the critic's
+  pick of ``--candidates`` random moves, each followed by the policy to T (the env replays the episode from its
+  reset seed), against the critic's order.
 * **What moves an agent's reward** (random-layout runs, ``--noise SIGMA``, 0 skips it). On the same states: how
   much agent k's next-slot reward spreads when noise of std SIGMA is added to k's own move, and when it is added
   to the others' moves instead, for the team's reward and for k's difference reward (``reward_credit``
@@ -336,7 +339,8 @@ def heldout_deviations(model, config, layouts: int, every: int = 2, candidates: 
     episodes on the held-out layouts, every ``every`` slot, each agent in turn plays GREEDY's move (planned for that
     layout from the state) or the move its critic ranks first among ``candidates`` uniform random ones, and then every
     UAV follows the policy to T. The discounted return from that slot (the team's reward) is the move's true
-    ``Q^pi(s, a)``, as the one-step deviations table has it on the fixed layout; against it, the critic's ranking."""
+    ``Q^pi(s, a)``, as the one-step deviations table has it on the fixed layout; against it, the critic's ranking.
+    Gains and gaps are in units of the mean |return| of the own moves."""
     env = uav_mec_v0.parallel_env(backend="numpy", config=config.replace(reward_credit="shared"))
     agents, rng = env.possible_agents, np.random.default_rng(0)
     rows = []
@@ -367,12 +371,13 @@ def heldout_deviations(model, config, layouts: int, every: int = 2, candidates: 
     return {
         "cases": len(r),
         "greedy_pays": float(pays.mean()),
-        "greedy_gain": float(np.mean((r[:, 1] - r[:, 0]) / np.abs(r[:, 0]))),
+        "greedy_gain": float(np.mean(r[:, 1] - r[:, 0]) / np.mean(np.abs(r[:, 0]))),
         "critic_greedy": float((r[:, 4] > r[:, 3]).mean()),
         "critic_greedy_where_pays": float((r[pays, 4] > r[pays, 3]).mean()) if pays.any() else float("nan"),
         "critic_agrees": float(((r[:, 4] > r[:, 3]) == pays).mean()),
         "pick_pays": float((r[:, 2] > r[:, 0]).mean()),
-        "pick_gain": float(np.mean((r[:, 2] - r[:, 0]) / np.abs(r[:, 0]))),
+        "pick_gain": float(np.mean(r[:, 2] - r[:, 0]) / np.mean(np.abs(r[:, 0]))),
+        "gap": float(np.median(np.abs(r[:, 1] - r[:, 0])) / np.mean(np.abs(r[:, 0]))),
     }
 
 
@@ -465,15 +470,15 @@ def random_layout_tables(runs: list[Path], loaded: dict, args: argparse.Namespac
     if args.deviations > 0:
         print(
             "\n| run: true values of moves (the policy flying on to T) | cases | GREEDY's move raises the return | its "
-            "mean gain | critic: Q(GREEDY) > Q(own), where it does | critic agrees with the true order | the critic's "
-            f"pick of {args.candidates} raises the return | its mean gain |"
+            "mean gain | median gap GREEDY - own | critic: Q(GREEDY) > Q(own), where it does | critic agrees with the "
+            f"true order | the critic's pick of {args.candidates} raises the return | its mean gain |"
         )
-        print("|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|")
         for run in runs:
             _, config, model = loaded[run]
             d = heldout_deviations(model, config, args.layouts, candidates=max(args.candidates, 1))
             print(
-                f"| {run} | {d['cases']} | {d['greedy_pays']:.2f} | {d['greedy_gain']:+.3f} | "
+                f"| {run} | {d['cases']} | {d['greedy_pays']:.2f} | {d['greedy_gain']:+.3f} | {d['gap']:.3f} | "
                 f"{d['critic_greedy_where_pays']:.2f} | {d['critic_agrees']:.2f} | {d['pick_pays']:.2f} | "
                 f"{d['pick_gain']:+.3f} |"
             )

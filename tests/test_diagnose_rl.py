@@ -106,3 +106,27 @@ def test_credit_noise_own_spread_is_the_same_under_either_credit(diagnose):
     assert c["cases"] == config.num_slots * config.num_uavs
     assert c["shared_own"] > 0 and c["difference_own"] == pytest.approx(c["shared_own"], rel=1e-9)
     assert c["shared_others"] > 0 and c["difference_others"] != c["shared_others"]
+
+
+def test_true_values_against_critics_that_always_prefer_one_move(diagnose, monkeypatch):
+    """A critic that ranks GREEDY's move above every other agrees with the true order exactly where GREEDY's move raises
+    the true return; one that ranks the own move first agrees exactly where it does not."""
+    config = MecConfig(num_uavs=2, num_ues=20, num_slots=6, ue_layout="random", obs_coverage=True, obs_time=True,
+                       action_encoding="cartesian")  # fmt: skip
+    model = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), seed=0, policy_kwargs={"net_arch": [16]})
+    found = {}
+    for preferred in (0, 1):  # joints[0] is the own move, joints[1] GREEDY's
+
+        def prefers(_model, _obs, joints, _k, preferred=preferred):
+            q = np.zeros(len(joints))
+            q[preferred] = 1.0
+            return q
+
+        monkeypatch.setattr(diagnose, "agent_q", prefers)
+        found[preferred] = diagnose.heldout_deviations(model, config, layouts=1, every=3, candidates=3)
+    own, greedy = found[0], found[1]
+    assert own["cases"] == greedy["cases"] == 2 * config.num_uavs
+    assert own["greedy_pays"] == greedy["greedy_pays"] > 0  # the true values do not depend on the critic
+    assert greedy["critic_agrees"] == pytest.approx(greedy["greedy_pays"])
+    assert own["critic_agrees"] == pytest.approx(1 - own["greedy_pays"])
+    assert greedy["critic_greedy_where_pays"] == 1.0 and own["critic_greedy_where_pays"] == 0.0
