@@ -334,16 +334,20 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
     }
 
 
-def heldout_deviations(model, config, layouts: int, every: int = 2, candidates: int = 64) -> dict[str, float]:
+def heldout_deviations(
+    model, config, layouts: int, every: int = 2, candidates: int = 64, local: int = 4, sigma: float = 0.1
+) -> dict[str, float]:
     """The table "True values of moves on layouts never seen" for a random-layout ``config``: on the policy's own
     episodes on the held-out layouts, every ``every`` slot, each agent in turn plays GREEDY's move (planned for that
     layout from the state) or the move its critic ranks first among ``candidates`` uniform random ones, and then every
     UAV follows the policy to T. The discounted return from that slot (the team's reward) is the move's true
     ``Q^pi(s, a)``, as the one-step deviations table has it on the fixed layout; against it, the critic's ranking.
-    Gains and gaps are in units of the mean |return| of the own moves."""
+    Gains and gaps are in units of the mean |return| of the own moves. And ``local`` moves near the own one (N(0,
+    ``sigma``^2) added): how often the critic's change of Q from the own move has the sign of the true change, what the
+    actor's gradient step relies on."""
     env = uav_mec_v0.parallel_env(backend="numpy", config=config.replace(reward_credit="shared"))
     agents, rng = env.possible_agents, np.random.default_rng(0)
-    rows = []
+    rows, signs = [], []
     for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
         planner = GreedyPlanner(paper_view(config), layout_for_seed(config, seed), seed=0)
         obs, _ = env.reset(seed=seed)
@@ -366,6 +370,14 @@ def heldout_deviations(model, config, layouts: int, every: int = 2, candidates: 
                 true_greedy = replayed_return(model, env, seed, prefix, t, k, joints[1, k].astype(np.float32))[0]
                 true_pick = replayed_return(model, env, seed, prefix, t, k, joints[pick, k].astype(np.float32))[0]
                 rows.append([base, true_greedy, true_pick, q[0], q[1], q[pick]])
+                if local:
+                    near = np.repeat(own[None], local, axis=0)
+                    near[:, k] = np.clip(own[k] + rng.normal(0.0, sigma, (local, own.shape[1])), -1, 1)
+                    q_near = agent_q(model, stacked, near, k) - q[0]
+                    for move, dq in zip(near[:, k].astype(np.float32), q_near, strict=True):
+                        true = replayed_return(model, env, seed, prefix, t, k, move)[0] - base
+                        if true != 0:
+                            signs.append(np.sign(dq) == np.sign(true))
     r = np.array(rows)  # true own, GREEDY, pick; Q own, GREEDY, pick
     pays = r[:, 1] > r[:, 0]
     return {
@@ -378,6 +390,7 @@ def heldout_deviations(model, config, layouts: int, every: int = 2, candidates: 
         "pick_pays": float((r[:, 2] > r[:, 0]).mean()),
         "pick_gain": float(np.mean(r[:, 2] - r[:, 0]) / np.mean(np.abs(r[:, 0]))),
         "gap": float(np.median(np.abs(r[:, 1] - r[:, 0])) / np.mean(np.abs(r[:, 0]))),
+        "local_sign": float(np.mean(signs)) if signs else float("nan"),
     }
 
 
@@ -471,16 +484,17 @@ def random_layout_tables(runs: list[Path], loaded: dict, args: argparse.Namespac
         print(
             "\n| run: true values of moves (the policy flying on to T) | cases | GREEDY's move raises the return | its "
             "mean gain | median gap GREEDY - own | critic: Q(GREEDY) > Q(own), where it does | critic agrees with the "
-            f"true order | the critic's pick of {args.candidates} raises the return | its mean gain |"
+            f"true order | the critic's pick of {args.candidates} raises the return | its mean gain | moves N(0, 0.1^2) "
+            "away: the critic's change has the true change's sign |"
         )
-        print("|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         for run in runs:
             _, config, model = loaded[run]
             d = heldout_deviations(model, config, args.layouts, candidates=max(args.candidates, 1))
             print(
                 f"| {run} | {d['cases']} | {d['greedy_pays']:.2f} | {d['greedy_gain']:+.3f} | {d['gap']:.3f} | "
                 f"{d['critic_greedy_where_pays']:.2f} | {d['critic_agrees']:.2f} | {d['pick_pays']:.2f} | "
-                f"{d['pick_gain']:+.3f} |"
+                f"{d['pick_gain']:+.3f} | {d['local_sign']:.2f} |"
             )
     if args.noise:
         print(
