@@ -452,64 +452,68 @@ def load_run(run: Path, which: str):
     return env_id, config, model
 
 
+def _table(header: str, rows: list[str]) -> None:
+    """A markdown table: ``header`` (its cells between pipes), the rule under it, then ``rows``."""
+    print(header)
+    print("|---" * (header.count("|") - 1) + "|")
+    for row in rows:
+        print(row)
+
+
 def random_layout_tables(runs: list[Path], loaded: dict, args: argparse.Namespace) -> None:
-    """The tables of random-layout runs: moves on layouts never seen, the critic's pick, what moves a reward."""
-    print(
+    """The tables of random-layout runs: moves on layouts never seen, the critic's pick, true values, what moves a
+    reward."""
+    moves = {run: heldout_moves(loaded[run][2], loaded[run][1], args.layouts, args.candidates) for run in runs}
+    _table(
         "| run (layouts never seen) | (state, agent) cases | GREEDY's move earns more next slot | reward own / "
-        "GREEDY / hover | critic: Q(GREEDY) > Q(own) | ... where GREEDY earns more | critic: Q(own) > Q(hover) |"
-    )
-    print("|---|---|---|---|---|---|---|")
-    searches = []
-    for run in runs:
-        _, config, model = loaded[run]
-        h = heldout_moves(model, config, args.layouts, args.candidates)
-        print(
+        "GREEDY / hover | critic: Q(GREEDY) > Q(own) | ... where GREEDY earns more | critic: Q(own) > Q(hover) |",
+        [
             f"| {run} | {h['cases']} | {h['greedy_pays']:.2f} | {h['reward_own']:.0f} / {h['reward_greedy']:.0f} / "
             f"{h['reward_hover']:.0f} | {h['critic_greedy']:.2f} | {h['critic_greedy_where_pays']:.2f} | "
             f"{h['critic_own_over_hover']:.2f} |"
-        )
-        searches.append((run, h))
+            for run, h in moves.items()
+        ],
+    )
     if args.candidates:
-        print(
-            f"\n| run: the critic's pick of {args.candidates} random moves | its next-slot reward (own's) | "
-            "its Q > Q(own) | it earns more than own next slot | median distance from own (action units) |"
-        )
-        print("|---|---|---|---|---|")
-        for run, h in searches:
-            print(
+        print()
+        _table(
+            f"| run: the critic's pick of {args.candidates} random moves | its next-slot reward (own's) | "
+            "its Q > Q(own) | it earns more than own next slot | median distance from own (action units) |",
+            [
                 f"| {run} | {h['reward_search']:.1f} ({h['reward_own']:.1f}) | {h['critic_search']:.2f} | "
                 f"{h['search_pays']:.2f} | {h['search_distance']:.2f} |"
-            )
-    if args.deviations > 0:
-        print(
-            "\n| run: true values of moves (the policy flying on to T) | cases | GREEDY's move raises the return | its "
-            "mean gain | median gap GREEDY - own | critic: Q(GREEDY) > Q(own), where it does | critic agrees with the "
-            f"true order | the critic's pick of {args.candidates} raises the return | its mean gain | moves N(0, 0.1^2) "
-            "away: the critic's change has the true change's sign |"
+                for run, h in moves.items()
+            ],
         )
-        print("|---|---|---|---|---|---|---|---|---|---|")
-        for run in runs:
-            _, config, model = loaded[run]
-            d = heldout_deviations(model, config, args.layouts, candidates=max(args.candidates, 1))
-            print(
+    if args.deviations > 0:
+        picks = max(args.candidates, 1)
+        print()
+        _table(
+            "| run: true values of moves (the policy flying on to T) | cases | GREEDY's move raises the return | its "
+            "mean gain | median gap GREEDY - own | critic: Q(GREEDY) > Q(own), where it does | critic agrees with the "
+            f"true order | the critic's pick of {picks} raises the return | its mean gain | moves N(0, 0.1^2) "
+            "away: the critic's change has the true change's sign |",
+            [
                 f"| {run} | {d['cases']} | {d['greedy_pays']:.2f} | {d['greedy_gain']:+.3f} | {d['gap']:.3f} | "
                 f"{d['critic_greedy_where_pays']:.2f} | {d['critic_agrees']:.2f} | {d['pick_pays']:.2f} | "
                 f"{d['pick_gain']:+.3f} | {d['local_sign']:.2f} |"
-            )
-    if args.noise:
-        print(
-            f"\n| run: what moves agent k's next-slot reward (noise std {args.noise:g}) | cases | team reward: "
-            "spread from k's own noise / the others' / median ratio | k's difference reward: the same |"
+                for run in runs
+                for d in [heldout_deviations(loaded[run][2], loaded[run][1], args.layouts, candidates=picks)]
+            ],
         )
-        print("|---|---|---|---|")
-        for run in runs:
-            _, config, model = loaded[run]
-            c = credit_noise(model, config, args.layouts, args.noise)
-            print(
+    if args.noise:
+        print()
+        _table(
+            f"| run: what moves agent k's next-slot reward (noise std {args.noise:g}) | cases | team reward: "
+            "spread from k's own noise / the others' / median ratio | k's difference reward: the same |",
+            [
                 f"| {run} | {c['cases']} | {c['shared_own']:.2f} / {c['shared_others']:.2f} / "
                 f"{c['shared_ratio']:.2f} | {c['difference_own']:.2f} / {c['difference_others']:.2f} / "
                 f"{c['difference_ratio']:.2f} |"
-            )
+                for run in runs
+                for c in [credit_noise(loaded[run][2], loaded[run][1], args.layouts, args.noise)]
+            ],
+        )
 
 
 def main() -> None:
