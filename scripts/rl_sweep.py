@@ -328,6 +328,12 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
         action_search=16,
         action_search_sigma=1.0,
     ),
+    # ... whose actors also climb the known model's gain of the slot on the UEs they see (model_gain lambda, kappa 3:
+    # each UE the move's end covers and no other UAV does, weighted 1 + 3 w_n), beside the critic with its scale out
+    **{
+        f"rl-any-reach-episode-e3-g2-pn-mg{tag}": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, model_gain=gain)
+        for tag, gain in (("1", 1.0), ("4", 4.0), ("16", 16.0))
+    },
     # ... with token pointer actors: each UAV flies toward a softmax-weighted mean of its 24 nearest UEs' offsets (and
     # of a "here" token), scored by a [64, 64] network from each token's embedding and the whole encoding
     "rl-any-reach-episode-e3-g2-pn-tp": _episode(

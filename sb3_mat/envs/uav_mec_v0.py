@@ -638,12 +638,15 @@ def nearest_ue_reach(config: MecConfig, softness: float = 2.0) -> dict[str, Any]
     """The ``critic_reach`` of MAT's critics (:class:`~sb3_mat.policies.MATPolicy`) over the ``obs_nearest_ues``
     tokens: each token's offset, its ``S_n / T``, f^e weight and covered-by-another flag as its features, R^max and
     d^max in units of L, and the edge's ``softness`` (metres) in the same units: the critic sees how many of the K
-    nearest UEs each move's end covers, and what they hold."""
+    nearest UEs each move's end covers, and what they hold. Of the features (``S_n / T``, ``w_n``, covered by another
+    UAV), ``weight`` and ``covered`` name the columns of the last two."""
     encoder = nearest_ue_encoder(config)
     tokens = np.asarray(encoder["tokens"])
     return {
         "offsets": tokens[:, :2].tolist(),
         "features": tokens[:, 2:].tolist(),
+        "weight": 1,
+        "covered": 2,
         "radius": config.coverage_radius / config.side_length,
         "reach": config.max_flight / config.side_length,
         "softness": softness / config.side_length,

@@ -17,6 +17,7 @@ from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_
 
 from sb3_mat.agents import AgentLayout
 from sb3_mat.buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.envs.geometry import decode_moves_t
 from sb3_mat.mat.saving import SavingMixin
 from sb3_mat.noise import DecayingNormalNoise, ParameterNoise
 from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic
@@ -118,6 +119,15 @@ class MAT(SavingMixin, DDPG):
         units.
     :param action_search_ascent: the weight of MADDPG's ascent ``-Q_m(pi_m) / mean|Q_m|`` kept beside the search's
         regression (Q's scale taken out, as in TD3+BC, Fujimoto and Gu 2021); 0: the search alone.
+    :param model_gain: a weight ``lambda`` > 0 adds to each actor's ascent on its critic (Q's scale taken out,
+        ``-Q_m(pi_m) / mean|Q_m|``) the known model's gain of the slot on the points its observation lists,
+        ``-lambda G_m(pi_m(o_m))`` (:meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain`, smooth in the
+        move): the one-step part of the value taken from the model, whose gradient in the action is exact where the
+        learned critic's may not be (the model-based actor gradient of SVG(1), Heess et al. 2015, here with the
+        model's one-slot coverage in place of the reward and the critic kept for the rest). Needs ``policy_kwargs``
+        ``critic_reach`` with its ``weight`` and ``covered`` columns. 0: off, as the paper.
+    :param model_gain_fairness: ``kappa`` in the gain's ``(1 + kappa w_k)``: how much a point's f^e weight counts beside
+        the energy its coverage saves.
     :param policy_gradient: ``"per-agent"`` (MADDPG, the paper): agent m's actor step scores its own actor's action
         with the batch's actions of the other agents. ``"joint"``: every agent's action comes from its current actor,
         and each critic's gradient reaches every actor, so the actors climb the critics over the joint action
@@ -185,6 +195,8 @@ class MAT(SavingMixin, DDPG):
         action_search: int = 0,
         action_search_sigma: float = 0.3,
         action_search_ascent: float = 0.0,
+        model_gain: float = 0.0,
+        model_gain_fairness: float = 3.0,
         policy_gradient: str = "per-agent",
         reset_interval: int = 0,
         policy_average: float = 0.0,
@@ -236,6 +248,8 @@ class MAT(SavingMixin, DDPG):
         self.action_search = action_search
         self.action_search_sigma = action_search_sigma
         self.action_search_ascent = action_search_ascent
+        self.model_gain = model_gain
+        self.model_gain_fairness = model_gain_fairness
         self.policy_gradient = policy_gradient
         self.reset_interval = reset_interval
         if isinstance(policy_average, bool) or not isinstance(policy_average, (int, float)) or not 0 <= policy_average <= 1:
@@ -288,14 +302,7 @@ class MAT(SavingMixin, DDPG):
             raise ValueError(f"reset_interval={interval!r} is invalid: allowed 0 (never) or an integer >= 1 (updates)")
         if self.policy_gradient not in POLICY_GRADIENTS:
             raise ValueError(f"policy_gradient={self.policy_gradient!r} is invalid: allowed one of {POLICY_GRADIENTS}")
-        k = self.action_search
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0 or k == 1:
-            raise ValueError(f"action_search={k!r} is invalid: allowed 0 (off) or an integer >= 2 (actions scored per sample)")
-        for name, least in (("action_search_sigma", "> 0"), ("action_search_ascent", ">= 0")):
-            value = getattr(self, name)
-            number = not isinstance(value, bool) and isinstance(value, (int, float)) and np.isfinite(value)
-            if not (number and (value > 0 if least == "> 0" else value >= 0)):
-                raise ValueError(f"{name}={value!r} is invalid: allowed a finite number {least}")
+        self._check_actor_objective()
         if self.replay_buffer_class is None:
             self.replay_buffer_class = PrioritizedMultiAgentReplayBuffer if self.prioritized else MultiAgentReplayBuffer
         if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
@@ -321,10 +328,32 @@ class MAT(SavingMixin, DDPG):
         super()._setup_model()
         self.n_steps = n_steps
         self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
+        if self.model_gain > 0 and (self.action_search > 0 or getattr(self.critic, "reach_weight", None) is None):
+            raise ValueError(
+                f"model_gain={self.model_gain!r} is invalid here: allowed 0, or > 0 with policy_kwargs critic_reach "
+                "naming its weight and covered columns (uav_mec_v0.nearest_ue_reach) and without action_search"
+            )
         self._setup_average()
         self._setup_noise()
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
+
+    def _check_actor_objective(self) -> None:
+        """The settings of the actors' objective (``action_search``, ``model_gain``), checked."""
+        k = self.action_search
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0 or k == 1:
+            raise ValueError(f"action_search={k!r} is invalid: allowed 0 (off) or an integer >= 2 (actions scored per sample)")
+        bounds = {
+            "action_search_sigma": "> 0",
+            "action_search_ascent": ">= 0",
+            "model_gain": ">= 0",
+            "model_gain_fairness": ">= 0",
+        }
+        for name, least in bounds.items():
+            value = getattr(self, name)
+            number = not isinstance(value, bool) and isinstance(value, (int, float)) and np.isfinite(value)
+            if not (number and (value > 0 if least == "> 0" else value >= 0)):
+                raise ValueError(f"{name}={value!r} is invalid: allowed a finite number {least}")
 
     def _setup_average(self) -> None:
         """The running average of the actors that deterministic predictions fly (``policy_average``)."""
@@ -421,7 +450,8 @@ class MAT(SavingMixin, DDPG):
     def actor_loss(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
         """The actors' losses (M,) on ``data``: MADDPG's ``-Q_m(s, a_1, .., pi_m(o_m), .., a_M)``, plus ``action_reg``
         times the mean squared output before tanh; with ``action_search``, the squared distance to the searched action
-        (plus ``action_search_ascent`` times the ascent, Q's scale taken out). The hook to override for another actor
+        (plus ``action_search_ascent`` times the ascent, Q's scale taken out); with ``model_gain``, the ascent with Q's
+        scale taken out less ``model_gain`` times the model's gain of the own move. The hook to override for another actor
         objective."""
         if self.action_search > 0:
             joint, pre_squash = self._actor_joint_action(data)
@@ -431,6 +461,13 @@ class MAT(SavingMixin, DDPG):
                 q = self.critic.q1_forward(data.observations, joint)
                 scale = q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
                 loss = loss - self.action_search_ascent * q.mean(dim=(1, 2)) / scale
+        elif self.model_gain > 0:
+            joint, pre_squash = self._actor_joint_action(data)
+            q = self.critic.q1_forward(data.observations, joint)
+            scale = q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
+            moves = decode_moves_t(self._own_blocks(joint), self.critic.action_encoding)
+            gain = self.critic.reach_gain(self._own_blocks(data.observations), moves, self.model_gain_fairness)
+            loss = -q.mean(dim=(1, 2)) / scale - self.model_gain * gain.mean(dim=1)
         else:
             q, pre_squash = self._actor_q(data)
             loss = -q.mean(dim=(1, 2))

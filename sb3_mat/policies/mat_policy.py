@@ -65,8 +65,10 @@ class MATPolicy(BasePolicy):
         :func:`sb3_mat.envs.uav_mec_v0.nearest_ue_encoder` gives it. The critics see the joint state as it is.
     :param critic_reach: None, or the critics also see what each agent's move reaches among points its observation
         lists (:class:`MultiAgentCritic`'s ``reach``): a mapping of ``offsets`` (K, 2) and ``features`` (K, F)
-        observation indices, and ``radius``, ``reach`` and ``softness`` > 0 in the offsets' units. For uav_mec_v0's
-        ``obs_nearest_ues`` tokens, :func:`sb3_mat.envs.uav_mec_v0.nearest_ue_reach` gives it.
+        observation indices, and ``radius``, ``reach`` and ``softness`` > 0 in the offsets' units; optionally ``weight``
+        and ``covered``, the feature columns of each point's f^e weight and of whether another agent covers it (what
+        MAT's ``model_gain`` reads). For uav_mec_v0's ``obs_nearest_ues`` tokens,
+        :func:`sb3_mat.envs.uav_mec_v0.nearest_ue_reach` gives it.
     :param token_pointer: the actors point at the ``set_encoder``'s tokens (:class:`MultiAgentActor`): each flies toward
         a softmax-weighted mean of the tokens' offsets (their first two scaled features, in units of the longest move)
         and of a learned "here" token, so its move lies among what it sees; needs ``set_encoder``, a 2-d action and no
@@ -391,8 +393,12 @@ def _check_reach(reach: Any, obs_dim: int, action_dim: int) -> dict[str, Any] | 
     if reach is None:
         return None
     keys = ("offsets", "features", "radius", "reach", "softness")
-    if not isinstance(reach, dict) or set(reach) != set(keys):
-        raise ValueError(f"critic_reach={reach!r} is invalid: allowed None or a mapping with {', '.join(keys)}")
+    optional = ("weight", "covered")
+    if not isinstance(reach, dict) or not set(keys) <= set(reach) <= set(keys + optional):
+        raise ValueError(
+            f"critic_reach={reach!r} is invalid: allowed None or a mapping with {', '.join(keys)} (and optionally "
+            f"{', '.join(optional)})"
+        )
     if action_dim != 2:
         raise ValueError(f"critic_reach needs a 2-d action (a move): the action has size {action_dim}")
     offsets, features = np.asarray(reach["offsets"]), np.asarray(reach["features"])
@@ -405,10 +411,21 @@ def _check_reach(reach: Any, obs_dim: int, action_dim: int) -> dict[str, Any] | 
                 f"critic_reach {part} of shape {index.shape} are invalid: allowed (K, {width or 'F'}) integer indices in "
                 f"0..{obs_dim - 1}, one row per point"
             )
+    columns = {}
+    for name in optional:
+        if name in reach:
+            column = reach[name]
+            if isinstance(column, bool) or not isinstance(column, (int, np.integer)) or not 0 <= column < features.shape[1]:
+                raise ValueError(
+                    f"critic_reach {name}={column!r} is invalid: allowed a column of features, an integer in "
+                    f"0..{features.shape[1] - 1}"
+                )
+            columns[name] = int(column)
     return {
         "offsets": offsets.tolist(),
         "features": features.tolist(),
         **{name: _positive(f"critic_reach {name}", reach[name]) for name in keys[2:]},
+        **columns,
     }
 
 

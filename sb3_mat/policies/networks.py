@@ -451,6 +451,7 @@ class MultiAgentCritic(nn.Module):
             self.register_buffer("reach_features", th.as_tensor(reach["features"], dtype=th.long), persistent=False)
             self.reach_radius, self.reach_scale = float(reach["radius"]), float(reach["reach"])
             self.reach_softness = float(reach["softness"])
+            self.reach_weight, self.reach_covered = reach.get("weight"), reach.get("covered")
             side_dim += num_agents * (1 + self.reach_features.shape[1])
         if self.split:  # V_m(s) in q_networks, A_m(side) in a_networks
             if not (self.probes or self.reach):
@@ -493,6 +494,21 @@ class MultiAgentCritic(nn.Module):
         gap = th.linalg.vector_norm(offsets - self.reach_scale * moves[..., None, :], dim=-1)  # (..., M, K)
         covered = th.sigmoid((self.reach_radius - gap) / self.reach_softness)[..., None]
         return th.cat((covered.sum(dim=-2), (covered * features).sum(dim=-2)), dim=-1).flatten(-2)
+
+    def reach_gain(self, obs: th.Tensor, moves: th.Tensor, fairness: float) -> th.Tensor:
+        """With ``reach`` naming its ``weight`` and ``covered`` columns: what one agent's move gains this slot among the
+        points it lists, by the known coverage model rather than a learned value. ``obs`` (..., obs) is the agent's own
+        observation, ``moves`` (..., 2) its move in units of the longest; the gain (...) is the mean over the K points
+        of ``sigma((radius - |offset_k - reach d|) / softness) (1 - covered_k) (1 + fairness w_k)``: each point the
+        move's end covers and no other agent does saves its local energy (the 1) and moves f^e by its weight w_k."""
+        if not self.reach or self.reach_weight is None or self.reach_covered is None:
+            raise ValueError("reach_gain needs critic_reach with its weight and covered columns")
+        offsets = obs[..., self.reach_offsets]  # (..., K, 2)
+        features = obs[..., self.reach_features]  # (..., K, F)
+        gap = th.linalg.vector_norm(offsets - self.reach_scale * moves[..., None, :], dim=-1)  # (..., K)
+        covered = th.sigmoid((self.reach_radius - gap) / self.reach_softness)
+        value = (1.0 - features[..., self.reach_covered]) * (1.0 + fairness * features[..., self.reach_weight])
+        return (covered * value).mean(dim=-1)
 
     def _side(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
         extra = [self.reached(state, joint_action)] if self.probes else []
