@@ -60,7 +60,7 @@ import torch as th
 from sb3_mat.baselines import GreedyPlanner, make_baseline
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs import uav_mec_v0
-from sb3_mat.envs.geometry import encode_moves, polar_to_moves
+from sb3_mat.envs.geometry import decode_actions, encode_moves, polar_to_moves
 from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes
 from sb3_mat.experiments import layout_of, load_model, paper_view
 from sb3_mat.heldout import served_summary
@@ -334,6 +334,19 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
     }
 
 
+def model_gain(config, obs: np.ndarray, action: np.ndarray, fairness: float, softness: float = 2.0) -> float:
+    """What the known coverage model says one UAV's move gains this slot among the UEs its observation lists (the
+    gain MAT's ``model_gain`` climbs), in metres and numpy, from the tokens of ``obs``: each UE the move's end covers
+    (a sigmoid edge of ``softness`` m at R^max) and no other UAV covers now, weighted ``1 + fairness w_n``, averaged
+    over the tokens."""
+    reach = uav_mec_v0.nearest_ue_reach(config, softness)
+    offsets = obs[np.asarray(reach["offsets"])] * config.side_length  # (K, 2), metres
+    _served, weight, other = obs[np.asarray(reach["features"])].T
+    end = config.max_flight * polar_to_moves(decode_actions(np.clip(action, -1, 1), config.action_encoding))
+    edge = 1 / (1 + np.exp(-(config.coverage_radius - np.hypot(*(offsets - end).T)) / softness))
+    return float(np.mean(edge * (1 - other) * (1 + fairness * weight)))
+
+
 def heldout_deviations(
     model, config, layouts: int, every: int = 2, candidates: int = 64, local: int = 4, sigma: float = 0.1
 ) -> dict[str, float]:
@@ -344,10 +357,18 @@ def heldout_deviations(
     ``Q^pi(s, a)``, as the one-step deviations table has it on the fixed layout; against it, the critic's ranking.
     Gains and gaps are in units of the mean |return| of the own moves. And ``local`` moves near the own one (N(0,
     ``sigma``^2) added): how often the critic's change of Q from the own move has the sign of the true change, what the
-    actor's gradient step relies on."""
+    actor's gradient step relies on, and of the change of the next slot's reward alone; with UE tokens in the view, the
+    same for the known model's gain of the slot (:func:`model_gain`, what ``model_gain`` adds to the actor's step)."""
     env = uav_mec_v0.parallel_env(backend="numpy", config=config.replace(reward_credit="shared"))
     agents, rng = env.possible_agents, np.random.default_rng(0)
-    rows, signs = [], []
+    fairness = getattr(model, "model_gain_fairness", 3.0)
+    tokens = config.obs_nearest_ues > 0
+    rows, signs = [], {"critic": [], "critic_next": [], "model": [], "model_next": []}
+
+    def agree(key: str, change: float, truth: float) -> None:
+        if truth != 0 and change != 0:
+            signs[key].append(np.sign(change) == np.sign(truth))
+
     for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
         planner = GreedyPlanner(paper_view(config), layout_for_seed(config, seed), seed=0)
         obs, _ = env.reset(seed=seed)
@@ -356,6 +377,7 @@ def heldout_deviations(
             prefix.append(np.array(model.predict(np.stack([obs[a] for a in agents]), deterministic=True)[0]))
             obs, *_ = env.step(dict(zip(agents, prefix[-1], strict=True)))
         for t in range(0, config.num_slots, every):
+            at_t = _env_at(env, seed, prefix, t) if local else None
             base, (stacked, own, positions, served) = replayed_return(model, env, seed, prefix, t)
             greedy = encode_moves(
                 polar_to_moves(planner.to_actions(positions, planner.next_points(positions, served, t))),
@@ -374,10 +396,18 @@ def heldout_deviations(
                     near = np.repeat(own[None], local, axis=0)
                     near[:, k] = np.clip(own[k] + rng.normal(0.0, sigma, (local, own.shape[1])), -1, 1)
                     q_near = agent_q(model, stacked, near, k) - q[0]
-                    for move, dq in zip(near[:, k].astype(np.float32), q_near, strict=True):
+                    reward_own = next_reward(at_t, own)
+                    gain_own = model_gain(config, stacked[k], own[k], fairness) if tokens else 0.0
+                    for joint, dq in zip(near, q_near, strict=True):
+                        move = joint[k].astype(np.float32)
                         true = replayed_return(model, env, seed, prefix, t, k, move)[0] - base
-                        if true != 0:
-                            signs.append(np.sign(dq) == np.sign(true))
+                        next_change = next_reward(at_t, joint) - reward_own
+                        agree("critic", dq, true)
+                        agree("critic_next", dq, next_change)
+                        if tokens:
+                            dg = model_gain(config, stacked[k], move, fairness) - gain_own
+                            agree("model", dg, true)
+                            agree("model_next", dg, next_change)
     r = np.array(rows)  # true own, GREEDY, pick; Q own, GREEDY, pick
     pays = r[:, 1] > r[:, 0]
     return {
@@ -390,8 +420,16 @@ def heldout_deviations(
         "pick_pays": float((r[:, 2] > r[:, 0]).mean()),
         "pick_gain": float(np.mean(r[:, 2] - r[:, 0]) / np.mean(np.abs(r[:, 0]))),
         "gap": float(np.median(np.abs(r[:, 1] - r[:, 0])) / np.mean(np.abs(r[:, 0]))),
-        "local_sign": float(np.mean(signs)) if signs else float("nan"),
+        **{f"local_{key}": float(np.mean(found)) if found else float("nan") for key, found in signs.items()},
     }
+
+
+def _env_at(env, seed: int, prefix: list[np.ndarray], start: int):
+    """A copy of ``env`` reset with ``seed`` and flown through the ``prefix`` joint actions before slot ``start``."""
+    env.reset(seed=seed)
+    for t in range(start):
+        env.step(dict(zip(env.possible_agents, prefix[t], strict=True)))
+    return copy.deepcopy(env)
 
 
 def credit_noise(model, config, layouts: int, sigma: float = 0.1, samples: int = 8) -> dict[str, float]:
@@ -487,18 +525,31 @@ def random_layout_tables(runs: list[Path], loaded: dict, args: argparse.Namespac
         )
     if args.deviations > 0:
         picks = max(args.candidates, 1)
+        deviations = {
+            run: heldout_deviations(loaded[run][2], loaded[run][1], args.layouts, candidates=picks, sigma=args.local_sigma)
+            for run in runs
+        }
         print()
         _table(
             "| run: true values of moves (the policy flying on to T) | cases | GREEDY's move raises the return | its "
             "mean gain | median gap GREEDY - own | critic: Q(GREEDY) > Q(own), where it does | critic agrees with the "
-            f"true order | the critic's pick of {picks} raises the return | its mean gain | moves N(0, 0.1^2) "
-            "away: the critic's change has the true change's sign |",
+            f"true order | the critic's pick of {picks} raises the return | its mean gain |",
             [
                 f"| {run} | {d['cases']} | {d['greedy_pays']:.2f} | {d['greedy_gain']:+.3f} | {d['gap']:.3f} | "
                 f"{d['critic_greedy_where_pays']:.2f} | {d['critic_agrees']:.2f} | {d['pick_pays']:.2f} | "
-                f"{d['pick_gain']:+.3f} | {d['local_sign']:.2f} |"
-                for run in runs
-                for d in [heldout_deviations(loaded[run][2], loaded[run][1], args.layouts, candidates=picks)]
+                f"{d['pick_gain']:+.3f} |"
+                for run, d in deviations.items()
+            ],
+        )
+        print()
+        _table(
+            f"| run: moves N(0, {args.local_sigma:g}^2) from the own one | the critic's change of Q has the sign of "
+            "the return's change | ... of the next slot's reward's | the model's gain (model_gain) has the sign of "
+            "the return's change | ... of the next slot's reward's |",
+            [
+                f"| {run} | {d['local_critic']:.2f} | {d['local_critic_next']:.2f} | {d['local_model']:.2f} | "
+                f"{d['local_model_next']:.2f} |"
+                for run, d in deviations.items()
             ],
         )
     if args.noise:
@@ -529,7 +580,12 @@ def main() -> None:
     parser.add_argument(
         "--noise", type=float, default=0.1, help="std of the action noise of the credit table, random-layout runs (0: skip)"
     )
+    parser.add_argument(
+        "--local-sigma", type=float, default=0.1, help="std of the moves near the own one, random-layout runs' true values"
+    )
     args = parser.parse_args()
+    if not (np.isfinite(args.local_sigma) and 0 < args.local_sigma <= 2):
+        parser.error(f"--local-sigma {args.local_sigma} is invalid: allowed a number in (0, 2]")
     if not 1 <= args.layouts <= 20:
         parser.error(f"--layouts {args.layouts} is invalid: allowed 1..20")
     if args.candidates < 0:

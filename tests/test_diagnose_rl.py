@@ -130,3 +130,42 @@ def test_true_values_against_critics_that_always_prefer_one_move(diagnose, monke
     assert greedy["critic_agrees"] == pytest.approx(greedy["greedy_pays"])
     assert own["critic_agrees"] == pytest.approx(1 - own["greedy_pays"])
     assert greedy["critic_greedy_where_pays"] == 1.0 and own["critic_greedy_where_pays"] == 0.0
+
+
+def test_the_model_gain_in_numpy_is_the_critics(diagnose):
+    """Two implementations of the gain MAT's ``model_gain`` climbs: the script's in numpy and metres from the tokens,
+    the critic's in torch and units of L."""
+    import torch as th
+
+    from sb3_mat.envs.geometry import decode_moves_t
+
+    config = MecConfig(num_uavs=3, num_ues=15, ue_layout="random", obs_coverage=True, obs_time=True, obs_served=False,
+                       obs_nearest_ues=6, action_encoding="cartesian")  # fmt: skip
+    env = uav_mec_v0.parallel_env(backend="numpy", config=config)
+    obs, _ = env.reset(seed=5)
+    for _ in range(3):
+        obs, *_ = env.step({a: np.array([0.5, -0.4], np.float32) for a in env.agents})
+    kwargs = {"critic_reach": uav_mec_v0.nearest_ue_reach(config), "net_arch": [8]}
+    critic = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), policy_kwargs=kwargs).critic
+    for agent in env.agents:
+        for move in ([0.0, 0.0], [0.9, 0.2], [-0.3, -0.7]):
+            action = np.array(move)
+            want = critic.reach_gain(th.as_tensor(obs[agent]), decode_moves_t(th.as_tensor(action).float(), "cartesian"), 2.0)
+            assert diagnose.model_gain(config, obs[agent], action, 2.0) == pytest.approx(float(want), rel=1e-4, abs=1e-7)
+
+
+def test_local_signs_flip_with_the_critic_and_the_model(diagnose, monkeypatch):
+    """Each local case counts whether a change has the true change's sign; a negated critic (or model) gets exactly the
+    cases the other missed."""
+    config = MecConfig(num_uavs=2, num_ues=20, num_slots=6, ue_layout="random", obs_coverage=True, obs_time=True,
+                       obs_nearest_ues=5, action_encoding="cartesian")  # fmt: skip
+    model = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), seed=0, policy_kwargs={"net_arch": [16]})
+    kwargs = {"layouts": 1, "every": 3, "candidates": 2, "sigma": 0.3}
+    plain = diagnose.heldout_deviations(model, config, **kwargs)
+    critic, gain = diagnose.agent_q, diagnose.model_gain
+    monkeypatch.setattr(diagnose, "agent_q", lambda *args: -critic(*args))
+    monkeypatch.setattr(diagnose, "model_gain", lambda *args: -gain(*args))
+    negated = diagnose.heldout_deviations(model, config, **kwargs)
+    for key in ("local_critic", "local_critic_next", "local_model", "local_model_next"):
+        assert 0 < plain[key] < 1
+        assert plain[key] + negated[key] == pytest.approx(1.0)
