@@ -334,6 +334,11 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
         f"rl-any-reach-episode-e3-g2-pn-mg{tag}": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, model_gain=gain)
         for tag, gain in (("1", 1.0), ("4", 4.0), ("16", 16.0))
     },
+    # ... whose actors regress onto the best of 16 moves around their own (action_search, stds up to 1), each scored by
+    # the critic with its scale out plus 4 times the model's gain
+    "rl-any-reach-episode-e3-g2-pn-mg4-search": _episode(
+        "rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, model_gain=4.0, action_search=16, action_search_sigma=1.0
+    ),
     # ... with token pointer actors: each UAV flies toward a softmax-weighted mean of its 24 nearest UEs' offsets (and
     # of a "here" token), scored by a [64, 64] network from each token's embedding and the whole encoding
     "rl-any-reach-episode-e3-g2-pn-tp": _episode(

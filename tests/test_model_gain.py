@@ -41,7 +41,7 @@ def test_the_gain_is_the_coverage_model_on_the_env_state():
         obs, *_ = env.step({a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents})
     assert env.served.sum() > 0 and len(set(env.served.tolist())) > 1
     vec = make_vec_env(1, seed=0, config=CONFIG)
-    kwargs = {"critic_reach": uav_mec_v0.nearest_ue_reach(CONFIG), "net_arch": [8]}
+    kwargs = {"critic_reach": uav_mec_v0.nearest_ue_reach(CONFIG), "net_arch": [8], "action_encoding": "cartesian"}
     critic = MAT("MlpPolicy", vec, policy_kwargs=kwargs).critic
     for k, agent in enumerate(env.agents):
         for move in ([0.0, 0.0], [0.6, -0.3], [-0.2, 0.9]):
@@ -59,8 +59,7 @@ def test_the_gain_needs_its_columns_and_a_valid_weight():
         MAT("MlpPolicy", env, model_gain=-1.0, policy_kwargs={"critic_reach": reach})
     with pytest.raises(ValueError, match=r"model_gain_fairness=nan is invalid: allowed a finite number >= 0"):
         MAT("MlpPolicy", env, model_gain=1.0, model_gain_fairness=float("nan"), policy_kwargs={"critic_reach": reach})
-    searching = {"policy_kwargs": {"critic_reach": reach}, "action_search": 4}
-    for kwargs in ({}, {"policy_kwargs": {"critic_reach": bare}}, searching):
+    for kwargs in ({}, {"policy_kwargs": {"critic_reach": bare}}):
         with pytest.raises(ValueError, match=r"model_gain=1\.0 is invalid here: allowed 0, or > 0 with policy_kwargs"):
             MAT("MlpPolicy", env, model_gain=1.0, **kwargs)
     columns = r"critic_reach weight=7 is invalid: allowed a column of features, an integer in 0\.\.2$"
@@ -70,7 +69,7 @@ def test_the_gain_needs_its_columns_and_a_valid_weight():
 
 def test_actor_steps_climb_the_gain(tmp_path):
     env = make_vec_env(2, seed=0, config=CONFIG)
-    kwargs = {"critic_reach": uav_mec_v0.nearest_ue_reach(CONFIG), "net_arch": [32, 32]}
+    kwargs = {"critic_reach": uav_mec_v0.nearest_ue_reach(CONFIG), "net_arch": [32, 32], "action_encoding": "cartesian"}
     model = MAT("MlpPolicy", env, seed=0, learning_starts=400, batch_size=64, buffer_size=1000, model_gain=100.0,
                 learning_rate=1e-3, policy_kwargs=kwargs)  # fmt: skip
     model.learn(400)  # the replay filled with random moves, no update yet
@@ -89,3 +88,27 @@ def test_actor_steps_climb_the_gain(tmp_path):
     assert mean_gain() > before + 0.05
     model.save(tmp_path / "m.zip")
     assert MAT.load(tmp_path / "m.zip", env=env).model_gain == 100.0
+
+
+@pytest.mark.parametrize("gain", [1e6, 1e-9])
+def test_a_search_scores_the_models_gain_beside_the_critic(gain):
+    """With ``action_search`` the gain joins the search's score: weighted far above the critic, the searched action
+    gains at least what the actor's own does (its own is candidate 0) on every sample; weighted far below, the
+    untrained critic picks, and on some samples the searched action gains less."""
+    env = make_vec_env(1, seed=0, config=CONFIG)
+    kwargs = {"critic_reach": uav_mec_v0.nearest_ue_reach(CONFIG), "net_arch": [16], "action_encoding": "cartesian"}
+    model = MAT("MlpPolicy", env, seed=0, learning_starts=200, batch_size=128, buffer_size=500, model_gain=gain,
+                action_search=8, action_search_sigma=1.0, policy_kwargs=kwargs)  # fmt: skip
+    model.learn(200)
+    data = model.replay_buffer.sample(128)
+    own_obs = model._own_blocks(data.observations)
+    with th.no_grad():
+        joint, _ = model._actor_joint_action(data)
+        best = model._searched_actions(data, joint)
+        gains = [
+            model.critic.reach_gain(own_obs, decode_moves_t(a, "cartesian"), 3.0) for a in (model._own_blocks(joint), best)
+        ]
+    if gain > 1:
+        assert bool((gains[1] >= gains[0] - 1e-6).all()) and float((gains[1] > gains[0]).float().mean()) > 0.5
+    else:
+        assert bool((gains[1] < gains[0] - 1e-6).any())

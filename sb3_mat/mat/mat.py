@@ -125,7 +125,8 @@ class MAT(SavingMixin, DDPG):
         move): the one-step part of the value taken from the model, whose gradient in the action is exact where the
         learned critic's may not be (the model-based actor gradient of SVG(1), Heess et al. 2015, here with the
         model's one-slot coverage in place of the reward and the critic kept for the rest). Needs ``policy_kwargs``
-        ``critic_reach`` with its ``weight`` and ``covered`` columns. 0: off, as the paper.
+        ``critic_reach`` with its ``weight`` and ``covered`` columns. With ``action_search`` the gain is added to the
+        search's score instead, ``Q_m / mean|Q_m| + lambda G_m`` for each candidate. 0: off, as the paper.
     :param model_gain_fairness: ``kappa`` in the gain's ``(1 + kappa w_k)``: how much a point's f^e weight counts beside
         the energy its coverage saves.
     :param policy_gradient: ``"per-agent"`` (MADDPG, the paper): agent m's actor step scores its own actor's action
@@ -328,10 +329,10 @@ class MAT(SavingMixin, DDPG):
         super()._setup_model()
         self.n_steps = n_steps
         self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
-        if self.model_gain > 0 and (self.action_search > 0 or getattr(self.critic, "reach_weight", None) is None):
+        if self.model_gain > 0 and getattr(self.critic, "reach_weight", None) is None:
             raise ValueError(
                 f"model_gain={self.model_gain!r} is invalid here: allowed 0, or > 0 with policy_kwargs critic_reach "
-                "naming its weight and covered columns (uav_mec_v0.nearest_ue_reach) and without action_search"
+                "naming its weight and covered columns (uav_mec_v0.nearest_ue_reach)"
             )
         self._setup_average()
         self._setup_noise()
@@ -501,6 +502,11 @@ class MAT(SavingMixin, DDPG):
             for i in range(m):
                 joints[i, :, :, i] = candidates[i]
             q = self.critic.q1_candidates(data.observations, joints.view(m, b, k, m * act))  # (M, B, K)
+            if self.model_gain > 0:  # the critic with its scale out, plus the model's gain of each candidate
+                q = q / q.abs().mean(dim=(1, 2), keepdim=True).clamp_min(1e-8)
+                moves = decode_moves_t(candidates, self.critic.action_encoding)  # (M, B, K, 2)
+                own_obs = self._own_blocks(data.observations)[:, :, None]  # (M, B, 1, obs)
+                q = q + self.model_gain * self.critic.reach_gain(own_obs, moves, self.model_gain_fairness)
             index = q.argmax(dim=-1)
             return th.gather(candidates, 2, index[:, :, None, None].expand(m, b, 1, act))[:, :, 0]
 
