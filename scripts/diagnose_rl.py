@@ -432,6 +432,41 @@ def _env_at(env, seed: int, prefix: list[np.ndarray], start: int):
     return copy.deepcopy(env)
 
 
+def gain_maxima(model, config, layouts: int, candidates: int = 64, local: int = 8, sigma: float = 0.1) -> dict[str, float]:
+    """Is the policy at a maximum of the known model's gain of the slot (:func:`model_gain`, what ``model_gain`` climbs)?
+    On the policy's episodes on the held-out layouts, for each (state, agent): how often a move N(0, ``sigma``^2) from
+    the own one gains more (a local maximum: none does), and the best gain of ``candidates`` uniform random moves
+    against the own move's (a global one: none gains more)."""
+    env = uav_mec_v0.parallel_env(backend="numpy", config=config)
+    agents, rng = env.possible_agents, np.random.default_rng(0)
+    fairness = getattr(model, "model_gain_fairness", 3.0)
+    ups, own, best, distance = [], [], [], []
+    for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
+        obs, _ = env.reset(seed=seed)
+        for _ in range(config.num_slots):
+            stacked = np.stack([obs[a] for a in agents]).astype(np.float32)
+            action = np.array(model.predict(stacked, deterministic=True)[0])
+            for k in range(config.num_uavs):
+                here = model_gain(config, stacked[k], action[k], fairness)
+                near = np.clip(action[k] + rng.normal(0.0, sigma, (local, action.shape[1])), -1, 1)
+                ups.extend(model_gain(config, stacked[k], move, fairness) > here for move in near)
+                moves = rng.uniform(-1, 1, (candidates, action.shape[1]))
+                gains = [model_gain(config, stacked[k], move, fairness) for move in moves]
+                own.append(here)
+                best.append(max(gains))
+                distance.append(float(np.linalg.norm(moves[int(np.argmax(gains))] - action[k])))
+            obs, *_ = env.step(dict(zip(agents, action, strict=True)))
+    own_a, best_a = np.array(own), np.array(best)
+    return {
+        "cases": len(own),
+        "local_up": float(np.mean(ups)),
+        "own": float(own_a.mean()),
+        "best": float(best_a.mean()),
+        "own_at_best": float(np.mean(own_a >= best_a)),
+        "best_distance": float(np.median(distance)),
+    }
+
+
 def credit_noise(model, config, layouts: int, sigma: float = 0.1, samples: int = 8) -> dict[str, float]:
     """The table "What moves an agent's reward" for a random-layout ``config``: on every state the policy visits on
     the held-out layouts, for each agent k, the spread (std over ``samples`` draws) of k's next-slot reward when
@@ -550,6 +585,20 @@ def random_layout_tables(runs: list[Path], loaded: dict, args: argparse.Namespac
                 f"| {run} | {d['local_critic']:.2f} | {d['local_critic_next']:.2f} | {d['local_model']:.2f} | "
                 f"{d['local_model_next']:.2f} |"
                 for run, d in deviations.items()
+            ],
+        )
+    tokens = [run for run in runs if loaded[run][1].obs_nearest_ues > 0]
+    if tokens and args.candidates:
+        print()
+        _table(
+            f"| run: the model's gain (model_gain) at the policy's moves | cases | moves N(0, {args.local_sigma:g}^2) "
+            f"away gain more | own move's gain | best of {args.candidates} random moves' | the own move gains at least "
+            "as much | median distance of the best from own (action units) |",
+            [
+                f"| {run} | {g['cases']} | {g['local_up']:.2f} | {g['own']:.3f} | {g['best']:.3f} | "
+                f"{g['own_at_best']:.2f} | {g['best_distance']:.2f} |"
+                for run in tokens
+                for g in [gain_maxima(loaded[run][2], loaded[run][1], args.layouts, args.candidates, sigma=args.local_sigma)]
             ],
         )
     if args.noise:

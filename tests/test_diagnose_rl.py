@@ -169,3 +169,20 @@ def test_local_signs_flip_with_the_critic_and_the_model(diagnose, monkeypatch):
     for key in ("local_critic", "local_critic_next", "local_model", "local_model_next"):
         assert 0 < plain[key] < 1
         assert plain[key] + negated[key] == pytest.approx(1.0)
+
+
+def test_gain_maxima_against_gains_that_peak_or_dip_at_the_own_move(diagnose, monkeypatch):
+    """A policy that always hovers, against a gain that peaks at the hover (every other move gains less: a maximum, local
+    and global) and one that dips there (every other move gains more)."""
+    config = MecConfig(num_uavs=2, num_ues=20, num_slots=4, ue_layout="random", obs_coverage=True, obs_time=True,
+                       obs_nearest_ues=5, action_encoding="cartesian")  # fmt: skip
+    model = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), seed=0, policy_kwargs={"net_arch": [16]})
+    monkeypatch.setattr(model, "predict", lambda obs, deterministic=True: (np.zeros((len(obs), 2), np.float32), None))
+    found = {}
+    for sign in (-1.0, 1.0):
+        monkeypatch.setattr(diagnose, "model_gain", lambda _c, _o, action, _f, sign=sign: sign * float(np.sum(action**2)))
+        found[sign] = diagnose.gain_maxima(model, config, layouts=1, candidates=8, local=4)
+    peak, dip = found[-1.0], found[1.0]
+    assert peak["cases"] == dip["cases"] == config.num_slots * config.num_uavs
+    assert peak["local_up"] == 0.0 and peak["own_at_best"] == 1.0 and peak["best"] < peak["own"] == 0.0
+    assert dip["local_up"] == 1.0 and dip["own_at_best"] == 0.0 and dip["best"] > dip["own"] == 0.0
