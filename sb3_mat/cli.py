@@ -207,6 +207,18 @@ def evaluate(
             min=1,
         ),
     ] = None,
+    refine: Annotated[
+        int,
+        typer.Option(
+            help="with --heldout: also fly each run with each UAV's moves refined at flight time, the best of its "
+            "policy's move and this many around it by the coverage model's gain (0: none)",
+            min=0,
+        ),
+    ] = 0,
+    refine_sigma: Annotated[float, typer.Option(help="with --refine: the std of the drawn moves (action units)", min=0)] = 0.3,
+    refine_fairness: Annotated[
+        float, typer.Option(help="with --refine: kappa, how much the UEs' f^e weights count in the gain", min=0)
+    ] = 3.0,
 ) -> None:
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
     on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
@@ -225,13 +237,18 @@ def evaluate(
         raise CliError(f"--num-ues {num_ues} is invalid without --heldout: allowed only with --heldout N")
     if num_uavs is not None and not heldout:
         raise CliError(f"--num-uavs {num_uavs} is invalid without --heldout: allowed only with --heldout N")
+    if refine and not heldout:
+        raise CliError(f"--refine {refine} is invalid without --heldout: allowed only with --heldout N")
     if heldout:
         from sb3_mat.heldout import HELDOUT_BASELINES, evaluate_heldout
         from sb3_mat.zoo import get_model_path
 
         runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
         planners = tuple(baseline) if baseline else HELDOUT_BASELINES
-        summary = evaluate_heldout(runs, out, heldout, planners, load_best, trusted, num_ues=num_ues, num_uavs=num_uavs)
+        refined = {"candidates": refine, "sigma": refine_sigma, "fairness": refine_fairness} if refine else None
+        summary = evaluate_heldout(
+            runs, out, heldout, planners, load_best, trusted, num_ues=num_ues, num_uavs=num_uavs, refine=refined
+        )
         typer.echo(summary["table"])
         typer.echo(f"wrote {out / ('heldout_' + summary['env'] + '.json')} and figures in {out}")
         return

@@ -21,6 +21,7 @@ from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import env_id
 from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics, mean_ci, run_layouts
 from sb3_mat.experiments import CheckpointMismatch, load_model, paper_view, physics, pooled
+from sb3_mat.refine import CoverageRefined
 from sb3_mat.reporting import plot_trajectories
 from sb3_mat.zoo import load_env_config, run_env_name
 
@@ -36,6 +37,7 @@ def fly_heldout(
     num_ues: int | None = None,
     labels: Sequence[str] | None = None,
     num_uavs: int | None = None,
+    refine: dict[str, Any] | None = None,
 ) -> tuple[dict[str, list[EpisodeMetrics]], MecConfig]:
     """One episode of each run and each baseline (RANDOM always) on each layout of ``seeds``: the per-layout results
     by label, and the scenario as the baselines fly it. Arguments as :func:`evaluate_heldout`'s."""
@@ -66,6 +68,9 @@ def fly_heldout(
         if config.num_uavs != trained.num_uavs:
             label += f", trained with M = {trained.num_uavs}"
         results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)
+        if refine is not None:  # the same run, each UAV's moves refined at flight time by the coverage model
+            refined = CoverageRefined(model, config, **refine)
+            results[f"{label}, refined"] = run_layouts(lambda _layout, m=refined: m, config, seeds)
     assert base is not None
     for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
         results[name] = run_layouts(lambda layout, n=name: make_baseline(n, base, layout, seed=0), base, seeds)
@@ -84,6 +89,7 @@ def evaluate_heldout(
     labels: Sequence[str] | None = None,
     across: int | None = None,
     num_uavs: int | None = None,
+    refine: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Fly ``runs`` and the ``baselines`` on the first ``layouts`` held-out layouts; write ``heldout_<env>.json``, a
     markdown table (per layout, then mean ± 95% interval over the layouts) and trajectory figures of the first
@@ -91,11 +97,12 @@ def evaluate_heldout(
     the runs were trained on (an observation whose size depends on N cannot: a clear error), ``num_uavs`` another
     number of UAVs M (a shared actor whose observation does not depend on M, ``obs_others="probes"``). ``labels``
     name the runs' kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>"). ``across`` (an index into
-    ``runs``) also draws that run on the first four layouts side by side, ``heldout_<env>_across.png``."""
+    ``runs``) also draws that run on the first four layouts side by side, ``heldout_<env>_across.png``. ``refine``
+    (keyword arguments of :class:`sb3_mat.refine.CoverageRefined`) also flies each run refined at flight time."""
     if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
         raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")
     seeds = HELDOUT_LAYOUT_SEEDS[:layouts]
-    results, base = fly_heldout(runs, seeds, baselines, load_best, trusted, num_ues, labels, num_uavs)
+    results, base = fly_heldout(runs, seeds, baselines, load_best, trusted, num_ues, labels, num_uavs, refine)
     random_energy = np.array([r.total_energy[0] for r in results["RANDOM"]])
     tag = env_id(base.num_uavs, random_layout=True) + (f"-N{base.num_ues}" if num_ues else "")
     rows: dict[str, dict[str, list[float]]] = {}

@@ -60,7 +60,7 @@ import torch as th
 from sb3_mat.baselines import GreedyPlanner, make_baseline
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs import uav_mec_v0
-from sb3_mat.envs.geometry import decode_actions, encode_moves, polar_to_moves
+from sb3_mat.envs.geometry import encode_moves, polar_to_moves
 from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes
 from sb3_mat.experiments import layout_of, load_model, paper_view
 from sb3_mat.heldout import served_summary
@@ -334,17 +334,9 @@ def heldout_moves(model, config, layouts: int, candidates: int = 64) -> dict[str
     }
 
 
-def model_gain(config, obs: np.ndarray, action: np.ndarray, fairness: float, softness: float = 2.0) -> float:
-    """What the known coverage model says one UAV's move gains this slot among the UEs its observation lists (the
-    gain MAT's ``model_gain`` climbs), in metres and numpy, from the tokens of ``obs``: each UE the move's end covers
-    (a sigmoid edge of ``softness`` m at R^max) and no other UAV covers now, weighted ``1 + fairness w_n``, averaged
-    over the tokens."""
-    reach = uav_mec_v0.nearest_ue_reach(config, softness)
-    offsets = obs[np.asarray(reach["offsets"])] * config.side_length  # (K, 2), metres
-    _served, weight, other = obs[np.asarray(reach["features"])].T
-    end = config.max_flight * polar_to_moves(decode_actions(np.clip(action, -1, 1), config.action_encoding))
-    edge = 1 / (1 + np.exp(-(config.coverage_radius - np.hypot(*(offsets - end).T)) / softness))
-    return float(np.mean(edge * (1 - other) * (1 + fairness * weight)))
+def model_gain(config, obs: np.ndarray, action: np.ndarray, fairness: float) -> float:
+    """The known model's gain of one UAV's move this slot (:func:`sb3_mat.envs.uav_mec_v0.coverage_gain`)."""
+    return float(uav_mec_v0.coverage_gain(config, obs, action, fairness))
 
 
 def heldout_deviations(

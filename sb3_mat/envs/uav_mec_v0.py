@@ -99,7 +99,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
-from sb3_mat.envs import checks
+from sb3_mat.envs import checks, geometry
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 
@@ -653,6 +653,30 @@ def nearest_ue_reach(config: MecConfig, softness: float = 2.0) -> dict[str, Any]
     }
 
 
+def coverage_gain(
+    config: MecConfig, obs: np.ndarray, actions: np.ndarray, fairness: float = 3.0, softness: float = 2.0
+) -> np.ndarray:
+    """What the known coverage model says one UAV's moves gain this slot among the UEs its observation lists
+    (``obs_nearest_ues`` tokens), from its observation ``obs`` alone: for each action of ``actions`` (..., 2), in the
+    config's ``action_encoding``, the mean over the K tokens of ``sigma((R^max - |u_k - e|) / softness) (1 - covered_k)
+    (1 + fairness w_k)``, with ``e`` the move's end, ``u_k`` the token's UE, ``covered_k`` whether another UAV covers it
+    now and ``w_k`` its f^e weight: each UE the move covers and no other UAV does saves its local energy (the 1) and
+    moves f^e by its weight. ``softness`` is in metres. The numpy twin of
+    :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain`` climbs)."""
+    if not config.obs_nearest_ues:
+        raise ValueError("coverage_gain needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
+    reach = nearest_ue_reach(config, softness)
+    obs = np.asarray(obs, dtype=np.float64)
+    offsets = obs[np.asarray(reach["offsets"])] * config.side_length  # (K, 2), metres
+    features = obs[np.asarray(reach["features"])]
+    weight, other = features[:, reach["weight"]], features[:, reach["covered"]]
+    polar = geometry.decode_actions(np.clip(np.asarray(actions, dtype=np.float64), -1, 1), config.action_encoding)
+    ends = config.max_flight * geometry.polar_to_moves(polar)  # (..., 2)
+    gaps = np.linalg.norm(offsets - ends[..., None, :], axis=-1)  # (..., K)
+    edge = 1 / (1 + np.exp(-(config.coverage_radius - gaps) / softness))
+    return np.mean(edge * (1 - other) * (1 + fairness * weight), axis=-1)
+
+
 def coverage_probes(config: MecConfig, bandwidth: float = 0.25) -> dict[str, Any]:
     """The ``critic_probes`` of MAT's critics (:class:`~sb3_mat.policies.MATPolicy`) over the coverage observation's
     probe points: the points within one longest move of the UAV (the own point and the rings up to d^max), their
@@ -679,4 +703,13 @@ def env(render_mode: str | None = None, config: MecConfig | None = None, backend
     return parallel_to_aec(parallel_env(render_mode=render_mode, config=config, backend=backend, **fields))
 
 
-__all__ = ["BACKENDS", "InfeasibleTaskError", "env", "nearest_ue_encoder", "nearest_ue_reach", "parallel_env", "raw_env"]
+__all__ = [
+    "BACKENDS",
+    "InfeasibleTaskError",
+    "coverage_gain",
+    "env",
+    "nearest_ue_encoder",
+    "nearest_ue_reach",
+    "parallel_env",
+    "raw_env",
+]

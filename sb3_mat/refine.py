@@ -1,0 +1,68 @@
+"""A learned policy refined at flight time by the known coverage model, each UAV on its own.
+
+Each UAV takes its policy's move and ``candidates`` moves drawn around it, scores them by what the coverage model says
+they gain this slot among the UEs its own observation lists (:func:`sb3_mat.envs.uav_mec_v0.coverage_gain`), and flies
+the best. It reads nothing beyond that UAV's observation, so execution stays decentralized; the policy proposes and
+the model picks, as a one-step model-predictive refinement of a learned policy. docs/experiments.md ("The known
+model's gain at flight time") measures it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from sb3_mat.envs.config import MecConfig
+from sb3_mat.envs.uav_mec_v0 import coverage_gain
+
+
+class CoverageRefined:
+    """``policy`` (anything with SB3's ``predict``, one row of ``observation`` per UAV) whose moves each UAV refines.
+
+    :param policy: the learned policy, e.g. a loaded ``MAT``.
+    :param config: the scenario the policy flies (it needs ``obs_nearest_ues`` tokens).
+    :param candidates: moves drawn around the policy's per UAV and slot (0: the policy unchanged).
+    :param sigma: their std, in the action space's units, ``clip(a + sigma N(0, I), -1, 1)``.
+    :param fairness: ``kappa`` of the gain's ``1 + kappa w_n``: how much the UEs' f^e weights count beside the energy
+        their coverage saves (3: the ratio of the ``rl-any-episode`` objective, docs/experiments.md).
+    :param seed: the seed of the draws.
+    """
+
+    def __init__(
+        self, policy: Any, config: MecConfig, candidates: int = 16, sigma: float = 0.3, fairness: float = 3.0, seed: int = 0
+    ) -> None:
+        if not config.obs_nearest_ues:
+            raise ValueError("CoverageRefined needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
+        if isinstance(candidates, bool) or not isinstance(candidates, (int, np.integer)) or candidates < 0:
+            raise ValueError(f"candidates={candidates!r} is invalid: allowed an integer >= 0")
+        for name, value in (("sigma", sigma), ("fairness", fairness)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"{name}={value!r} is invalid: allowed a finite number >= 0")
+        self.policy, self.config = policy, config
+        self.candidates, self.sigma, self.fairness = int(candidates), float(sigma), float(fairness)
+        self.rng = np.random.default_rng(seed)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """The policy's actions, each row replaced by the best under the coverage gain of it and ``candidates`` moves
+        around it (the policy's own wins ties)."""
+        actions, state = self.policy.predict(
+            observation, state=state, episode_start=episode_start, deterministic=deterministic
+        )
+        actions = np.array(actions, dtype=np.float32)
+        if self.candidates == 0:
+            return actions, state
+        for i, row in enumerate(np.asarray(observation)):
+            drawn = actions[i] + self.sigma * self.rng.normal(size=(self.candidates, actions.shape[1]))
+            moves = np.concatenate((actions[i][None], np.clip(drawn, -1, 1)))
+            actions[i] = moves[int(np.argmax(coverage_gain(self.config, row, moves, self.fairness)))]
+        return actions, state
+
+
+__all__ = ["CoverageRefined"]

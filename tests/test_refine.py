@@ -1,0 +1,91 @@
+"""A learned policy refined at flight time by the coverage model (``sb3_mat.refine.CoverageRefined``): each UAV flies
+the best of its policy's move and moves around it by the gain the model gives from its own observation."""
+
+import numpy as np
+import pytest
+
+from sb3_mat import MAT
+from sb3_mat.envs import MecConfig, make_vec_env, uav_mec_v0
+from sb3_mat.evaluation import run_episodes
+from sb3_mat.refine import CoverageRefined
+
+CONFIG = MecConfig(num_uavs=3, num_ues=15, obs_coverage=True, obs_time=True, obs_served=False, obs_nearest_ues=6,
+                   action_encoding="cartesian")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def model():
+    return MAT("MlpPolicy", make_vec_env(1, seed=0, config=CONFIG), seed=0, policy_kwargs={"net_arch": [16]})
+
+
+def _observations(seed: int = 2, slots: int = 3) -> np.ndarray:
+    env = uav_mec_v0.parallel_env(backend="numpy", config=CONFIG)
+    obs, _ = env.reset(seed=seed)
+    for _ in range(slots):
+        obs, *_ = env.step({a: np.array([0.4, 0.3], np.float32) for a in env.agents})
+    return np.stack([obs[a] for a in env.agents])
+
+
+def test_each_uav_flies_the_best_of_its_own_and_the_drawn_moves(model):
+    obs = _observations()
+    own = model.predict(obs, deterministic=True)[0]
+    refined, _ = CoverageRefined(model, CONFIG, candidates=32, sigma=0.5, seed=1).predict(obs)
+    # the same draws, scored by hand
+    rng = np.random.default_rng(1)
+    for i in range(len(obs)):
+        moves = np.concatenate((own[i][None], np.clip(own[i] + 0.5 * rng.normal(size=(32, 2)), -1, 1)))
+        gains = [float(uav_mec_v0.coverage_gain(CONFIG, obs[i], move)) for move in moves]
+        np.testing.assert_allclose(refined[i], moves[int(np.argmax(gains))], rtol=1e-6)
+        assert gains[int(np.argmax(gains))] >= gains[0]
+    assert not np.allclose(refined, own)  # the drawn moves win somewhere
+
+
+def test_each_uav_reads_only_its_own_observation(model):
+    """Changing another UAV's observation row changes nothing of a UAV's refined move (with the same draws)."""
+    obs = _observations()
+    other = obs.copy()
+    other[1:] = _observations(seed=7)[1:]
+    first = CoverageRefined(model, CONFIG, candidates=16, seed=3).predict(obs)[0]
+    second = CoverageRefined(model, CONFIG, candidates=16, seed=3).predict(other)[0]
+    np.testing.assert_array_equal(first[0], second[0])
+
+
+def test_no_candidates_is_the_policy_and_an_episode_flies(model):
+    obs = _observations()
+    np.testing.assert_array_equal(CoverageRefined(model, CONFIG, candidates=0).predict(obs)[0], model.predict(obs)[0])
+    flown = run_episodes(CoverageRefined(model, CONFIG, candidates=4), CONFIG, 1, seed=0)
+    assert flown.fairness_ue.shape == (1, CONFIG.num_slots) and np.isfinite(flown.energy).all()
+
+
+def test_errors_name_the_field(model):
+    with pytest.raises(ValueError, match="CoverageRefined needs UE tokens: obs_nearest_ues=0 is invalid"):
+        CoverageRefined(model, MecConfig(num_uavs=3))
+    with pytest.raises(ValueError, match="candidates=-1 is invalid: allowed an integer >= 0"):
+        CoverageRefined(model, CONFIG, candidates=-1)
+    with pytest.raises(ValueError, match="sigma=nan is invalid: allowed a finite number >= 0"):
+        CoverageRefined(model, CONFIG, sigma=float("nan"))
+    with pytest.raises(ValueError, match=r"fairness=-2\.0 is invalid: allowed a finite number >= 0"):
+        CoverageRefined(model, CONFIG, fairness=-2.0)
+
+
+def test_the_cli_flies_each_run_refined_on_held_out_layouts(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from sb3_mat.cli import app
+    from sb3_mat.training import train
+
+    train("UavMec-M3-random-v0", "rl-any-reach", episodes=4, folder=tmp_path, eval_every=0, threads=1,
+          checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    runner = CliRunner()
+    command = ["evaluate", "-f", str(tmp_path), "--env", "UavMec-M3-random-v0", "--exp-id", "1", "--no-load-best",
+               "--heldout", "1", "--baseline", "GREEDY", "--out", str(tmp_path / "out")]  # fmt: skip
+    result = runner.invoke(app, [*command, "--refine", "4", "--refine-fairness", "2"])
+    assert result.exit_code == 0, result.output
+    rows = json.loads((tmp_path / "out" / "heldout_UavMec-M3-random-v0.json").read_text())["results"]
+    plain = f"MAT {tmp_path.name}/UavMec-M3-random-v0_1"
+    assert {plain, f"{plain}, refined", "GREEDY", "RANDOM"} <= set(rows)
+    assert 0 < rows[f"{plain}, refined"]["fairness_ue"][0] <= 1
+    bad = runner.invoke(app, [*command[:-6], "--refine", "4"])
+    assert bad.exit_code == 2 and "--refine 4 is invalid without --heldout" in bad.output
