@@ -16,7 +16,7 @@ import numpy as np
 
 from sb3_mat.baselines import make_baseline
 from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, run_layouts, seed_interval
-from sb3_mat.experiments import load_model
+from sb3_mat.experiments import load_model, paper_view
 from sb3_mat.refine import CoverageRefined
 from sb3_mat.zoo import load_env_config, run_env_name
 
@@ -59,8 +59,9 @@ def main() -> None:
             rows.setdefault(name, []).append(figures(run_layouts(lambda _layout, p=refined: p, config, seeds), random))
         print(f"{run}: " + "; ".join(f"{name} {r[-1][0]:.3f} / {r[-1][2]:.3f}x" for name, r in rows.items()), flush=True)
     assert config is not None
-    random = run_layouts(lambda layout: make_baseline("RANDOM", config, layout, seed=0), config, seeds)
-    greedy = figures(run_layouts(lambda layout: make_baseline("GREEDY", config, layout, seed=0), config, seeds), random)
+    planned = paper_view(config)  # GREEDY reads S_n from the paper's observation
+    random = run_layouts(lambda layout: make_baseline("RANDOM", planned, layout, seed=0), planned, seeds)
+    greedy = figures(run_layouts(lambda layout: make_baseline("GREEDY", planned, layout, seed=0), planned, seeds), random)
     print(f"\n{len(args.runs)} runs, {args.layouts} held-out layouts, M = {config.num_uavs}, N = {config.num_ues}\n")
     print("| policy | f^e at T (runs) | f^e mean | f^u | energy / RANDOM (runs) | energy mean |")
     print("|---|---|---|---|---|---|")
