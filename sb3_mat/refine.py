@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from sb3_mat.envs.config import MecConfig
+from sb3_mat.envs.geometry import decode_actions, polar_to_moves
 from sb3_mat.envs.uav_mec_v0 import coverage_gain
 
 
@@ -51,17 +52,24 @@ class CoverageRefined:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """The policy's actions, each row replaced by the best under the coverage gain of it and ``candidates`` moves
-        around it (the policy's own wins ties)."""
+        around it (the policy's own wins ties; a drawn move that would leave the area is never chosen). A row's
+        first two entries are its UAV's position over L, as uav_mec_v0's observation has them."""
         actions, state = self.policy.predict(
             observation, state=state, episode_start=episode_start, deterministic=deterministic
         )
         actions = np.array(actions, dtype=np.float32)
         if self.candidates == 0:
             return actions, state
+        c = self.config
         for i, row in enumerate(np.asarray(observation)):
             drawn = actions[i] + self.sigma * self.rng.normal(size=(self.candidates, actions.shape[1]))
             moves = np.concatenate((actions[i][None], np.clip(drawn, -1, 1)))
-            actions[i] = moves[int(np.argmax(coverage_gain(self.config, row, moves, self.fairness)))]
+            gains = coverage_gain(c, row, moves, self.fairness)
+            # a drawn move whose end leaves the area would be refused (and penalized): never chosen
+            ends = row[:2] * c.side_length + c.max_flight * polar_to_moves(decode_actions(moves, c.action_encoding))
+            outside = ((ends < 0) | (ends > c.side_length)).any(axis=-1)
+            outside[0] = False  # the policy's own move stays its own
+            actions[i] = moves[int(np.argmax(np.where(outside, -np.inf, gains)))]
         return actions, state
 
 

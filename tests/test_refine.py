@@ -89,3 +89,24 @@ def test_the_cli_flies_each_run_refined_on_held_out_layouts(tmp_path):
     assert 0 < rows[f"{plain}, refined"]["fairness_ue"][0] <= 1
     bad = runner.invoke(app, [*command[:-6], "--refine", "4"])
     assert bad.exit_code == 2 and "--refine 4 is invalid without --heldout" in bad.output
+
+
+def test_a_drawn_move_that_leaves_the_area_is_never_chosen(model, monkeypatch):
+    """Against a gain that grows toward the west, a UAV at the west edge (x = 0.5 m) flies the westmost of the drawn
+    moves whose end stays inside (cartesian moves, shortened to length 1), unless its own move is further west."""
+    import sb3_mat.refine as refine
+
+    monkeypatch.setattr(refine, "coverage_gain", lambda _c, _row, moves, _f: -moves[:, 0])
+    obs = _observations()
+    obs[:, 0] = 0.5 / CONFIG.side_length
+    refined, _ = CoverageRefined(model, CONFIG, candidates=64, sigma=1.0, seed=0).predict(obs)
+    own = model.predict(obs, deterministic=True)[0]
+    rng = np.random.default_rng(0)
+    for i in range(len(obs)):
+        drawn = np.clip(own[i] + rng.normal(size=(64, 2)), -1, 1)
+        ends = obs[i, :2] * CONFIG.side_length + CONFIG.max_flight * drawn / np.maximum(1.0, np.hypot(*drawn.T))[:, None]
+        inside = drawn[((ends >= 0) & (ends <= CONFIG.side_length)).all(axis=1)]
+        assert len(inside) < 64  # some draws would leave the area
+        best = inside[np.argmin(inside[:, 0])]
+        want = own[i] if own[i][0] <= best[0] else best
+        np.testing.assert_allclose(refined[i], want, rtol=1e-6)
