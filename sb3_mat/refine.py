@@ -15,7 +15,7 @@ import numpy as np
 
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.geometry import decode_actions, polar_to_moves
-from sb3_mat.envs.uav_mec_v0 import coverage_gain
+from sb3_mat.envs.uav_mec_v0 import coverage_gain, nearest_ue_reach
 
 
 class CoverageRefined:
@@ -43,6 +43,7 @@ class CoverageRefined:
         self.policy, self.config = policy, config
         self.candidates, self.sigma, self.fairness = int(candidates), float(sigma), float(fairness)
         self.rng = np.random.default_rng(seed)
+        self.reach = nearest_ue_reach(config)  # the tokens' indices, once
 
     def predict(
         self,
@@ -64,7 +65,7 @@ class CoverageRefined:
         for i, row in enumerate(np.asarray(observation)):
             drawn = actions[i] + self.sigma * self.rng.normal(size=(self.candidates, actions.shape[1]))
             moves = np.concatenate((actions[i][None], np.clip(drawn, -1, 1)))
-            gains = coverage_gain(c, row, moves, self.fairness)
+            gains = coverage_gain(c, row, moves, self.fairness, reach=self.reach)
             # a drawn move whose end leaves the area would be refused (and penalized): never chosen
             ends = row[:2] * c.side_length + c.max_flight * polar_to_moves(decode_actions(moves, c.action_encoding))
             outside = ((ends < 0) | (ends > c.side_length)).any(axis=-1)

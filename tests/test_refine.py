@@ -96,7 +96,7 @@ def test_a_drawn_move_that_leaves_the_area_is_never_chosen(model, monkeypatch):
     moves whose end stays inside (cartesian moves, shortened to length 1), unless its own move is further west."""
     import sb3_mat.refine as refine
 
-    monkeypatch.setattr(refine, "coverage_gain", lambda _c, _row, moves, _f: -moves[:, 0])
+    monkeypatch.setattr(refine, "coverage_gain", lambda _c, _row, moves, _f, **_: -moves[:, 0])
     obs = _observations()
     obs[:, 0] = 0.5 / CONFIG.side_length
     refined, _ = CoverageRefined(model, CONFIG, candidates=64, sigma=1.0, seed=0).predict(obs)

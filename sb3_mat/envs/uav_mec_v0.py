@@ -654,7 +654,12 @@ def nearest_ue_reach(config: MecConfig, softness: float = 2.0) -> dict[str, Any]
 
 
 def coverage_gain(
-    config: MecConfig, obs: np.ndarray, actions: np.ndarray, fairness: float = 3.0, softness: float = 2.0
+    config: MecConfig,
+    obs: np.ndarray,
+    actions: np.ndarray,
+    fairness: float = 3.0,
+    softness: float = 2.0,
+    reach: dict[str, Any] | None = None,
 ) -> np.ndarray:
     """What the known coverage model says one UAV's moves gain this slot among the UEs its observation lists
     (``obs_nearest_ues`` tokens), from its observation ``obs`` alone: for each action of ``actions`` (..., 2), in the
@@ -662,10 +667,11 @@ def coverage_gain(
     (1 + fairness w_k)``, with ``e`` the move's end, ``u_k`` the token's UE, ``covered_k`` whether another UAV covers it
     now and ``w_k`` its f^e weight: each UE the move covers and no other UAV does saves its local energy (the 1) and
     moves f^e by its weight. ``softness`` is in metres. The numpy twin of
-    :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain`` climbs)."""
+    :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain`` climbs). ``reach``:
+    ``nearest_ue_reach(config)``, computed once by a caller that scores many observations (it builds an env)."""
     if not config.obs_nearest_ues:
         raise ValueError("coverage_gain needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
-    reach = nearest_ue_reach(config, softness)
+    reach = reach if reach is not None else nearest_ue_reach(config)
     obs = np.asarray(obs, dtype=np.float64)
     offsets = obs[np.asarray(reach["offsets"])] * config.side_length  # (K, 2), metres
     features = obs[np.asarray(reach["features"])]
