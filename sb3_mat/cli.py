@@ -410,6 +410,18 @@ class _Kind:
         return name, latest
 
 
+# the report's held-out tables also fly the random-layout runs refined at flight time (docs/experiments.md, "The known
+# model's gain at flight time": kappa 2 keeps f^e at GREEDY's level)
+REPORT_REFINE = {"candidates": 64, "sigma": 0.3, "fairness": 2.0}
+
+
+def _sees_ues(run: Path) -> bool:
+    """Whether a run's view holds UE tokens (``obs_nearest_ues``), what a refinement at flight time reads."""
+    from sb3_mat.zoo import load_env_config, run_env_name
+
+    return bool(load_env_config(run, run_env_name(run)).obs_nearest_ues)
+
+
 def _heldout_report(
     folders: Path | list[tuple[str, Path]],
     out: Path,
@@ -457,6 +469,7 @@ def _heldout_report(
             labels=labels,
             across=across,
             num_uavs=m,
+            refine=REPORT_REFINE if any(_sees_ues(run) for run in runs) else None,
         )
         typer.echo(f"\n{summary['table']}")
         figure = f"heldout/heldout_{summary['env']}_layout0.png"

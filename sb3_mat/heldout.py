@@ -68,10 +68,12 @@ def fly_heldout(
         if config.num_uavs != trained.num_uavs:
             label += f", trained with M = {trained.num_uavs}"
         results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)
-        if refine is not None:  # the same run, each UAV's moves refined at flight time by the coverage model
+        if refine is not None and config.obs_nearest_ues:  # the run refined at flight time by the coverage model
             refined = CoverageRefined(model, config, **refine)
             results[f"{label}, refined"] = run_layouts(lambda _layout, m=refined: m, config, seeds)
     assert base is not None
+    if refine is not None and not any(label.endswith(", refined") for label in results):
+        raise ValueError("refine needs runs whose view holds UE tokens (obs_nearest_ues): none of these runs has them")
     for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
         results[name] = run_layouts(lambda layout, n=name: make_baseline(n, base, layout, seed=0), base, seeds)
     return results, base
@@ -98,7 +100,8 @@ def evaluate_heldout(
     number of UAVs M (a shared actor whose observation does not depend on M, ``obs_others="probes"``). ``labels``
     name the runs' kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>"). ``across`` (an index into
     ``runs``) also draws that run on the first four layouts side by side, ``heldout_<env>_across.png``. ``refine``
-    (keyword arguments of :class:`sb3_mat.refine.CoverageRefined`) also flies each run refined at flight time."""
+    (keyword arguments of :class:`sb3_mat.refine.CoverageRefined`) also flies each run whose view holds UE tokens
+    refined at flight time (an error if none does)."""
     if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
         raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")
     seeds = HELDOUT_LAYOUT_SEEDS[:layouts]

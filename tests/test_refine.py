@@ -110,3 +110,21 @@ def test_a_drawn_move_that_leaves_the_area_is_never_chosen(model, monkeypatch):
         best = inside[np.argmin(inside[:, 0])]
         want = own[i] if own[i][0] <= best[0] else best
         np.testing.assert_allclose(refined[i], want, rtol=1e-6)
+
+
+def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_them_is_refused(tmp_path):
+    from sb3_mat.cli import _heldout_report
+    from sb3_mat.heldout import evaluate_heldout
+    from sb3_mat.training import train
+
+    seeing = train("UavMec-M3-random-v0", "rl-any-reach", episodes=2, folder=tmp_path / "seeing", eval_every=0,
+                   threads=1, checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    blind = train("UavMec-M3-random-v0", "rl-any", episodes=2, folder=tmp_path / "blind", eval_every=0, threads=1,
+                  checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    (tmp_path / "report.md").write_text("# report\n")
+    _heldout_report([], tmp_path, 1, 1, False, False, [3], [("RL", tmp_path / "seeing"), ("blind", tmp_path / "blind")])
+    report = (tmp_path / "report.md").read_text()
+    assert f"| RL ({seeing.name}), refined |" in report and f"| blind ({blind.name}) |" in report
+    assert f"| blind ({blind.name}), refined |" not in report
+    with pytest.raises(ValueError, match=r"refine needs runs whose view holds UE tokens \(obs_nearest_ues\)"):
+        evaluate_heldout([blind], tmp_path / "out", 1, ("GREEDY",), False, figures=0, refine={"candidates": 4})
