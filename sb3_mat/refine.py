@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from sb3_mat.envs.config import MecConfig
-from sb3_mat.envs.geometry import decode_actions, polar_to_moves
+from sb3_mat.envs.geometry import action_moves
 from sb3_mat.envs.uav_mec_v0 import coverage_gain, nearest_ue_reach
 
 
@@ -67,7 +67,7 @@ class CoverageRefined:
             moves = np.concatenate((actions[i][None], np.clip(drawn, -1, 1)))
             gains = coverage_gain(c, row, moves, self.fairness, reach=self.reach)
             # a drawn move whose end leaves the area would be refused (and penalized): never chosen
-            ends = row[:2] * c.side_length + c.max_flight * polar_to_moves(decode_actions(moves, c.action_encoding))
+            ends = row[:2] * c.side_length + action_moves(moves, c.action_encoding, c.max_flight)
             outside = ((ends < 0) | (ends > c.side_length)).any(axis=-1)
             outside[0] = False  # the policy's own move stays its own
             actions[i] = moves[int(np.argmax(np.where(outside, -np.inf, gains)))]

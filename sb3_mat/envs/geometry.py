@@ -77,6 +77,11 @@ def decode_actions(actions: np.ndarray, encoding: str) -> np.ndarray:
     raise ValueError(f"action_encoding={encoding!r} is invalid: allowed one of {ACTION_ENCODINGS}")
 
 
+def action_moves(actions: np.ndarray, encoding: str, max_flight: float) -> np.ndarray:
+    """Actions of ``encoding`` (..., 2), clipped to [-1, 1]^2 here -> the moves they fly, in metres (..., 2)."""
+    return max_flight * polar_to_moves(decode_actions(np.clip(np.asarray(actions, dtype=np.float64), -1, 1), encoding))
+
+
 # ---------------------------------------------------------------------------------------------------- torch
 def polar_to_moves_t(actions: th.Tensor) -> th.Tensor:
     """:func:`polar_to_moves` for tensors (differentiable)."""
@@ -152,6 +157,7 @@ def waypoint_kwargs(config: MecConfig) -> dict[str, Any]:
 
 __all__ = [
     "ACTION_ENCODINGS",
+    "action_moves",
     "action_to_motion",
     "decode_actions",
     "decode_moves_t",

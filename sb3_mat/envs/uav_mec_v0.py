@@ -676,8 +676,7 @@ def coverage_gain(
     offsets = obs[np.asarray(reach["offsets"])] * config.side_length  # (K, 2), metres
     features = obs[np.asarray(reach["features"])]
     weight, other = features[:, reach["weight"]], features[:, reach["covered"]]
-    polar = geometry.decode_actions(np.clip(np.asarray(actions, dtype=np.float64), -1, 1), config.action_encoding)
-    ends = config.max_flight * geometry.polar_to_moves(polar)  # (..., 2)
+    ends = geometry.action_moves(actions, config.action_encoding, config.max_flight)  # (..., 2)
     gaps = np.linalg.norm(offsets - ends[..., None, :], axis=-1)  # (..., K)
     edge = 1 / (1 + np.exp(-(config.coverage_radius - gaps) / softness))
     return np.mean(edge * (1 - other) * (1 + fairness * weight), axis=-1)

@@ -459,22 +459,24 @@ class MAT(SavingMixin, DDPG):
             best = self._searched_actions(data, joint)
             loss = ((self._own_blocks(joint) - best) ** 2).sum(dim=-1).mean(dim=1)
             if self.action_search_ascent > 0:
-                q = self.critic.q1_forward(data.observations, joint)
-                scale = q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
-                loss = loss - self.action_search_ascent * q.mean(dim=(1, 2)) / scale
+                loss = loss - self.action_search_ascent * self._scaled_q(data, joint)
         elif self.model_gain > 0:
             joint, pre_squash = self._actor_joint_action(data)
-            q = self.critic.q1_forward(data.observations, joint)
-            scale = q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
             moves = decode_moves_t(self._own_blocks(joint), self.critic.action_encoding)
             gain = self.critic.reach_gain(self._own_blocks(data.observations), moves, self.model_gain_fairness)
-            loss = -q.mean(dim=(1, 2)) / scale - self.model_gain * gain.mean(dim=1)
+            loss = -self._scaled_q(data, joint) - self.model_gain * gain.mean(dim=1)
         else:
             q, pre_squash = self._actor_q(data)
             loss = -q.mean(dim=(1, 2))
         if self.action_reg > 0:
             loss = loss + self.action_reg * (pre_squash**2).mean(dim=(1, 2))
         return loss
+
+    def _scaled_q(self, data: MultiAgentReplayBufferSamples, joint: th.Tensor) -> th.Tensor:
+        """Each agent's mean ``Q_m`` (M,) of the joint actions ``joint`` over its batch, divided by its mean ``|Q_m|``
+        (held fixed): the ascent with Q's scale taken out (as in TD3+BC, Fujimoto and Gu 2021)."""
+        q = self.critic.q1_forward(data.observations, joint)
+        return q.mean(dim=(1, 2)) / q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
 
     def _actor_q(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
         """``Q_m`` (M, B, 1) of each agent's own actor action (the batch's actions elsewhere), and the actor
