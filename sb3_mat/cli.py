@@ -218,7 +218,11 @@ def evaluate(
     refine_sigma: Annotated[float, typer.Option(help="with --refine: the std of the drawn moves (action units)", min=0)] = 0.3,
     refine_fairness: Annotated[
         float, typer.Option(help="with --refine: kappa, how much the UEs' f^e weights count in the gain", min=0)
-    ] = 3.0,
+    ] = 2.5,
+    refine_softness: Annotated[
+        float,
+        typer.Option(help="with --refine: the width of the gain's coverage edge, metres (0: the env's hard edge)", min=0),
+    ] = 0.0,
 ) -> None:
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
     on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
@@ -245,7 +249,11 @@ def evaluate(
 
         runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
         planners = tuple(baseline) if baseline else HELDOUT_BASELINES
-        refined = {"candidates": refine, "sigma": refine_sigma, "fairness": refine_fairness} if refine else None
+        refined = (
+            {"candidates": refine, "sigma": refine_sigma, "fairness": refine_fairness, "softness": refine_softness}
+            if refine
+            else None
+        )
         summary = evaluate_heldout(
             runs, out, heldout, planners, load_best, trusted, num_ues=num_ues, num_uavs=num_uavs, refine=refined
         )
@@ -410,9 +418,9 @@ class _Kind:
         return name, latest
 
 
-# the report's held-out tables also fly the random-layout runs refined at flight time (docs/experiments.md, "The known
-# model's gain at flight time": kappa 2 keeps f^e at GREEDY's level)
-REPORT_REFINE = {"candidates": 64, "sigma": 0.3, "fairness": 2.0}
+# the report's held-out tables also fly the random-layout runs refined at flight time (docs/experiments.md, "A hard edge
+# and a wider search": chosen on layouts that are neither training's nor the held-out ones)
+REPORT_REFINE = {"candidates": 1024, "sigma": 0.3, "fairness": 2.5, "softness": 0.0}
 
 
 def _sees_ues(run: Path) -> bool:

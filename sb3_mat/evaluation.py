@@ -141,6 +141,9 @@ def team_returns(policy: Any, venv: Any, episodes: int, deterministic: bool = Tr
 HELDOUT_LAYOUT_SEEDS: tuple[int, ...] = tuple(range(1_000_000, 1_000_020))
 HELDOUT_SEED_FLOOR = 900_000
 VALIDATION_SEED_OFFSET = 10_000  # reset seeds of a training run's validation episodes: its seed + this
+# Layouts for choosing the knobs of what flies a trained policy (e.g. the refinement at flight time): neither the
+# held-out ones nor those of training's validation episodes, so that the held-out figures stay unseen by any choice.
+TUNING_LAYOUT_SEEDS: tuple[int, ...] = tuple(range(500_000, 500_040))
 
 
 def layout_for_seed(config: MecConfig, seed: int) -> np.ndarray:
@@ -166,6 +169,7 @@ def run_layouts(
 __all__ = [
     "HELDOUT_LAYOUT_SEEDS",
     "HELDOUT_SEED_FLOOR",
+    "TUNING_LAYOUT_SEEDS",
     "VALIDATION_SEED_OFFSET",
     "EpisodeMetrics",
     "layout_for_seed",

@@ -18,26 +18,67 @@ def model():
     return MAT("MlpPolicy", make_vec_env(1, seed=0, config=CONFIG), seed=0, policy_kwargs={"net_arch": [16]})
 
 
-def _observations(seed: int = 2, slots: int = 3) -> np.ndarray:
+def _flown(seed: int = 2, slots: int = 3):
+    """An env some slots in, and its observation rows (M, obs_dim)."""
     env = uav_mec_v0.parallel_env(backend="numpy", config=CONFIG)
     obs, _ = env.reset(seed=seed)
     for _ in range(slots):
         obs, *_ = env.step({a: np.array([0.4, 0.3], np.float32) for a in env.agents})
-    return np.stack([obs[a] for a in env.agents])
+    return env, np.stack([obs[a] for a in env.agents])
+
+
+def _observations(seed: int = 2, slots: int = 3) -> np.ndarray:
+    return _flown(seed, slots)[1]
+
+
+def _hard_gain_by_hand(env, k: int, move: np.ndarray, kappa: float) -> float:
+    """The hard-edge gain from the env's state: of UAV k's K nearest UEs, those within R^max of the move's end
+    ``p_k + d^max move`` (a cartesian move, shortened to length 1) and of no other UAV now, each counted
+    ``1 + kappa w_n`` with Jain's gradient weight ``w_n = 1 - S_n sum(S) / sum(S^2)``, over K."""
+    c = env.config
+    ues, positions, served = env.ue_positions, env.positions, env.served.astype(float)
+    weights = 1 - served * served.sum() / (served**2).sum() if (served**2).sum() > 0 else np.ones(c.num_ues)
+    end = positions[k] + c.max_flight * move / max(1.0, float(np.hypot(*move)))
+    total = 0.0
+    for n in np.argsort(np.hypot(*(ues - positions[k]).T), kind="stable")[: c.obs_nearest_ues]:
+        by_other = any(np.hypot(*(ues[n] - positions[j])) <= c.coverage_radius for j in range(c.num_uavs) if j != k)
+        if np.hypot(*(ues[n] - end)) <= c.coverage_radius and not by_other:
+            total += 1 + kappa * weights[n]
+    return total / c.obs_nearest_ues
 
 
 def test_each_uav_flies_the_best_of_its_own_and_the_drawn_moves(model):
-    obs = _observations()
+    env, obs = _flown()
+    assert len(set(env.served.tolist())) > 1  # the weights differ
     own = model.predict(obs, deterministic=True)[0]
-    refined, _ = CoverageRefined(model, CONFIG, candidates=32, sigma=0.5, seed=1).predict(obs)
-    # the same draws, scored by hand
+    refined, _ = CoverageRefined(model, CONFIG, candidates=32, sigma=0.5, fairness=2.5, seed=1).predict(obs)
+    # the same draws, scored by hand from the env's state (the hard edge, the default)
     rng = np.random.default_rng(1)
     for i in range(len(obs)):
         moves = np.concatenate((own[i][None], np.clip(own[i] + 0.5 * rng.normal(size=(32, 2)), -1, 1)))
-        gains = [float(uav_mec_v0.coverage_gain(CONFIG, obs[i], move)) for move in moves]
-        np.testing.assert_allclose(refined[i], moves[int(np.argmax(gains))], rtol=1e-6)
-        assert gains[int(np.argmax(gains))] >= gains[0]
+        gains = np.array([_hard_gain_by_hand(env, i, move.astype(np.float64), 2.5) for move in moves])
+        ends = env.positions[i] + CONFIG.max_flight * moves / np.maximum(1.0, np.hypot(*moves.T))[:, None]
+        inside = ((ends >= 0) & (ends <= CONFIG.side_length)).all(axis=1)
+        inside[0] = True
+        best = int(np.argmax(np.where(inside, gains, -np.inf)))  # the first of the best: the policy's wins ties
+        np.testing.assert_allclose(refined[i], moves[best], rtol=1e-6)
+        assert gains[best] >= gains[0]
     assert not np.allclose(refined, own)  # the drawn moves win somewhere
+
+
+def test_the_hard_edge_is_the_soft_edges_limit_and_the_softness_is_checked():
+    env, obs = _flown(seed=5, slots=4)
+    moves = np.random.default_rng(0).uniform(-1, 1, (200, 2))
+    for k in range(CONFIG.num_uavs):
+        hard = uav_mec_v0.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=0)
+        by_hand = [_hard_gain_by_hand(env, k, move, 2.5) for move in moves]
+        np.testing.assert_allclose(hard, by_hand, rtol=1e-5, atol=1e-6)
+        sharp = uav_mec_v0.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=1e-6)
+        np.testing.assert_allclose(sharp, hard, atol=1e-5)  # no gap lies within micrometres of R^max
+    assert np.ptp(uav_mec_v0.coverage_gain(CONFIG, obs[0], moves, 2.5, softness=0)) > 0
+    for bad in (-1.0, float("inf"), True):
+        with pytest.raises(ValueError, match=rf"softness={bad!r} is invalid: allowed a finite number >= 0"):
+            uav_mec_v0.coverage_gain(CONFIG, obs[0], moves, softness=bad)
 
 
 def test_each_uav_reads_only_its_own_observation(model):
@@ -66,6 +107,8 @@ def test_errors_name_the_field(model):
         CoverageRefined(model, CONFIG, sigma=float("nan"))
     with pytest.raises(ValueError, match=r"fairness=-2\.0 is invalid: allowed a finite number >= 0"):
         CoverageRefined(model, CONFIG, fairness=-2.0)
+    with pytest.raises(ValueError, match=r"softness=-0\.5 is invalid: allowed a finite number >= 0"):
+        CoverageRefined(model, CONFIG, softness=-0.5)
 
 
 def test_the_cli_flies_each_run_refined_on_held_out_layouts(tmp_path):
@@ -128,3 +171,34 @@ def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_the
     assert f"| blind ({blind.name}), refined |" not in report
     with pytest.raises(ValueError, match=r"refine needs runs whose view holds UE tokens \(obs_nearest_ues\)"):
         evaluate_heldout([blind], tmp_path / "out", 1, ("GREEDY",), False, figures=0, refine={"candidates": 4})
+
+
+def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layouts(capsys, monkeypatch):
+    """scripts/refine_flight.py on a shipped run, one tuning layout: an as-trained row, a refined row per kappa, and
+    GREEDY's row as GREEDY flies that layout on its own."""
+    import runpy
+    import sys
+    from pathlib import Path
+
+    from sb3_mat.baselines import make_baseline
+    from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, TUNING_LAYOUT_SEEDS, run_layouts
+    from sb3_mat.experiments import paper_view
+    from sb3_mat.zoo import load_env_config, run_env_name
+
+    assert not set(TUNING_LAYOUT_SEEDS) & set(HELDOUT_LAYOUT_SEEDS)
+    run = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
+    script = Path(__file__).parents[1] / "scripts/refine_flight.py"
+    argv = [str(script), str(run), "--tuning", "--layouts", "1", "--candidates", "8", "--fairness", "2", "3"]
+    monkeypatch.setattr(sys, "argv", argv)
+    runpy.run_path(str(script), run_name="__main__")
+    rows = {line.split("|")[1].strip(): line.split("|")[2:-1] for line in capsys.readouterr().out.splitlines()
+            if line.startswith("| ")}  # fmt: skip
+    assert {"as trained", "GREEDY (planned per layout)"} <= set(rows)
+    assert sum(name.startswith("refined: 8 moves") for name in rows) == 2
+    planned = paper_view(load_env_config(run, run_env_name(run)).as_evaluated())
+    seeds = TUNING_LAYOUT_SEEDS[:1]
+    greedy = run_layouts(lambda layout: make_baseline("GREEDY", planned, layout, seed=0), planned, seeds)
+    random = run_layouts(lambda layout: make_baseline("RANDOM", planned, layout, seed=0), planned, seeds)
+    assert float(rows["GREEDY (planned per layout)"][1]) == pytest.approx(greedy[0].fairness_ue[0, -1], abs=5e-4)
+    ratio = greedy[0].energy[0].sum() / random[0].energy[0].sum()
+    assert float(rows["GREEDY (planned per layout)"][4]) == pytest.approx(ratio, abs=5e-4)

@@ -666,11 +666,14 @@ def coverage_gain(
     config's ``action_encoding``, the mean over the K tokens of ``sigma((R^max - |u_k - e|) / softness) (1 - covered_k)
     (1 + fairness w_k)``, with ``e`` the move's end, ``u_k`` the token's UE, ``covered_k`` whether another UAV covers it
     now and ``w_k`` its f^e weight: each UE the move covers and no other UAV does saves its local energy (the 1) and
-    moves f^e by its weight. ``softness`` is in metres. The numpy twin of
+    moves f^e by its weight. ``softness`` is in metres; 0 is the hard edge ``|u_k - e| <= R^max`` (the env's own
+    coverage rule, for a search; a softness > 0 gives the edge a slope, for a gradient). The numpy twin of
     :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain`` climbs). ``reach``:
     ``nearest_ue_reach(config)``, computed once by a caller that scores many observations (it builds an env)."""
     if not config.obs_nearest_ues:
         raise ValueError("coverage_gain needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
+    if isinstance(softness, bool) or not isinstance(softness, (int, float)) or not (np.isfinite(softness) and softness >= 0):
+        raise ValueError(f"softness={softness!r} is invalid: allowed a finite number >= 0 (metres; 0: the hard edge)")
     reach = reach if reach is not None else nearest_ue_reach(config)
     obs = np.asarray(obs, dtype=np.float64)
     offsets = obs[np.asarray(reach["offsets"])] * config.side_length  # (K, 2), metres
@@ -678,7 +681,10 @@ def coverage_gain(
     weight, other = features[:, reach["weight"]], features[:, reach["covered"]]
     ends = geometry.action_moves(actions, config.action_encoding, config.max_flight)  # (..., 2)
     gaps = np.linalg.norm(offsets - ends[..., None, :], axis=-1)  # (..., K)
-    edge = 1 / (1 + np.exp(-(config.coverage_radius - gaps) / softness))
+    if softness == 0:
+        edge = (gaps <= config.coverage_radius).astype(np.float64)
+    else:  # the logistic sigmoid, written with tanh so that no exp overflows
+        edge = 0.5 * (1 + np.tanh((config.coverage_radius - gaps) / (2 * softness)))
     return np.mean(edge * (1 - other) * (1 + fairness * weight), axis=-1)
 
 
