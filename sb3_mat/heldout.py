@@ -65,6 +65,8 @@ def fly_heldout(
                 f"block holds one entry per UE), {str(err).splitlines()[-1].strip()}"
             ) from None
         label = f"{labels[i]} ({run.name})" if labels else f"MAT {run.parent.parent.name}/{run.name}"
+        if label in results:  # two runs of the same name in other folders: the whole path tells them apart
+            label = f"{labels[i]} ({run})" if labels else f"MAT {run}"
         if config.num_uavs != trained.num_uavs:
             label += f", trained with M = {trained.num_uavs}"
         results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)

@@ -202,3 +202,23 @@ def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layou
     assert float(rows["GREEDY (planned per layout)"][1]) == pytest.approx(greedy[0].fairness_ue[0, -1], abs=5e-4)
     ratio = greedy[0].energy[0].sum() / random[0].energy[0].sum()
     assert float(rows["GREEDY (planned per layout)"][4]) == pytest.approx(ratio, abs=5e-4)
+
+
+def test_runs_of_one_name_in_two_folders_are_both_flown(tmp_path):
+    """Seeds trained into folders of their own share the run's name (<env>_1): each keeps its own row."""
+    import shutil
+    from pathlib import Path
+
+    from sb3_mat.evaluation import TUNING_LAYOUT_SEEDS
+    from sb3_mat.heldout import fly_heldout
+
+    shipped = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat"
+    runs = []
+    for folder, source in (("s0", "UavMec-M3-random-v0_1"), ("s1", "UavMec-M3-random-v0_2")):
+        runs.append(tmp_path / folder / "mat" / "UavMec-M3-random-v0_1")
+        shutil.copytree(shipped / source, runs[-1])
+    results, _ = fly_heldout(runs, TUNING_LAYOUT_SEEDS[:1], (), refine={"candidates": 4})
+    flown = [label for label in results if label.startswith("MAT")]
+    assert len(flown) == 4 and len({label.removesuffix(", refined") for label in flown}) == 2
+    plain = [label for label in flown if not label.endswith(", refined")]
+    assert results[plain[0]][0].fairness_ue[0, -1] != results[plain[1]][0].fairness_ue[0, -1]  # two policies
