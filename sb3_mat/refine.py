@@ -15,6 +15,7 @@ import numpy as np
 
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.geometry import action_moves
+from sb3_mat.envs.system_model import inside_area
 from sb3_mat.envs.uav_mec_v0 import coverage_gain, nearest_ue_reach
 
 
@@ -80,7 +81,7 @@ class CoverageRefined:
             gains = coverage_gain(c, row, moves, self.fairness, softness=self.softness, reach=self.reach)
             # a drawn move whose end leaves the area would be refused (and penalized): never chosen
             ends = row[:2] * c.side_length + action_moves(moves, c.action_encoding, c.max_flight)
-            outside = ((ends < 0) | (ends > c.side_length)).any(axis=-1)
+            outside = ~inside_area(ends, c.side_length)
             outside[0] = False  # the policy's own move stays its own
             actions[i] = moves[int(np.argmax(np.where(outside, -np.inf, gains)))]
         return actions, state

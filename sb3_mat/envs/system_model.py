@@ -112,6 +112,12 @@ def crowding(
     return near.sum(axis=-1)
 
 
+def inside_area(points: np.ndarray, side_length: float) -> np.ndarray:
+    """Which points (..., 2) lie in the area ``[0, L]^2`` (edges included): a mask (...,). A move whose end is not
+    inside is refused (:func:`move_uavs`)."""
+    return np.asarray(((points >= 0.0) & (points <= side_length)).all(axis=-1))
+
+
 def move_uavs(
     positions: np.ndarray,
     alpha: np.ndarray,
@@ -134,7 +140,7 @@ def move_uavs(
         and are penalized, shape (M,).
     """
     candidate = positions + distance[:, None] * np.stack((np.cos(alpha), np.sin(alpha)), axis=1)
-    inside = ((candidate >= 0.0) & (candidate <= side_length)).all(axis=1)
+    inside = inside_area(candidate, side_length)
     intended = np.where(inside[:, None], candidate, positions)
     gap = pairwise_distance(intended)
     np.fill_diagonal(gap, np.inf)
@@ -331,6 +337,7 @@ __all__ = [
     "difference_rewards",
     "encode_moves",
     "horizontal_distance",
+    "inside_area",
     "jain_gradient_weights",
     "jain_index",
     "local_execution",
