@@ -466,6 +466,7 @@ def _heldout_report(
             labels += [kind.label] * len(ids)
         candidates = sorted(first, key=lambda kind: not kind.any_m)  # the any-M kinds first, else in order
         across = first[candidates[0]] if candidates else None
+        refined = any(_sees_ues(run) for run in runs)
         summary = evaluate_heldout(
             runs,
             out / "heldout",
@@ -477,11 +478,15 @@ def _heldout_report(
             labels=labels,
             across=across,
             num_uavs=m,
-            refine=REPORT_REFINE if any(_sees_ues(run) for run in runs) else None,
+            refine=REPORT_REFINE if refined else None,
         )
         typer.echo(f"\n{summary['table']}")
         figure = f"heldout/heldout_{summary['env']}_layout0.png"
-        section = f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n\n![trajectories]({figure})\n"
+        section = f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n"
+        if refined:
+            knobs = ", ".join(f"{k}={v:g}" for k, v in REPORT_REFINE.items())
+            section += f"\nRows \"refined\": the run's moves refined at flight time, `CoverageRefined({knobs})`.\n"
+        section += f"\n![trajectories]({figure})\n"
         if across is not None:
             drawn = f"{labels[across]} ({runs[across].name})"
             section += f"\n![one policy on several layouts: {drawn}](heldout/heldout_{summary['env']}_across.png)\n"
