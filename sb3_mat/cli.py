@@ -223,6 +223,14 @@ def evaluate(
         float,
         typer.Option(help="with --refine: the width of the gain's coverage edge, metres (0: the env's hard edge)", min=0),
     ] = 0.0,
+    refine_overlap: Annotated[
+        float,
+        typer.Option(
+            help="with --refine: what a UE another UAV covers now counts for in the gain, as a share of an uncovered one",
+            min=0,
+            max=1,
+        ),
+    ] = 0.25,
 ) -> None:
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
     on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
@@ -250,7 +258,13 @@ def evaluate(
         runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
         planners = tuple(baseline) if baseline else HELDOUT_BASELINES
         refined = (
-            {"candidates": refine, "sigma": refine_sigma, "fairness": refine_fairness, "softness": refine_softness}
+            {
+                "candidates": refine,
+                "sigma": refine_sigma,
+                "fairness": refine_fairness,
+                "softness": refine_softness,
+                "overlap": refine_overlap,
+            }
             if refine
             else None
         )
@@ -420,7 +434,7 @@ class _Kind:
 
 # the report's held-out tables also fly the random-layout runs refined at flight time (docs/experiments.md, "A hard edge
 # and a wider search": chosen on layouts that are neither training's nor the held-out ones)
-REPORT_REFINE = {"candidates": 1024, "sigma": 0.3, "fairness": 2.5, "softness": 0.0}
+REPORT_REFINE = {"candidates": 1024, "sigma": 0.3, "fairness": 2.5, "softness": 0.0, "overlap": 0.25}
 
 
 def _sees_ues(run: Path) -> bool:

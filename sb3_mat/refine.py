@@ -27,11 +27,13 @@ class CoverageRefined:
     :param candidates: moves drawn around the policy's per UAV and slot (0: the policy unchanged).
     :param sigma: their std, in the action space's units, ``clip(a + sigma N(0, I), -1, 1)``.
     :param fairness: ``kappa`` of the gain's ``1 + kappa w_n``: how much the UEs' f^e weights count beside the energy
-        their coverage saves (the defaults, 1024 moves at sigma 0.3 and kappa 2.5 on the hard edge, were chosen on 40
-        layouts that are neither training's nor the held-out ones: docs/experiments.md, "A hard edge and a wider
-        search").
+        their coverage saves (the defaults, 1024 moves at sigma 0.3 and kappa 2.5 on the hard edge with overlap
+        0.25, were chosen on 40 layouts that are neither training's nor the held-out ones: docs/experiments.md, "A
+        hard edge and a wider search").
     :param softness: the width of the coverage edge in the gain, metres; 0 (the default) is the env's own hard edge
         ``|u_n - e| <= R^max``, which a search wants (a soft edge credits UEs a move leaves just out of range).
+    :param overlap: what a UE another UAV covers now counts for, as a share of one no UAV covers (0.25: that UAV may
+        move away; 0 counts it for nothing, which with 4 UAVs costs 0.015x of energy on the tuning layouts).
     :param seed: the seed of the draws.
     """
 
@@ -43,18 +45,21 @@ class CoverageRefined:
         sigma: float = 0.3,
         fairness: float = 2.5,
         softness: float = 0.0,
+        overlap: float = 0.25,
         seed: int = 0,
     ) -> None:
         if not config.obs_nearest_ues:
             raise ValueError("CoverageRefined needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
         if isinstance(candidates, bool) or not isinstance(candidates, (int, np.integer)) or candidates < 0:
             raise ValueError(f"candidates={candidates!r} is invalid: allowed an integer >= 0")
+        if isinstance(overlap, bool) or not isinstance(overlap, (int, float)) or not 0 <= overlap <= 1:
+            raise ValueError(f"overlap={overlap!r} is invalid: allowed a number in [0, 1]")
         for name, value in (("sigma", sigma), ("fairness", fairness), ("softness", softness)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"{name}={value!r} is invalid: allowed a finite number >= 0")
         self.policy, self.config = policy, config
         self.candidates, self.sigma, self.fairness = int(candidates), float(sigma), float(fairness)
-        self.softness = float(softness)
+        self.softness, self.overlap = float(softness), float(overlap)
         self.rng = np.random.default_rng(seed)
         self.reach = nearest_ue_reach(config)  # the tokens' indices, once
 
@@ -78,7 +83,7 @@ class CoverageRefined:
         for i, row in enumerate(np.asarray(observation)):
             drawn = actions[i] + self.sigma * self.rng.normal(size=(self.candidates, actions.shape[1]))
             moves = np.concatenate((actions[i][None], np.clip(drawn, -1, 1)))
-            gains = coverage_gain(c, row, moves, self.fairness, softness=self.softness, reach=self.reach)
+            gains = coverage_gain(c, row, moves, self.fairness, softness=self.softness, reach=self.reach, overlap=self.overlap)
             # a drawn move whose end leaves the area would be refused (and penalized): never chosen
             ends = row[:2] * c.side_length + action_moves(moves, c.action_encoding, c.max_flight)
             outside = ~inside_area(ends, c.side_length)

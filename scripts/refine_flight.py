@@ -3,7 +3,7 @@
 as a mean over the runs (training seeds) with a t-based 95% interval, beside GREEDY planned per layout.
 
     python scripts/refine_flight.py RUN [RUN ...] [--candidates 1024] [--sigma 0.3] [--fairness 2.5 3]
-        [--softness 0] [--layouts 20] [--tuning] [--num-ues N] [--num-uavs M]
+        [--softness 0] [--overlap 0.25] [--layouts 20] [--tuning] [--num-ues N] [--num-uavs M]
 
 RUN is a run folder (<folder>/mat/<env>_<N>) or a shipped one (sb3_mat/pretrained/...). ``--tuning`` flies the
 tuning layouts instead of the held-out ones: choose the knobs there, then report the held-out figures once.
@@ -35,6 +35,7 @@ def main() -> None:
     parser.add_argument("--sigma", type=float, default=0.3, help="their std, in action units")
     parser.add_argument("--fairness", type=float, nargs="+", default=[2.5], help="kappa of the gain, one row each")
     parser.add_argument("--softness", type=float, default=0.0, help="the gain's coverage edge, metres (0: hard)")
+    parser.add_argument("--overlap", type=float, default=0.25, help="what a UE another UAV covers counts for (0-1)")
     parser.add_argument("--layouts", type=int, default=None, help="how many layouts (default: all of the set)")
     parser.add_argument("--tuning", action="store_true", help="fly the tuning layouts, not the held-out ones")
     parser.add_argument("--num-ues", type=int, default=None, help="layouts of this many UEs (default: as trained)")
@@ -51,7 +52,10 @@ def main() -> None:
     rows: dict[str, list[tuple[float, float, float]]] = {}
     greedy = None
     for kappa in args.fairness:
-        refine = {"candidates": args.candidates, "sigma": args.sigma, "fairness": kappa, "softness": args.softness}
+        refine = {
+            "candidates": args.candidates, "sigma": args.sigma, "fairness": kappa, "softness": args.softness,
+            "overlap": args.overlap,
+        }  # fmt: skip
         try:
             results, config = fly_heldout(
                 args.runs, seeds, ("GREEDY",), args.model == "best", num_ues=args.num_ues, num_uavs=args.num_uavs,
@@ -61,7 +65,10 @@ def main() -> None:
             parser.error(str(err))
         random = results.pop("RANDOM")
         greedy = figures(results.pop("GREEDY"), random)
-        name = f"refined: {args.candidates} moves, sigma {args.sigma:g}, kappa {kappa:g}, softness {args.softness:g} m"
+        name = (
+            f"refined: {args.candidates} moves, sigma {args.sigma:g}, kappa {kappa:g}, softness {args.softness:g} m, "
+            f"overlap {args.overlap:g}"
+        )
         for label, flown in results.items():
             key = name if label.endswith(", refined") else "as trained"
             if key == "as trained" and kappa != args.fairness[0]:

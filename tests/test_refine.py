@@ -31,10 +31,10 @@ def _observations(seed: int = 2, slots: int = 3) -> np.ndarray:
     return _flown(seed, slots)[1]
 
 
-def _hard_gain_by_hand(env, k: int, move: np.ndarray, kappa: float) -> float:
+def _hard_gain_by_hand(env, k: int, move: np.ndarray, kappa: float, overlap: float = 0.0) -> float:
     """The hard-edge gain from the env's state: of UAV k's K nearest UEs, those within R^max of the move's end
-    ``p_k + d^max move`` (a cartesian move, shortened to length 1) and of no other UAV now, each counted
-    ``1 + kappa w_n`` with Jain's gradient weight ``w_n = 1 - S_n sum(S) / sum(S^2)``, over K."""
+    ``p_k + d^max move`` (a cartesian move, shortened to length 1), each counted ``1 + kappa w_n`` with Jain's
+    gradient weight ``w_n = 1 - S_n sum(S) / sum(S^2)``, times ``overlap`` where another UAV covers it now, over K."""
     c = env.config
     ues, positions, served = env.ue_positions, env.positions, env.served.astype(float)
     weights = 1 - served * served.sum() / (served**2).sum() if (served**2).sum() > 0 else np.ones(c.num_ues)
@@ -42,8 +42,8 @@ def _hard_gain_by_hand(env, k: int, move: np.ndarray, kappa: float) -> float:
     total = 0.0
     for n in np.argsort(np.hypot(*(ues - positions[k]).T), kind="stable")[: c.obs_nearest_ues]:
         by_other = any(np.hypot(*(ues[n] - positions[j])) <= c.coverage_radius for j in range(c.num_uavs) if j != k)
-        if np.hypot(*(ues[n] - end)) <= c.coverage_radius and not by_other:
-            total += 1 + kappa * weights[n]
+        if np.hypot(*(ues[n] - end)) <= c.coverage_radius:
+            total += (overlap if by_other else 1.0) * (1 + kappa * weights[n])
     return total / c.obs_nearest_ues
 
 
@@ -52,11 +52,11 @@ def test_each_uav_flies_the_best_of_its_own_and_the_drawn_moves(model):
     assert len(set(env.served.tolist())) > 1  # the weights differ
     own = model.predict(obs, deterministic=True)[0]
     refined, _ = CoverageRefined(model, CONFIG, candidates=32, sigma=0.5, fairness=2.5, seed=1).predict(obs)
-    # the same draws, scored by hand from the env's state (the hard edge, the default)
+    # the same draws, scored by hand from the env's state (the defaults: the hard edge, overlap 0.25)
     rng = np.random.default_rng(1)
     for i in range(len(obs)):
         moves = np.concatenate((own[i][None], np.clip(own[i] + 0.5 * rng.normal(size=(32, 2)), -1, 1)))
-        gains = np.array([_hard_gain_by_hand(env, i, move.astype(np.float64), 2.5) for move in moves])
+        gains = np.array([_hard_gain_by_hand(env, i, move.astype(np.float64), 2.5, 0.25) for move in moves])
         ends = env.positions[i] + CONFIG.max_flight * moves / np.maximum(1.0, np.hypot(*moves.T))[:, None]
         inside = ((ends >= 0) & (ends <= CONFIG.side_length)).all(axis=1)
         inside[0] = True
@@ -76,6 +76,15 @@ def test_the_hard_edge_is_the_soft_edges_limit_and_the_softness_is_checked():
         sharp = uav_mec_v0.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=1e-6)
         np.testing.assert_allclose(sharp, hard, atol=1e-5)  # no gap lies within micrometres of R^max
     assert np.ptp(uav_mec_v0.coverage_gain(CONFIG, obs[0], moves, 2.5, softness=0)) > 0
+    covered = obs[:, -5 * CONFIG.obs_nearest_ues :][:, 4::5]  # the tokens' covered-by-another flags (last block)
+    assert covered.any()  # some UE another UAV covers: overlap matters
+    for k in range(CONFIG.num_uavs):
+        for overlap in (0.25, 1.0):
+            got = uav_mec_v0.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=0, overlap=overlap)
+            np.testing.assert_allclose(got, [_hard_gain_by_hand(env, k, m, 2.5, overlap) for m in moves], atol=1e-6)
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match=rf"overlap={bad!r} is invalid: allowed a number in \[0, 1\]"):
+            uav_mec_v0.coverage_gain(CONFIG, obs[0], moves, overlap=bad)
     for bad in (-1.0, float("inf"), True):
         with pytest.raises(ValueError, match=rf"softness={bad!r} is invalid: allowed a finite number >= 0"):
             uav_mec_v0.coverage_gain(CONFIG, obs[0], moves, softness=bad)
@@ -109,6 +118,8 @@ def test_errors_name_the_field(model):
         CoverageRefined(model, CONFIG, fairness=-2.0)
     with pytest.raises(ValueError, match=r"softness=-0\.5 is invalid: allowed a finite number >= 0"):
         CoverageRefined(model, CONFIG, softness=-0.5)
+    with pytest.raises(ValueError, match=r"overlap=2 is invalid: allowed a number in \[0, 1\]"):
+        CoverageRefined(model, CONFIG, overlap=2)
 
 
 def test_the_cli_flies_each_run_refined_on_held_out_layouts(tmp_path):
@@ -169,7 +180,7 @@ def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_the
     report = (tmp_path / "report.md").read_text()
     assert f"| RL ({seeing.name}), refined |" in report and f"| blind ({blind.name}) |" in report
     assert f"| blind ({blind.name}), refined |" not in report
-    assert "`CoverageRefined(candidates=1024, sigma=0.3, fairness=2.5, softness=0)`" in report  # the knobs, named
+    assert "`CoverageRefined(candidates=1024, sigma=0.3, fairness=2.5, softness=0, overlap=0.25)`" in report  # the knobs, named
     with pytest.raises(ValueError, match=r"refine needs runs whose view holds UE tokens \(obs_nearest_ues\)"):
         evaluate_heldout([blind], tmp_path / "out", 1, ("GREEDY",), False, figures=0, refine={"candidates": 4})
 

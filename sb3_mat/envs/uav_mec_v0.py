@@ -660,13 +660,16 @@ def coverage_gain(
     fairness: float = 3.0,
     softness: float = 2.0,
     reach: dict[str, Any] | None = None,
+    overlap: float = 0.0,
 ) -> np.ndarray:
     """What the known coverage model says one UAV's moves gain this slot among the UEs its observation lists
     (``obs_nearest_ues`` tokens), from its observation ``obs`` alone: for each action of ``actions`` (..., 2), in the
     config's ``action_encoding``, the mean over the K tokens of ``sigma((R^max - |u_k - e|) / softness) (1 - covered_k)
     (1 + fairness w_k)``, with ``e`` the move's end, ``u_k`` the token's UE, ``covered_k`` whether another UAV covers it
     now and ``w_k`` its f^e weight: each UE the move covers and no other UAV does saves its local energy (the 1) and
-    moves f^e by its weight. ``softness`` is in metres; 0 is the hard edge ``|u_k - e| <= R^max`` (the env's own
+    moves f^e by its weight. ``overlap`` in [0, 1] is what a UE another UAV covers now counts for instead of 0, its
+    ``1 - covered_k`` becoming ``1 - (1 - overlap) covered_k``: that UAV moves too, and may leave it. ``softness`` is in
+    metres; 0 is the hard edge ``|u_k - e| <= R^max`` (the env's own
     coverage rule, for a search; a softness > 0 gives the edge a slope, for a gradient). The numpy twin of
     :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain`` climbs). ``reach``:
     ``nearest_ue_reach(config)``, computed once by a caller that scores many observations (it builds an env)."""
@@ -674,6 +677,8 @@ def coverage_gain(
         raise ValueError("coverage_gain needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
     if isinstance(softness, bool) or not isinstance(softness, (int, float)) or not (np.isfinite(softness) and softness >= 0):
         raise ValueError(f"softness={softness!r} is invalid: allowed a finite number >= 0 (metres; 0: the hard edge)")
+    if isinstance(overlap, bool) or not isinstance(overlap, (int, float)) or not 0 <= overlap <= 1:
+        raise ValueError(f"overlap={overlap!r} is invalid: allowed a number in [0, 1]")
     reach = reach if reach is not None else nearest_ue_reach(config)
     obs = np.asarray(obs, dtype=np.float64)
     offsets = obs[np.asarray(reach["offsets"])] * config.side_length  # (K, 2), metres
@@ -685,7 +690,7 @@ def coverage_gain(
         edge = (gaps <= config.coverage_radius).astype(np.float64)
     else:  # the logistic sigmoid, written with tanh so that no exp overflows
         edge = 0.5 * (1 + np.tanh((config.coverage_radius - gaps) / (2 * softness)))
-    return np.mean(edge * (1 - other) * (1 + fairness * weight), axis=-1)
+    return np.mean(edge * (1 - (1 - overlap) * other) * (1 + fairness * weight), axis=-1)
 
 
 def coverage_probes(config: MecConfig, bandwidth: float = 0.25) -> dict[str, Any]:
