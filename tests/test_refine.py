@@ -180,7 +180,8 @@ def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_the
     report = (tmp_path / "report.md").read_text()
     assert f"| RL ({seeing.name}), refined |" in report and f"| blind ({blind.name}) |" in report
     assert f"| blind ({blind.name}), refined |" not in report
-    assert "`CoverageRefined(candidates=1024, sigma=0.3, fairness=2.5, softness=0, overlap=0.25)`" in report  # the knobs, named
+    # the knobs, named
+    assert "`CoverageRefined(candidates=1024, sigma=0.3, fairness=2.5, softness=0, overlap=0.25)`" in report
     with pytest.raises(ValueError, match=r"refine needs runs whose view holds UE tokens \(obs_nearest_ues\)"):
         evaluate_heldout([blind], tmp_path / "out", 1, ("GREEDY",), False, figures=0, refine={"candidates": 4})
 
