@@ -3,7 +3,7 @@
 as a mean over the runs (training seeds) with a t-based 95% interval, beside GREEDY planned per layout.
 
     python scripts/refine_flight.py RUN [RUN ...] [--candidates 1024] [--sigma 0.3] [--fairness 2.5 3]
-        [--softness 0] [--overlap 0.25] [--layouts 20] [--tuning] [--num-ues N] [--num-uavs M]
+        [--softness 0] [--overlap 0.25] [--draw-seed 0] [--layouts 20] [--tuning] [--num-ues N] [--num-uavs M]
 
 RUN is a run folder (<folder>/mat/<env>_<N>) or a shipped one (sb3_mat/pretrained/...). ``--tuning`` flies the
 tuning layouts instead of the held-out ones: choose the knobs there, then report the held-out figures once.
@@ -36,6 +36,7 @@ def main() -> None:
     parser.add_argument("--fairness", type=float, nargs="+", default=[2.5], help="kappa of the gain, one row each")
     parser.add_argument("--softness", type=float, default=0.0, help="the gain's coverage edge, metres (0: hard)")
     parser.add_argument("--overlap", type=float, default=0.25, help="what a UE another UAV covers counts for (0-1)")
+    parser.add_argument("--draw-seed", type=int, default=0, help="the seed of the refinement's drawn moves")
     parser.add_argument("--layouts", type=int, default=None, help="how many layouts (default: all of the set)")
     parser.add_argument("--tuning", action="store_true", help="fly the tuning layouts, not the held-out ones")
     parser.add_argument("--num-ues", type=int, default=None, help="layouts of this many UEs (default: as trained)")
@@ -54,7 +55,7 @@ def main() -> None:
     for kappa in args.fairness:
         refine = {
             "candidates": args.candidates, "sigma": args.sigma, "fairness": kappa, "softness": args.softness,
-            "overlap": args.overlap,
+            "overlap": args.overlap, "seed": args.draw_seed,
         }  # fmt: skip
         try:
             results, config = fly_heldout(
