@@ -33,7 +33,7 @@ class CoverageRefined:
     :param softness: the width of the coverage edge in the gain, metres; 0 (the default) is the env's own hard edge
         ``|u_n - e| <= R^max``, which a search wants (a soft edge credits UEs a move leaves just out of range).
     :param overlap: what a UE another UAV covers now counts for, as a share of one no UAV covers (0.25: that UAV may
-        move away; 0 counts it for nothing, which with 4 UAVs costs 0.015x of energy on the tuning layouts).
+        move away; 0 counts it for nothing, which with 4 UAVs costs about 0.01x of energy on the tuning layouts).
     :param seed: the seed of the draws.
     """
 

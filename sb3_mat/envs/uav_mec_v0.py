@@ -669,8 +669,8 @@ def coverage_gain(
     now and ``w_k`` its f^e weight: each UE the move covers and no other UAV does saves its local energy (the 1) and
     moves f^e by its weight. ``overlap`` in [0, 1] is what a UE another UAV covers now counts for instead of 0, its
     ``1 - covered_k`` becoming ``1 - (1 - overlap) covered_k``: that UAV moves too, and may leave it. ``softness`` is in
-    metres; 0 is the hard edge ``|u_k - e| <= R^max`` (the env's own
-    coverage rule, for a search; a softness > 0 gives the edge a slope, for a gradient). The numpy twin of
+    metres; 0 is the hard edge ``|u_k - e| <= R^max``, the env's own coverage rule, for a search (a softness > 0 gives
+    the edge a slope, for a gradient). The numpy twin of
     :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain`` climbs). ``reach``:
     ``nearest_ue_reach(config)``, computed once by a caller that scores many observations (it builds an env)."""
     if not config.obs_nearest_ues:
