@@ -65,10 +65,10 @@ def fly_heldout(
                 f"block holds one entry per UE), {str(err).splitlines()[-1].strip()}"
             ) from None
         label = f"{labels[i]} ({run.name})" if labels else f"MAT {run.parent.parent.name}/{run.name}"
-        if label in results:  # two runs of the same name in other folders: the whole path tells them apart
+        trained_with = f", trained with M = {trained.num_uavs}" if config.num_uavs != trained.num_uavs else ""
+        if label + trained_with in results:  # two runs of the same name in other folders: the whole path tells them apart
             label = f"{labels[i]} ({run})" if labels else f"MAT {run}"
-        if config.num_uavs != trained.num_uavs:
-            label += f", trained with M = {trained.num_uavs}"
+        label += trained_with
         results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)
         if refine is not None and config.obs_nearest_ues:  # the run refined at flight time by the coverage model
             refined = CoverageRefined(model, config, **refine)

@@ -230,8 +230,9 @@ def test_runs_of_one_name_in_two_folders_are_both_flown(tmp_path):
     for folder, source in (("s0", "UavMec-M3-random-v0_1"), ("s1", "UavMec-M3-random-v0_2")):
         runs.append(tmp_path / folder / "mat" / "UavMec-M3-random-v0_1")
         shutil.copytree(shipped / source, runs[-1])
-    results, _ = fly_heldout(runs, TUNING_LAYOUT_SEEDS[:1], (), refine={"candidates": 4})
-    flown = [label for label in results if label.startswith("MAT")]
-    assert len(flown) == 4 and len({label.removesuffix(", refined") for label in flown}) == 2
-    plain = [label for label in flown if not label.endswith(", refined")]
-    assert results[plain[0]][0].fairness_ue[0, -1] != results[plain[1]][0].fairness_ue[0, -1]  # two policies
+    for num_uavs in (None, 4):  # as trained, and with another M (its labels say so)
+        results, _ = fly_heldout(runs, TUNING_LAYOUT_SEEDS[:1], (), num_uavs=num_uavs, refine={"candidates": 4})
+        flown = [label for label in results if label.startswith("MAT")]
+        assert len(flown) == 4 and len({label.removesuffix(", refined") for label in flown}) == 2
+        plain = [label for label in flown if not label.endswith(", refined")]
+        assert results[plain[0]][0].fairness_ue[0, -1] != results[plain[1]][0].fairness_ue[0, -1]  # two policies
