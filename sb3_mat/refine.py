@@ -62,6 +62,7 @@ class CoverageRefined:
         self.softness, self.overlap = float(softness), float(overlap)
         self.rng = np.random.default_rng(seed)
         self.reach = nearest_ue_reach(config)  # the tokens' indices, once
+        self._flown: tuple[np.ndarray, np.ndarray] | None = None  # last slot's positions and the ends flown to (m)
 
     def predict(
         self,
@@ -72,7 +73,12 @@ class CoverageRefined:
     ) -> tuple[np.ndarray, Any]:
         """The policy's actions, each row replaced by the best under the coverage gain of it and ``candidates`` moves
         around it (the policy's own wins ties; a drawn move that would leave the area is never chosen). A row's
-        first two entries are its UAV's position over L, as uav_mec_v0's observation has them."""
+        first two entries are its UAV's position over L, as uav_mec_v0's observation has them.
+
+        A UAV whose last move was refused (it stayed where it was: another UAV's next point lay within R^u of its end)
+        flies its policy's own move this slot: two UAVs drawn to the same UEs would otherwise refuse each other slot
+        after slot. It reads that off its own position a slot ago, so it needs the episode's slots in order (and
+        ``episode_start`` at each episode's first, as SB3 and ``run_episodes`` pass it)."""
         actions, state = self.policy.predict(
             observation, state=state, episode_start=episode_start, deterministic=deterministic
         )
@@ -80,15 +86,27 @@ class CoverageRefined:
         if self.candidates == 0:
             return actions, state
         c = self.config
-        for i, row in enumerate(np.asarray(observation)):
+        rows = np.asarray(observation)
+        positions = rows[:, :2].astype(np.float64) * c.side_length
+        refused = np.zeros(len(rows), dtype=bool)
+        fresh = episode_start is not None and bool(np.any(episode_start))
+        if self._flown is not None and not fresh and len(self._flown[0]) == len(rows):
+            before, ends = self._flown  # float32 observations: positions to about 1e-5 m
+            refused = (np.hypot(*(positions - before).T) < 1e-3) & (np.hypot(*(ends - before).T) > 1e-2)
+        for i, row in enumerate(rows):
+            if refused[i]:
+                continue
             drawn = actions[i] + self.sigma * self.rng.normal(size=(self.candidates, actions.shape[1]))
             moves = np.concatenate((actions[i][None], np.clip(drawn, -1, 1)))
-            gains = coverage_gain(c, row, moves, self.fairness, softness=self.softness, reach=self.reach, overlap=self.overlap)
+            gains = coverage_gain(
+                c, row, moves, self.fairness, softness=self.softness, reach=self.reach, overlap=self.overlap
+            )
             # a drawn move whose end leaves the area would be refused (and penalized): never chosen
             ends = row[:2] * c.side_length + action_moves(moves, c.action_encoding, c.max_flight)
             outside = ~inside_area(ends, c.side_length)
             outside[0] = False  # the policy's own move stays its own
             actions[i] = moves[int(np.argmax(np.where(outside, -np.inf, gains)))]
+        self._flown = (positions, positions + action_moves(actions.astype(np.float64), c.action_encoding, c.max_flight))
         return actions, state
 
 

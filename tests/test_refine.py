@@ -236,3 +236,35 @@ def test_runs_of_one_name_in_two_folders_are_both_flown(tmp_path):
         assert len(flown) == 4 and len({label.removesuffix(", refined") for label in flown}) == 2
         plain = [label for label in flown if not label.endswith(", refined")]
         assert results[plain[0]][0].fairness_ue[0, -1] != results[plain[1]][0].fairness_ue[0, -1]  # two policies
+
+
+def test_a_uav_whose_move_was_refused_flies_its_policys_own_move(model):
+    """A UAV that stayed where it was although its refined move went elsewhere (refused by the env) flies its
+    policy's move next slot; one that moved as it chose, or a new episode, is refined as before."""
+    env, obs = _flown()
+    own = model.predict(obs, deterministic=True)[0]
+    refined = CoverageRefined(model, CONFIG, candidates=32, sigma=0.5, seed=1)
+    first, _ = refined.predict(obs, episode_start=np.ones(len(obs), bool))
+    assert (np.hypot(*first.T) > 0.01).all()  # every UAV chose to move
+    # the same observation again: no UAV moved, so each move was refused
+    again, _ = refined.predict(obs, episode_start=np.zeros(len(obs), bool))
+    np.testing.assert_array_equal(again, own)
+    # a new episode forgets the last slot: the same draws as a fresh refinement's second call
+    fresh = CoverageRefined(model, CONFIG, candidates=32, sigma=0.5, seed=1)
+    fresh.predict(obs, episode_start=np.ones(len(obs), bool))
+    want, _ = fresh.predict(obs, episode_start=np.ones(len(obs), bool))
+    got, _ = refined.predict(obs, episode_start=np.ones(len(obs), bool))
+    assert not np.allclose(want, own)
+    # ``refined`` drew nothing for the refused slot, so its draws now are those ``fresh`` drew for its second call
+    np.testing.assert_allclose(got, want, rtol=1e-6)
+    # UAVs that reached the ends they chose are refined as a refinement with no memory would refine them
+    import copy
+
+    moved_to = obs.copy()
+    ends = env.positions + CONFIG.max_flight * got / np.maximum(1.0, np.hypot(*got.T))[:, None]
+    moved_to[:, :2] = ends / CONFIG.side_length
+    twin = CoverageRefined(model, CONFIG, candidates=32, sigma=0.5)
+    twin.rng = copy.deepcopy(refined.rng)  # the same draws from here, and no last slot
+    memoryless = twin.predict(moved_to)[0]
+    np.testing.assert_array_equal(refined.predict(moved_to)[0], memoryless)
+    assert not np.allclose(memoryless, model.predict(moved_to, deterministic=True)[0])
