@@ -4,6 +4,7 @@ as a mean over the runs (training seeds) with a t-based 95% interval, beside GRE
 
     python scripts/refine_flight.py RUN [RUN ...] [--candidates 1024] [--sigma 0.3] [--fairness 2.5 3]
         [--softness 0] [--overlap 0.25] [--draw-seed 0] [--layouts 20] [--tuning] [--num-ues N] [--num-uavs M]
+        [--plot FIGURE.png]
 
 RUN is a run folder (<folder>/mat/<env>_<N>) or a shipped one (sb3_mat/pretrained/...). ``--tuning`` flies the
 tuning layouts instead of the held-out ones: choose the knobs there, then report the held-out figures once.
@@ -42,6 +43,7 @@ def main() -> None:
     parser.add_argument("--num-ues", type=int, default=None, help="layouts of this many UEs (default: as trained)")
     parser.add_argument("--num-uavs", type=int, default=None, help="this many UAVs (default: as trained)")
     parser.add_argument("--model", default="best", choices=["final", "best"], help="which checkpoint")
+    parser.add_argument("--plot", type=Path, default=None, help="also draw f^e against energy for each row (a PNG)")
     args = parser.parse_args()
     pool = TUNING_LAYOUT_SEEDS if args.tuning else HELDOUT_LAYOUT_SEEDS
     layouts = len(pool) if args.layouts is None else args.layouts
@@ -88,6 +90,36 @@ def main() -> None:
             f"{' / '.join(f'{x:.3f}' for x in energy)} | {en_m:.3f} ± {en_h:.3f} |"
         )
     print(f"| GREEDY (planned per layout) | | {greedy[0]:.3f} | {greedy[1]:.3f} | | {greedy[2]:.3f} |")
+    if args.plot is not None:
+        title = f"{len(args.runs)} runs, {layouts} {which} layouts, M = {config.num_uavs}, N = {config.num_ues}"
+        plot_rows(rows, greedy, title, args.plot)
+        print(f"wrote {args.plot}")
+
+
+def plot_rows(rows: dict[str, list[tuple[float, float, float]]], greedy: tuple[float, float, float], title: str,
+              path: Path) -> None:  # fmt: skip
+    """Each row's mean over the runs (f^e at T against energy / RANDOM) with its 95% intervals, and GREEDY's point."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.4))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    for name, found in rows.items():
+        fe, _, energy = np.array(found).T
+        (fe_m, fe_h), (en_m, en_h) = seed_interval(fe), seed_interval(energy)
+        label = name.split(",")[0] if name == "as trained" else "refined, " + name.split(", ")[2]
+        ax.errorbar(en_m, fe_m, xerr=np.nan_to_num(en_h), yerr=np.nan_to_num(fe_h), fmt="o", capsize=3, label=label)
+    ax.plot(greedy[2], greedy[0], "k*", markersize=14, label="GREEDY (centralized, planned per layout)")
+    ax.axhline(greedy[0], color="k", lw=0.5, ls=":")
+    ax.axvline(greedy[2], color="k", lw=0.5, ls=":")
+    ax.set_xlabel("UE energy / RANDOM's on the same layout (lower is better)")
+    ax.set_ylabel("f^e at T (higher is better)")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(alpha=0.3)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
 
 
 if __name__ == "__main__":

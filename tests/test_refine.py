@@ -186,9 +186,9 @@ def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_the
         evaluate_heldout([blind], tmp_path / "out", 1, ("GREEDY",), False, figures=0, refine={"candidates": 4})
 
 
-def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layouts(capsys, monkeypatch):
+def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layouts(capsys, monkeypatch, tmp_path):
     """scripts/refine_flight.py on a shipped run, one tuning layout: an as-trained row, a refined row per kappa, and
-    GREEDY's row as GREEDY flies that layout on its own."""
+    GREEDY's row as GREEDY flies that layout on its own; the rows drawn as a PNG."""
     import runpy
     import sys
     from pathlib import Path
@@ -201,7 +201,9 @@ def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layou
     assert not set(TUNING_LAYOUT_SEEDS) & set(HELDOUT_LAYOUT_SEEDS)
     run = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
     script = Path(__file__).parents[1] / "scripts/refine_flight.py"
-    argv = [str(script), str(run), "--tuning", "--layouts", "1", "--candidates", "8", "--fairness", "2", "3"]
+    figure = tmp_path / "frontier.png"
+    argv = [str(script), str(run), "--tuning", "--layouts", "1", "--candidates", "8", "--fairness", "2", "3",
+            "--plot", str(figure)]  # fmt: skip
     monkeypatch.setattr(sys, "argv", argv)
     runpy.run_path(str(script), run_name="__main__")
     rows = {line.split("|")[1].strip(): line.split("|")[2:-1] for line in capsys.readouterr().out.splitlines()
@@ -215,6 +217,7 @@ def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layou
     assert float(rows["GREEDY (planned per layout)"][1]) == pytest.approx(greedy[0].fairness_ue[0, -1], abs=5e-4)
     ratio = greedy[0].energy[0].sum() / random[0].energy[0].sum()
     assert float(rows["GREEDY (planned per layout)"][4]) == pytest.approx(ratio, abs=5e-4)
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_runs_of_one_name_in_two_folders_are_both_flown(tmp_path):
