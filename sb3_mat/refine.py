@@ -16,7 +16,7 @@ import numpy as np
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.geometry import action_moves
 from sb3_mat.envs.system_model import inside_area
-from sb3_mat.envs.uav_mec_v0 import coverage_gain, nearest_ue_reach
+from sb3_mat.envs.uav_mec_v0 import coverage_gain
 
 
 class CoverageRefined:
@@ -61,7 +61,6 @@ class CoverageRefined:
         self.candidates, self.sigma, self.fairness = int(candidates), float(sigma), float(fairness)
         self.softness, self.overlap = float(softness), float(overlap)
         self.rng = np.random.default_rng(seed)
-        self.reach = nearest_ue_reach(config)  # the tokens' indices, once
         self._flown: tuple[np.ndarray, np.ndarray] | None = None  # last slot's positions and the ends flown to (m)
 
     def predict(
@@ -98,9 +97,7 @@ class CoverageRefined:
                 continue
             drawn = actions[i] + self.sigma * self.rng.normal(size=(self.candidates, actions.shape[1]))
             moves = np.concatenate((actions[i][None], np.clip(drawn, -1, 1)))
-            gains = coverage_gain(
-                c, row, moves, self.fairness, softness=self.softness, reach=self.reach, overlap=self.overlap
-            )
+            gains = coverage_gain(c, row, moves, self.fairness, softness=self.softness, overlap=self.overlap)
             # a drawn move whose end leaves the area would be refused (and penalized): never chosen
             ends = row[:2] * c.side_length + action_moves(moves, c.action_encoding, c.max_flight)
             outside = ~inside_area(ends, c.side_length)

@@ -89,6 +89,7 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import Any, ClassVar
@@ -653,13 +654,24 @@ def nearest_ue_reach(config: MecConfig, softness: float = 2.0) -> dict[str, Any]
     }
 
 
+@functools.lru_cache(maxsize=16)
+def _token_columns(config: MecConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the UE tokens' offsets (K, 2), f^e weights (K,) and covered-by-another flags (K,) lie in the observation
+    the scenario's view gives: once per scenario (finding them builds an env)."""
+    reach = nearest_ue_reach(config)
+    features = np.asarray(reach["features"])
+    columns = np.asarray(reach["offsets"]), features[:, reach["weight"]], features[:, reach["covered"]]
+    for array in columns:
+        array.setflags(write=False)  # shared by every caller of the cache
+    return columns
+
+
 def coverage_gain(
     config: MecConfig,
     obs: np.ndarray,
     actions: np.ndarray,
     fairness: float = 3.0,
     softness: float = 2.0,
-    reach: dict[str, Any] | None = None,
     overlap: float = 0.0,
 ) -> np.ndarray:
     """What the known coverage model says one UAV's moves gain this slot among the UEs its observation lists
@@ -671,19 +683,17 @@ def coverage_gain(
     ``1 - covered_k`` becoming ``1 - (1 - overlap) covered_k``: that UAV moves too, and may leave it. ``softness`` is in
     metres; 0 is the hard edge ``|u_k - e| <= R^max``, the env's own coverage rule, for a search (a softness > 0 gives
     the edge a slope, for a gradient). The numpy twin of
-    :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain`` climbs). ``reach``:
-    ``nearest_ue_reach(config)``, computed once by a caller that scores many observations (it builds an env)."""
+    :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain`` climbs)."""
     if not config.obs_nearest_ues:
         raise ValueError("coverage_gain needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
     if isinstance(softness, bool) or not isinstance(softness, (int, float)) or not (np.isfinite(softness) and softness >= 0):
         raise ValueError(f"softness={softness!r} is invalid: allowed a finite number >= 0 (metres; 0: the hard edge)")
     if isinstance(overlap, bool) or not isinstance(overlap, (int, float)) or not 0 <= overlap <= 1:
         raise ValueError(f"overlap={overlap!r} is invalid: allowed a number in [0, 1]")
-    reach = reach if reach is not None else nearest_ue_reach(config)
+    offset_index, weight_index, covered_index = _token_columns(config)
     obs = np.asarray(obs, dtype=np.float64)
-    offsets = obs[np.asarray(reach["offsets"])] * config.side_length  # (K, 2), metres
-    features = obs[np.asarray(reach["features"])]
-    weight, other = features[:, reach["weight"]], features[:, reach["covered"]]
+    offsets = obs[offset_index] * config.side_length  # (K, 2), metres
+    weight, other = obs[weight_index], obs[covered_index]
     ends = geometry.action_moves(actions, config.action_encoding, config.max_flight)  # (..., 2)
     gaps = np.linalg.norm(offsets - ends[..., None, :], axis=-1)  # (..., K)
     if softness == 0:

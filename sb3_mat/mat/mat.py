@@ -473,10 +473,14 @@ class MAT(SavingMixin, DDPG):
         return loss
 
     def _scaled_q(self, data: MultiAgentReplayBufferSamples, joint: th.Tensor) -> th.Tensor:
-        """Each agent's mean ``Q_m`` (M,) of the joint actions ``joint`` over its batch, divided by its mean ``|Q_m|``
-        (held fixed): the ascent with Q's scale taken out (as in TD3+BC, Fujimoto and Gu 2021)."""
-        q = self.critic.q1_forward(data.observations, joint)
-        return q.mean(dim=(1, 2)) / q.abs().mean(dim=(1, 2)).detach().clamp_min(1e-8)
+        """Each agent's mean ``Q_m`` (M,) of the joint actions ``joint`` over its batch, with its scale out
+        (:meth:`_without_scale`): the ascent of TD3+BC (Fujimoto and Gu 2021)."""
+        return self._without_scale(self.critic.q1_forward(data.observations, joint)).mean(dim=(1, 2))
+
+    @staticmethod
+    def _without_scale(q: th.Tensor) -> th.Tensor:
+        """Each agent's values ``q`` (M, B, ...) over their mean ``|Q_m|`` (held fixed)."""
+        return q / q.abs().mean(dim=(1, 2), keepdim=True).detach().clamp_min(1e-8)
 
     def _actor_q(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
         """``Q_m`` (M, B, 1) of each agent's own actor action (the batch's actions elsewhere), and the actor
@@ -505,7 +509,7 @@ class MAT(SavingMixin, DDPG):
                 joints[i, :, :, i] = candidates[i]
             q = self.critic.q1_candidates(data.observations, joints.view(m, b, k, m * act))  # (M, B, K)
             if self.model_gain > 0:  # the critic with its scale out, plus the model's gain of each candidate
-                q = q / q.abs().mean(dim=(1, 2), keepdim=True).clamp_min(1e-8)
+                q = self._without_scale(q)
                 moves = decode_moves_t(candidates, self.critic.action_encoding)  # (M, B, K, 2)
                 own_obs = self._own_blocks(data.observations)[:, :, None]  # (M, B, 1, obs)
                 q = q + self.model_gain * self.critic.reach_gain(own_obs, moves, self.model_gain_fairness)
