@@ -215,22 +215,34 @@ def evaluate(
             min=0,
         ),
     ] = 0,
-    refine_sigma: Annotated[float, typer.Option(help="with --refine: the std of the drawn moves (action units)", min=0)] = 0.3,
+    refine_sigma: Annotated[
+        float | None,
+        typer.Option(help="with --refine: the std of the drawn moves (action units; default: CoverageRefined's)", min=0),
+    ] = None,
     refine_fairness: Annotated[
-        float, typer.Option(help="with --refine: kappa, how much the UEs' f^e weights count in the gain", min=0)
-    ] = 2.5,
-    refine_softness: Annotated[
-        float,
-        typer.Option(help="with --refine: the width of the gain's coverage edge, metres (0: the env's hard edge)", min=0),
-    ] = 0.0,
-    refine_overlap: Annotated[
-        float,
+        float | None,
         typer.Option(
-            help="with --refine: what a UE another UAV covers now counts for in the gain, as a share of an uncovered one",
+            help="with --refine: kappa, how much the UEs' f^e weights count in the gain (default: CoverageRefined's)",
+            min=0,
+        ),
+    ] = None,
+    refine_softness: Annotated[
+        float | None,
+        typer.Option(
+            help="with --refine: the width of the gain's coverage edge, metres (0: the env's hard edge; default: "
+            "CoverageRefined's)",
+            min=0,
+        ),
+    ] = None,
+    refine_overlap: Annotated[
+        float | None,
+        typer.Option(
+            help="with --refine: what a UE another UAV covers now counts for in the gain, as a share of an uncovered "
+            "one (default: CoverageRefined's)",
             min=0,
             max=1,
         ),
-    ] = 0.25,
+    ] = None,
 ) -> None:
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
     on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
@@ -257,17 +269,8 @@ def evaluate(
 
         runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
         planners = tuple(baseline) if baseline else HELDOUT_BASELINES
-        refined = (
-            {
-                "candidates": refine,
-                "sigma": refine_sigma,
-                "fairness": refine_fairness,
-                "softness": refine_softness,
-                "overlap": refine_overlap,
-            }
-            if refine
-            else None
-        )
+        knobs = {"sigma": refine_sigma, "fairness": refine_fairness, "softness": refine_softness, "overlap": refine_overlap}
+        refined = {"candidates": refine, **{k: v for k, v in knobs.items() if v is not None}} if refine else None
         summary = evaluate_heldout(
             runs, out, heldout, planners, load_best, trusted, num_ues=num_ues, num_uavs=num_uavs, refine=refined
         )
@@ -432,11 +435,6 @@ class _Kind:
         return name, latest
 
 
-# the report's held-out tables also fly the random-layout runs refined at flight time (docs/experiments.md, "A hard edge
-# and a wider search": chosen on layouts that are neither training's nor the held-out ones)
-REPORT_REFINE = {"candidates": 1024, "sigma": 0.3, "fairness": 2.5, "softness": 0.0, "overlap": 0.25}
-
-
 def _sees_ues(run: Path) -> bool:
     """Whether a run's view holds UE tokens (``obs_nearest_ues``), what a refinement at flight time reads."""
     from sb3_mat.zoo import load_env_config, run_env_name
@@ -461,6 +459,7 @@ def _heldout_report(
     (the shipped ``anym/``): where one has no run of a scenario's M, its runs of another M of ``uav_counts`` fly it.
     One run is also drawn on several layouts: the first of ``any_m``'s, else the first of ``anywhere``'s."""
     from sb3_mat.heldout import evaluate_heldout
+    from sb3_mat.refine import DEFAULTS as REFINE  # the report flies the runs that see UEs refined at flight time
     from sb3_mat.zoo import ALGO
 
     kinds = [_Kind("MAT", folders)] if isinstance(folders, Path) else [_Kind(*k) for k in folders]
@@ -492,13 +491,13 @@ def _heldout_report(
             labels=labels,
             across=across,
             num_uavs=m,
-            refine=REPORT_REFINE if refined else None,
+            refine=REFINE if refined else None,
         )
         typer.echo(f"\n{summary['table']}")
         figure = f"heldout/heldout_{summary['env']}_layout0.png"
         section = f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n"
         if refined:
-            knobs = ", ".join(f"{k}={v:g}" for k, v in REPORT_REFINE.items())
+            knobs = ", ".join(f"{k}={v:g}" for k, v in REFINE.items())
             section += f"\nRows \"refined\": the run's moves refined at flight time, `CoverageRefined({knobs})`.\n"
         section += f"\n![trajectories]({figure})\n"
         if across is not None:

@@ -9,6 +9,7 @@ model's gain at flight time") measures it.
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 import numpy as np
@@ -107,4 +108,12 @@ class CoverageRefined:
         return actions, state
 
 
-__all__ = ["CoverageRefined"]
+# the refinement's knobs as CoverageRefined's signature sets them: what `sb3-mat evaluate --refine K` and `make run`'s
+# report fly when nothing else is asked
+DEFAULTS: dict[str, float] = {
+    name: p.default
+    for name, p in inspect.signature(CoverageRefined).parameters.items()
+    if name not in ("policy", "config", "seed")
+}
+
+__all__ = ["DEFAULTS", "CoverageRefined"]

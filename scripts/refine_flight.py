@@ -19,6 +19,7 @@ import numpy as np
 
 from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, TUNING_LAYOUT_SEEDS, EpisodeMetrics, seed_interval
 from sb3_mat.heldout import fly_heldout
+from sb3_mat.refine import DEFAULTS
 
 
 def figures(flown: list[EpisodeMetrics], random: list[EpisodeMetrics]) -> tuple[float, float, float]:
@@ -32,11 +33,19 @@ def figures(flown: list[EpisodeMetrics], random: list[EpisodeMetrics]) -> tuple[
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders (<folder>/mat/<env>_<N>)")
-    parser.add_argument("--candidates", type=int, default=1024, help="moves drawn around the policy's per UAV and slot")
-    parser.add_argument("--sigma", type=float, default=0.3, help="their std, in action units")
-    parser.add_argument("--fairness", type=float, nargs="+", default=[2.5], help="kappa of the gain, one row each")
-    parser.add_argument("--softness", type=float, default=0.0, help="the gain's coverage edge, metres (0: hard)")
-    parser.add_argument("--overlap", type=float, default=0.25, help="what a UE another UAV covers counts for (0-1)")
+    parser.add_argument(
+        "--candidates", type=int, default=DEFAULTS["candidates"], help="moves drawn around the policy's per UAV and slot"
+    )
+    parser.add_argument("--sigma", type=float, default=DEFAULTS["sigma"], help="their std, in action units")
+    parser.add_argument(
+        "--fairness", type=float, nargs="+", default=[DEFAULTS["fairness"]], help="kappa of the gain, one row each"
+    )
+    parser.add_argument(
+        "--softness", type=float, default=DEFAULTS["softness"], help="the gain's coverage edge, metres (0: hard)"
+    )
+    parser.add_argument(
+        "--overlap", type=float, default=DEFAULTS["overlap"], help="what a UE another UAV covers counts for (0-1)"
+    )
     parser.add_argument("--draw-seed", type=int, default=0, help="the seed of the refinement's drawn moves")
     parser.add_argument("--layouts", type=int, default=None, help="how many layouts (default: all of the set)")
     parser.add_argument("--tuning", action="store_true", help="fly the tuning layouts, not the held-out ones")
