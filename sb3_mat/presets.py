@@ -228,6 +228,12 @@ RL_ANY_EPISODE: dict[str, Any] = copy.deepcopy(RL_ANY_REACH)
 RL_ANY_EPISODE["env_kwargs"].update(reward_horizon="episode", fairness_exponent=4.0, reward_energy_exponent=3.0)
 RL_ANY_EPISODE["replay_buffer_kwargs"]["reward_scale"] = 0.04
 RL_ANY_EPISODE.update(parameter_noise=True, gradient_steps=2)
+# ``rl-any-episode`` over 8 env copies, not 4: twice the samples per update (train it for twice the episodes, 4000, for
+# the same updates). The shipped random-layout RL-only checkpoints: refined at flight time (``CoverageRefined``) it flies
+# the held-out layouts fairer than GREEDY planned per layout at less energy (docs/experiments.md, "A hard edge and a
+# wider search").
+RL_ANY_EPISODE_N8: dict[str, Any] = copy.deepcopy(RL_ANY_EPISODE)
+RL_ANY_EPISODE_N8["num_envs"] = 8
 # ``rl-any`` with pointer actors over the coverage observation's probe points (``policy_kwargs`` ``pointer``, filled
 # in from the scenario by Preset.mat_kwargs): one small network scores each probe from its two sums, its offset, the
 # slot and the other UAVs' offsets, and the UAV flies toward the softmax-weighted mean of the probes.
@@ -419,6 +425,7 @@ PRESETS: dict[str, Preset] = {
         "rl-episode-energy-avg": RL_EPISODE_ENERGY_AVG,
         "rl-any-reach": RL_ANY_REACH,
         "rl-any-episode": RL_ANY_EPISODE,
+        "rl-any-episode-n8": RL_ANY_EPISODE_N8,
         "demo-any-reach": DEMO_ANY_REACH,
         "demo-any": DEMO_ANY,
     }.items()

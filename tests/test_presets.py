@@ -167,6 +167,7 @@ def test_rl_episode_presets_are_the_measured_variants():
         ("rl-episode-energy-pn", "rl-reach-episode-e4-g2-pn"),
         ("rl-episode-energy-avg", "rl-reach-episode-e4-g2-pn-fs4-k295-avg"),
         ("rl-any-episode", "rl-any-reach-episode-e3-g2-pn"),
+        ("rl-any-episode-n8", "rl-any-reach-episode-e3-g2-pn-n8"),
     ):
         base, changes = overrides_of(variant)
         assert preset(name) == {**preset(base), **changes}
