@@ -380,8 +380,8 @@ class Preset:
         )
 
     def mat_kwargs(self, config: MecConfig) -> dict[str, Any]:
-        """The algorithm's keyword arguments for a scenario: a waypoint head gets the scenario's geometry, unless
-        ``policy_kwargs`` set it explicitly (then it must fit)."""
+        """The algorithm's keyword arguments for a scenario: a waypoint head gets the scenario's geometry, and the policy
+        the env's ``action_encoding``, unless ``policy_kwargs`` set them explicitly (then they must fit)."""
         kwargs = copy.deepcopy(dict(self.mat))
         policy = kwargs.setdefault("policy_kwargs", {})
         if self.waypoint:
@@ -394,6 +394,14 @@ class Preset:
         for key, (name, builder) in FROM_SCENARIO.items():  # a name in a preset -> the scenario's geometry
             if policy.get(key) == name:
                 policy[key] = getattr(uav_mec_v0, builder)(config)
+        # how the actions write moves (waypoint and pointer actors, the critics' probes and reach): the env's own, never
+        # the policy's default where the scenario writes them otherwise
+        encoding = policy.setdefault("action_encoding", config.action_encoding)
+        if encoding != config.action_encoding:
+            raise ValueError(
+                f"policy_kwargs action_encoding={encoding!r} does not fit the scenario: allowed {config.action_encoding!r}, "
+                "the env's action_encoding"
+            )
         reach = policy.get("waypoint_reach")
         if reach is not None and abs(reach - config.max_flight / config.side_length) > 1e-9:
             raise ValueError(

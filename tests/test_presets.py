@@ -130,6 +130,20 @@ def test_a_preset_is_typed_and_its_overrides_are_checked():
         rl.with_overrides({"policy_kwargs": {"waypoint_reach": 0.3}}).mat_kwargs(MecConfig(num_uavs=3))
 
 
+def test_the_policy_writes_moves_in_the_envs_encoding():
+    """The critics' reach decodes the joint action in the policy's action_encoding: a preset without a waypoint head
+    on a scenario that writes moves as (dx, dy) must not fall back to the policy's polar default."""
+    spec = get_preset("rl-reach").with_overrides({"waypoint": False})
+    cartesian = MecConfig(num_uavs=3, obs_nearest_ues=4, action_encoding="cartesian")
+    assert spec.mat_kwargs(cartesian)["policy_kwargs"]["action_encoding"] == "cartesian"
+    model = spec.algorithm("MlpPolicy", make_vec_env(1, seed=0, config=cartesian), **spec.mat_kwargs(cartesian))
+    assert model.policy.critic.action_encoding == "cartesian"
+    polar = MecConfig(num_uavs=3, obs_nearest_ues=4)
+    assert spec.mat_kwargs(polar)["policy_kwargs"]["action_encoding"] == "polar"
+    with pytest.raises(ValueError, match=r"action_encoding='polar' does not fit the scenario: allowed 'cartesian'"):
+        spec.with_overrides({"policy_kwargs": {"action_encoding": "polar"}}).mat_kwargs(cartesian)
+
+
 def test_demo_any_preset_is_rl_any_taught_by_greedy_per_layout():
     rl_any, demo_any = preset("rl-any"), preset("demo-any")
     assert demo_any["env_kwargs"] == rl_any["env_kwargs"] and demo_any["policy_kwargs"] == rl_any["policy_kwargs"]
