@@ -37,10 +37,14 @@ def fly_heldout(
     num_ues: int | None = None,
     labels: Sequence[str] | None = None,
     num_uavs: int | None = None,
-    refine: dict[str, Any] | None = None,
+    refine: dict[str, Any] | Sequence[dict[str, Any]] | None = None,
 ) -> tuple[dict[str, list[EpisodeMetrics]], MecConfig]:
     """One episode of each run and each baseline (RANDOM always) on each layout of ``seeds``: the per-layout results
-    by label, and the scenario as the baselines fly it. Arguments as :func:`evaluate_heldout`'s."""
+    by label, and the scenario as the baselines fly it. Arguments as :func:`evaluate_heldout`'s, except that
+    ``refine`` may also be a list of refinements: each run (and each baseline) then flies once as trained and once
+    per refinement, labelled "<run>, refined #1", "#2", ... (one refinement: "<run>, refined")."""
+    refinements = [] if refine is None else [refine] if isinstance(refine, dict) else list(refine)
+    suffixes = refined_suffixes(len(refinements))
     results: dict[str, list[EpisodeMetrics]] = {}
     base: MecConfig | None = None
     for i, run in enumerate(tqdm(runs, desc="held-out layouts: runs", unit="run", leave=False, disable=None)):
@@ -70,15 +74,20 @@ def fly_heldout(
             label = f"{labels[i]} ({run})" if labels else f"MAT {run}"
         label += trained_with
         results[label] = run_layouts(lambda _layout, m=model: m, config, seeds)
-        if refine is not None and config.obs_nearest_ues:  # the run refined at flight time by the coverage model
-            refined = CoverageRefined(model, config, **refine)
-            results[f"{label}, refined"] = run_layouts(lambda _layout, m=refined: m, config, seeds)
+        for kwargs, suffix in zip(refinements if config.obs_nearest_ues else [], suffixes, strict=False):
+            refined = CoverageRefined(model, config, **kwargs)  # the run refined at flight time by the coverage model
+            results[label + suffix] = run_layouts(lambda _layout, m=refined: m, config, seeds)
     assert base is not None
-    if refine is not None and not any(label.endswith(", refined") for label in results):
+    if refinements and not any(label.endswith(suffixes[0]) for label in results):
         raise ValueError("refine needs runs whose view holds UE tokens (obs_nearest_ues): none of these runs has them")
     for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
         results[name] = run_layouts(lambda layout, n=name: make_baseline(n, base, layout, seed=0), base, seeds)
     return results, base
+
+
+def refined_suffixes(count: int) -> list[str]:
+    """What :func:`fly_heldout` appends to a run's label for each of ``count`` refinements."""
+    return [", refined"] if count == 1 else [f", refined #{j + 1}" for j in range(count)]
 
 
 def evaluate_heldout(
@@ -196,4 +205,11 @@ def heldout_table(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int],
     return "\n".join(lines)
 
 
-__all__ = ["HELDOUT_BASELINES", "evaluate_heldout", "fly_heldout", "heldout_table", "served_summary"]
+__all__ = [
+    "HELDOUT_BASELINES",
+    "evaluate_heldout",
+    "fly_heldout",
+    "heldout_table",
+    "refined_suffixes",
+    "served_summary",
+]

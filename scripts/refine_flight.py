@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, TUNING_LAYOUT_SEEDS, EpisodeMetrics, seed_interval
-from sb3_mat.heldout import fly_heldout
+from sb3_mat.heldout import fly_heldout, refined_suffixes
 from sb3_mat.refine import DEFAULTS
 
 
@@ -61,32 +61,28 @@ def main() -> None:
     if args.candidates < 1:
         parser.error(f"--candidates {args.candidates} is invalid: allowed an integer >= 1")
     seeds = pool[:layouts]
-    rows: dict[str, list[tuple[float, float, float]]] = {}
-    greedy = None
+    knobs = {"candidates": args.candidates, "sigma": args.sigma, "softness": args.softness, "overlap": args.overlap}
+    refinements = [{**knobs, "fairness": kappa, "seed": args.draw_seed} for kappa in args.fairness]
+    try:  # each run flies once as trained and once per kappa; GREEDY and RANDOM once
+        results, config = fly_heldout(
+            args.runs, seeds, ("GREEDY",), args.model == "best", num_ues=args.num_ues, num_uavs=args.num_uavs,
+            refine=refinements,
+        )  # fmt: skip
+    except ValueError as err:
+        parser.error(str(err))
+    random = results.pop("RANDOM")
+    greedy = figures(results.pop("GREEDY"), random)
+    suffixes = refined_suffixes(len(refinements))
+    rows: dict[str, list[tuple[float, float, float]]] = {"as trained": []}
     for kappa in args.fairness:
-        refine = {
-            "candidates": args.candidates, "sigma": args.sigma, "fairness": kappa, "softness": args.softness,
-            "overlap": args.overlap, "seed": args.draw_seed,
-        }  # fmt: skip
-        try:
-            results, config = fly_heldout(
-                args.runs, seeds, ("GREEDY",), args.model == "best", num_ues=args.num_ues, num_uavs=args.num_uavs,
-                refine=refine,
-            )  # fmt: skip
-        except ValueError as err:
-            parser.error(str(err))
-        random = results.pop("RANDOM")
-        greedy = figures(results.pop("GREEDY"), random)
-        name = (
+        rows[
             f"refined: {args.candidates} moves, sigma {args.sigma:g}, kappa {kappa:g}, softness {args.softness:g} m, "
             f"overlap {args.overlap:g}"
-        )
-        for label, flown in results.items():
-            key = name if label.endswith(", refined") else "as trained"
-            if key == "as trained" and kappa != args.fairness[0]:
-                continue  # flown once already
-            rows.setdefault(key, []).append(figures(flown, random))
-    assert greedy is not None
+        ] = []
+    names = list(rows)
+    for label, flown in results.items():
+        j = next((j for j, suffix in enumerate(suffixes) if label.endswith(suffix)), -1)
+        rows[names[j + 1]].append(figures(flown, random))
     which = "tuning" if args.tuning else "held-out"
     print(f"\n{len(args.runs)} runs, {layouts} {which} layouts, M = {config.num_uavs}, N = {config.num_ues}\n")
     print("| policy | f^e at T (runs) | f^e mean | f^u | energy / RANDOM (runs) | energy mean |")

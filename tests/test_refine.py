@@ -241,6 +241,30 @@ def test_runs_of_one_name_in_two_folders_are_both_flown(tmp_path):
         assert results[plain[0]][0].fairness_ue[0, -1] != results[plain[1]][0].fairness_ue[0, -1]  # two policies
 
 
+def test_several_refinements_fly_as_each_alone(tmp_path):
+    """fly_heldout with a list of refinements flies each run once as trained and once per refinement ("#1", "#2"),
+    each as that refinement alone flies it; one refinement keeps the plain ", refined" label."""
+    from pathlib import Path
+
+    from sb3_mat.evaluation import TUNING_LAYOUT_SEEDS
+    from sb3_mat.heldout import fly_heldout, refined_suffixes
+
+    run = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
+    seeds = TUNING_LAYOUT_SEEDS[:2]
+    knobs = [{"candidates": 8, "fairness": 2.0}, {"candidates": 8, "fairness": 4.0, "seed": 3}]
+    both, _ = fly_heldout([run], seeds, (), refine=knobs)
+    label = f"MAT {run.parent.parent.name}/{run.name}"
+    assert list(both) == [label, f"{label}, refined #1", f"{label}, refined #2", "RANDOM"]
+    assert refined_suffixes(1) == [", refined"] and refined_suffixes(2) == [", refined #1", ", refined #2"]
+    for j, kwargs in enumerate(knobs):
+        alone, _ = fly_heldout([run], seeds, (), refine=kwargs)
+        assert list(alone) == [label, f"{label}, refined", "RANDOM"]
+        for mine, theirs in zip(both[f"{label}, refined #{j + 1}"], alone[f"{label}, refined"], strict=True):
+            np.testing.assert_array_equal(mine.energy, theirs.energy)
+            np.testing.assert_array_equal(mine.fairness_ue, theirs.fairness_ue)
+    assert not np.array_equal(both[f"{label}, refined #1"][0].energy, both[f"{label}, refined #2"][0].energy)
+
+
 def test_a_uav_whose_move_was_refused_flies_its_policys_own_move(model):
     """A UAV that stayed where it was although its refined move went elsewhere (refused by the env) flies its
     policy's move next slot; one that moved as it chose, or a new episode, is refined as before."""
