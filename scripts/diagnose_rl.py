@@ -339,6 +339,11 @@ def model_gain(config, obs: np.ndarray, action: np.ndarray, fairness: float) -> 
     return float(uav_mec_v0.coverage_gain(config, obs, action, fairness))
 
 
+def model_gains(config, obs: np.ndarray, actions: np.ndarray, fairness: float) -> np.ndarray:
+    """:func:`model_gain` of each of one UAV's moves ``actions`` (n, 2), in one call."""
+    return uav_mec_v0.coverage_gain(config, obs, actions, fairness)
+
+
 def heldout_deviations(
     model, config, layouts: int, every: int = 2, candidates: int = 64, local: int = 4, sigma: float = 0.1
 ) -> dict[str, float]:
@@ -425,7 +430,7 @@ def _env_at(env, seed: int, prefix: list[np.ndarray], start: int):
 
 
 def gain_maxima(model, config, layouts: int, candidates: int = 64, local: int = 8, sigma: float = 0.1) -> dict[str, float]:
-    """Is the policy at a maximum of the known model's gain of the slot (:func:`model_gain`, what ``model_gain`` climbs)?
+    """Is the policy at a maximum of the known model's gain of the slot (:func:`model_gains`, what ``model_gain`` climbs)?
     On the policy's episodes on the held-out layouts, for each (state, agent): how often a move N(0, ``sigma``^2) from
     the own one gains more (a local maximum: none does), and the best gain of ``candidates`` uniform random moves
     against the own move's (a global one: none gains more)."""
@@ -439,13 +444,14 @@ def gain_maxima(model, config, layouts: int, candidates: int = 64, local: int = 
             stacked = np.stack([obs[a] for a in agents]).astype(np.float32)
             action = np.array(model.predict(stacked, deterministic=True)[0])
             for k in range(config.num_uavs):
-                here = model_gain(config, stacked[k], action[k], fairness)
                 near = np.clip(action[k] + rng.normal(0.0, sigma, (local, action.shape[1])), -1, 1)
-                ups.extend(model_gain(config, stacked[k], move, fairness) > here for move in near)
                 moves = rng.uniform(-1, 1, (candidates, action.shape[1]))
-                gains = [model_gain(config, stacked[k], move, fairness) for move in moves]
+                # the own move, its neighbours and the uniform moves, scored in one call
+                gains = model_gains(config, stacked[k], np.concatenate((action[k][None], near, moves)), fairness)
+                here, gains_near, gains = float(gains[0]), gains[1 : local + 1], gains[local + 1 :]
+                ups.extend(gains_near > here)
                 own.append(here)
-                best.append(max(gains))
+                best.append(float(gains.max()))
                 distance.append(float(np.linalg.norm(moves[int(np.argmax(gains))] - action[k])))
             obs, *_ = env.step(dict(zip(agents, action, strict=True)))
     own_a, best_a = np.array(own), np.array(best)

@@ -178,9 +178,14 @@ def test_gain_maxima_against_gains_that_peak_or_dip_at_the_own_move(diagnose, mo
                        obs_nearest_ues=5, action_encoding="cartesian")  # fmt: skip
     model = MAT("MlpPolicy", make_vec_env(1, seed=0, config=config), seed=0, policy_kwargs={"net_arch": [16]})
     monkeypatch.setattr(model, "predict", lambda obs, deterministic=True: (np.zeros((len(obs), 2), np.float32), None))
+    obs = np.asarray(make_vec_env(1, seed=0, config=config).reset()[0], np.float64)
+    moves = np.random.default_rng(0).uniform(-1, 1, (6, 2))
+    batched = diagnose.model_gains(config, obs, moves, 3.0)  # one call, as each move alone
+    assert batched.shape == (6,) and np.any(batched > 0)
+    np.testing.assert_allclose(batched, [diagnose.model_gain(config, obs, move, 3.0) for move in moves], rtol=1e-12)
     found = {}
     for sign in (-1.0, 1.0):
-        monkeypatch.setattr(diagnose, "model_gain", lambda _c, _o, action, _f, sign=sign: sign * float(np.sum(action**2)))
+        monkeypatch.setattr(diagnose, "model_gains", lambda _c, _o, moves, _f, sign=sign: sign * np.sum(moves**2, axis=-1))
         found[sign] = diagnose.gain_maxima(model, config, layouts=1, candidates=8, local=4)
     peak, dip = found[-1.0], found[1.0]
     assert peak["cases"] == dip["cases"] == config.num_slots * config.num_uavs
