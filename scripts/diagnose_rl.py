@@ -369,12 +369,14 @@ def heldout_deviations(
     for seed in HELDOUT_LAYOUT_SEEDS[:layouts]:
         planner = GreedyPlanner(paper_view(config), layout_for_seed(config, seed), seed=0)
         obs, _ = env.reset(seed=seed)
-        prefix = []
-        for _ in range(config.num_slots):
+        prefix, snapshots = [], {}  # the env at each slot the deviations start from, for the next slot's rewards
+        for t in range(config.num_slots):
+            if local and t % every == 0:
+                snapshots[t] = copy.deepcopy(env)
             prefix.append(np.array(model.predict(np.stack([obs[a] for a in agents]), deterministic=True)[0]))
             obs, *_ = env.step(dict(zip(agents, prefix[-1], strict=True)))
         for t in range(0, config.num_slots, every):
-            at_t = _env_at(env, seed, prefix, t) if local else None
+            at_t = snapshots.get(t)
             base, (stacked, own, positions, served) = replayed_return(model, env, seed, prefix, t)
             greedy = encode_moves(
                 polar_to_moves(planner.to_actions(positions, planner.next_points(positions, served, t))),
@@ -419,14 +421,6 @@ def heldout_deviations(
         "gap": float(np.median(np.abs(r[:, 1] - r[:, 0])) / np.mean(np.abs(r[:, 0]))),
         **{f"local_{key}": float(np.mean(found)) if found else float("nan") for key, found in signs.items()},
     }
-
-
-def _env_at(env, seed: int, prefix: list[np.ndarray], start: int):
-    """A copy of ``env`` reset with ``seed`` and flown through the ``prefix`` joint actions before slot ``start``."""
-    env.reset(seed=seed)
-    for t in range(start):
-        env.step(dict(zip(env.possible_agents, prefix[t], strict=True)))
-    return copy.deepcopy(env)
 
 
 def gain_maxima(model, config, layouts: int, candidates: int = 64, local: int = 8, sigma: float = 0.1) -> dict[str, float]:
