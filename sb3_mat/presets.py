@@ -221,17 +221,17 @@ RL_ANY_REACH["env_kwargs"].update(obs_nearest_ues=24, fairness_exponent=4.0)
 RL_ANY_REACH["policy_kwargs"].update(set_encoder="nearest_ues", critic_reach="nearest_ues")
 # ``rl-any-reach`` learning the episode's objective ``f^u_T (f^e_T)^4 / E^3`` (``reward_horizon="episode"``, as
 # ``rl-episode-e3``), exploring with noise on the actors' weights and taking two gradient steps per env step (as
-# ``rl-episode-energy-pn``): the shipped random-layout RL-only checkpoints, 2000 episodes. On the 20 held-out layouts it
-# flies fairer than GREEDY planned per layout (f^e 0.922 against 0.915 over 3 seeds) at 0.86x RANDOM's energy (GREEDY:
-# 0.73x); docs/experiments.md, "Parameter noise and two gradient steps on random layouts".
+# ``rl-episode-energy-pn``), 2000 episodes: the random-layout RL-only checkpoints shipped before ``rl-any-episode-n8``'s.
+# On the 20 held-out layouts it flies fairer than GREEDY planned per layout (f^e 0.922 against 0.915 over 3 seeds) at
+# 0.86x RANDOM's energy (GREEDY: 0.73x); docs/experiments.md, "Parameter noise and two gradient steps on random layouts".
 RL_ANY_EPISODE: dict[str, Any] = copy.deepcopy(RL_ANY_REACH)
 RL_ANY_EPISODE["env_kwargs"].update(reward_horizon="episode", fairness_exponent=4.0, reward_energy_exponent=3.0)
 RL_ANY_EPISODE["replay_buffer_kwargs"]["reward_scale"] = 0.04
 RL_ANY_EPISODE.update(parameter_noise=True, gradient_steps=2)
 # ``rl-any-episode`` over 8 env copies, not 4: twice the samples per update (train it for twice the episodes, 4000, for
-# the same updates). The shipped random-layout RL-only checkpoints: refined at flight time (``CoverageRefined``) it flies
-# the held-out layouts fairer than GREEDY planned per layout at less energy (docs/experiments.md, "A hard edge and a
-# wider search").
+# the same updates): the shipped random-layout RL-only checkpoints (``anym/``). Refined at flight time
+# (``CoverageRefined``) they fly the held-out layouts fairer than GREEDY planned per layout at less energy, f^e 0.928 at
+# 0.724x RANDOM's against 0.915 at 0.732x (docs/experiments.md, "The 8-copy recipe, shipped").
 RL_ANY_EPISODE_N8: dict[str, Any] = copy.deepcopy(RL_ANY_EPISODE)
 RL_ANY_EPISODE_N8["num_envs"] = 8
 # ``rl-any`` with pointer actors over the coverage observation's probe points (``policy_kwargs`` ``pointer``, filled

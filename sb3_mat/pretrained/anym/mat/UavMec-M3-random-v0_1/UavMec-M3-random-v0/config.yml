@@ -23,7 +23,7 @@
 - - learning_starts
   - 2000
 - - n_timesteps
-  - 120000
+  - 240000
 - - noise_decay
   - 0.995
 - - noise_decay_unit
@@ -33,7 +33,7 @@
 - - noise_sigma
   - 0.3
 - - num_envs
-  - 4
+  - 8
 - - parameter_noise
   - true
 - - policy_delay
@@ -409,6 +409,8 @@
       - - 220
         - 221
         - 222
+      weight: 1
+      covered: 2
       radius: 0.2
       reach: 0.2
       softness: 0.02
@@ -416,7 +418,7 @@
     action_encoding: cartesian
     num_agents: 3
 - - preset
-  - rl-any-episode
+  - rl-any-episode-n8
 - - prioritized
   - true
 - - replay_buffer_kwargs

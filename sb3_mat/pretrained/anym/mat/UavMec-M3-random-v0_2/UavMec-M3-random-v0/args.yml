@@ -5,14 +5,14 @@
 - - env
   - UavMec-M3-random-v0
 - - episodes
-  - 2000
+  - 4000
 - - eval_episodes
   - 5
 - - eval_every
   - 25
 - - folder
-  - /work/stage/anym
+  - runs/n8-s1
 - - preset
-  - rl-any-episode
+  - rl-any-episode-n8
 - - seed
-  - 2
+  - 1

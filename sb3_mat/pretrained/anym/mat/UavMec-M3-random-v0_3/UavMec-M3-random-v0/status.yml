@@ -1,6 +1,6 @@
 - - n_timesteps
-  - 120000
+  - 240000
 - - status
   - finished
 - - timesteps
-  - 120000
+  - 240000
