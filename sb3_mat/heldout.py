@@ -143,11 +143,11 @@ def evaluate_heldout(
     for k in range(min(figures, len(seeds))):  # one figure per layout: every policy on it
         shown = [pooled([per_layout[k]], label) for label, per_layout in results.items()]
         plot_trajectories(shown, base, out / f"heldout_{tag}_layout{k}.png", f"{tag}: held-out layout seed {seeds[k]}")
-    if across is not None:
-        label = list(results)[across]
+    if across is not None:  # runs[across] as trained: the results interleave each run's refined rows
+        label = [label for label in results if not label.endswith(refined_suffixes(1)[0])][across]
         shown = [pooled([r], f"layout seed {s}") for r, s in zip(results[label][:4], seeds, strict=False)]
         figure = out / f"heldout_{tag}_across.png"
-        summary["across"] = str(figure)
+        summary["across"], summary["across_label"] = str(figure), label
         plot_trajectories(shown, base, figure, f"{label} on held-out layouts it never saw ({tag})")
     summary["table"] = table
     return summary

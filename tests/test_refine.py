@@ -167,6 +167,8 @@ def test_a_drawn_move_that_leaves_the_area_is_never_chosen(model, monkeypatch):
 
 
 def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_them_is_refused(tmp_path):
+    from pathlib import Path
+
     from sb3_mat.cli import _heldout_report
     from sb3_mat.heldout import evaluate_heldout
     from sb3_mat.training import train
@@ -184,6 +186,10 @@ def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_the
     assert "`CoverageRefined(candidates=1024, sigma=0.3, fairness=2.5, softness=0, overlap=0.25)`" in report
     with pytest.raises(ValueError, match=r"refine needs runs whose view holds UE tokens \(obs_nearest_ues\)"):
         evaluate_heldout([blind], tmp_path / "out", 1, ("GREEDY",), False, figures=0, refine={"candidates": 4})
+    # the run drawn on several layouts is runs[across] as trained, though the results interleave the refined rows
+    both = evaluate_heldout([seeing, blind], tmp_path / "across", 1, (), False, figures=0, labels=["RL", "blind"],
+                            across=1, refine={"candidates": 4})  # fmt: skip
+    assert both["across_label"] == f"blind ({blind.name})" and Path(both["across"]).is_file()
 
 
 def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layouts(capsys, monkeypatch, tmp_path):
