@@ -9,6 +9,7 @@ for each layout, and RANDOM flies the same episodes for the energy ratio.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -78,7 +79,7 @@ def fly_heldout(
             refined = CoverageRefined(model, config, **kwargs)  # the run refined at flight time by the coverage model
             results[label + suffix] = run_layouts(lambda _layout, m=refined: m, config, seeds)
     assert base is not None
-    if refinements and not any(label.endswith(suffixes[0]) for label in results):
+    if refinements and not any(is_refined(label) for label in results):
         raise ValueError("refine needs runs whose view holds UE tokens (obs_nearest_ues): none of these runs has them")
     for name in tqdm([*dict.fromkeys([*baselines, "RANDOM"])], desc="held-out layouts: planners", leave=False, disable=None):
         results[name] = run_layouts(lambda layout, n=name: make_baseline(n, base, layout, seed=0), base, seeds)
@@ -88,6 +89,11 @@ def fly_heldout(
 def refined_suffixes(count: int) -> list[str]:
     """What :func:`fly_heldout` appends to a run's label for each of ``count`` refinements."""
     return [", refined"] if count == 1 else [f", refined #{j + 1}" for j in range(count)]
+
+
+def is_refined(label: str) -> bool:
+    """Whether a label of :func:`fly_heldout`'s results is a refined row (one of :func:`refined_suffixes`'s)."""
+    return re.search(r", refined( #\d+)?$", label) is not None
 
 
 def evaluate_heldout(
@@ -144,7 +150,7 @@ def evaluate_heldout(
         shown = [pooled([per_layout[k]], label) for label, per_layout in results.items()]
         plot_trajectories(shown, base, out / f"heldout_{tag}_layout{k}.png", f"{tag}: held-out layout seed {seeds[k]}")
     if across is not None:  # runs[across] as trained: the results interleave each run's refined rows
-        label = [label for label in results if not label.endswith(refined_suffixes(1)[0])][across]
+        label = [label for label in results if not is_refined(label)][across]
         shown = [pooled([r], f"layout seed {s}") for r, s in zip(results[label][:4], seeds, strict=False)]
         figure = out / f"heldout_{tag}_across.png"
         summary["across"], summary["across_label"] = str(figure), label
@@ -210,6 +216,7 @@ __all__ = [
     "evaluate_heldout",
     "fly_heldout",
     "heldout_table",
+    "is_refined",
     "refined_suffixes",
     "served_summary",
 ]

@@ -253,7 +253,7 @@ def test_several_refinements_fly_as_each_alone(tmp_path):
     from pathlib import Path
 
     from sb3_mat.evaluation import TUNING_LAYOUT_SEEDS
-    from sb3_mat.heldout import fly_heldout, refined_suffixes
+    from sb3_mat.heldout import fly_heldout, is_refined, refined_suffixes
 
     run = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
     seeds = TUNING_LAYOUT_SEEDS[:2]
@@ -262,6 +262,7 @@ def test_several_refinements_fly_as_each_alone(tmp_path):
     label = f"MAT {run.parent.parent.name}/{run.name}"
     assert list(both) == [label, f"{label}, refined #1", f"{label}, refined #2", "RANDOM"]
     assert refined_suffixes(1) == [", refined"] and refined_suffixes(2) == [", refined #1", ", refined #2"]
+    assert [is_refined(label) for label in both] == [False, True, True, False]
     for j, kwargs in enumerate(knobs):
         alone, _ = fly_heldout([run], seeds, (), refine=kwargs)
         assert list(alone) == [label, f"{label}, refined", "RANDOM"]
