@@ -297,6 +297,10 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "rl-any-reach-episode-e3-g2-pn": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN),
     # ... over 8 env copies, not 4: twice the samples per update (run at twice the episodes, the same updates)
     "rl-any-reach-episode-e3-g2-pn-n8": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, num_envs=8),
+    # ... seeing the 48 nearest UEs as tokens, not 24 (at N = 100 the 24 hold about half the UEs a move reaches)
+    "rl-any-reach-episode-e3-g2-pn-n8-k48": _episode(
+        "rl-any-reach", 4.0, 3.0, 0.04, env_kwargs={"obs_nearest_ues": 48}, **_G2_PN, num_envs=8
+    ),
     # ... flying a running average of the actors' weights when deterministic (policy_average, as -e4-g2-pn-avg)
     "rl-any-reach-episode-e3-g2-pn-avg": _episode("rl-any-reach", 4.0, 3.0, 0.04, **_G2_PN, policy_average=0.001),
     # ... and the M = 3 preset's recipe (rl-episode-energy-avg: / E^4, the fairness exponent falling from 4 over each
