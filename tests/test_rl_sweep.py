@@ -37,7 +37,8 @@ def test_every_variant_builds_its_model(rl_sweep):
     for variant in rl_sweep.VARIANTS:
         name, overrides = rl_sweep.overrides_of(variant)
         spec = get_preset(name).with_overrides(overrides)
-        config = scenario_config("UavMec-M2-v0", num_ues=30, **dict(spec.env_kwargs))
+        ues = max(30, spec.env_kwargs.get("obs_nearest_ues", 0))  # a view of K UE tokens needs N >= K
+        config = scenario_config("UavMec-M2-v0", num_ues=ues, **dict(spec.env_kwargs))
         env = make_vec_env(1, seed=0, config=config)
         model = spec.algorithm("MlpPolicy", env, **spec.mat_kwargs(config))
         policy_kwargs = spec.mat.get("policy_kwargs", {})
