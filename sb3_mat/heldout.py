@@ -86,14 +86,17 @@ def fly_heldout(
     return results, base
 
 
+REFINED = ", refined"  # what a refined row's label ends with (then " #<j>" when several refinements fly)
+
+
 def refined_suffixes(count: int) -> list[str]:
     """What :func:`fly_heldout` appends to a run's label for each of ``count`` refinements."""
-    return [", refined"] if count == 1 else [f", refined #{j + 1}" for j in range(count)]
+    return [REFINED] if count == 1 else [f"{REFINED} #{j + 1}" for j in range(count)]
 
 
 def is_refined(label: str) -> bool:
     """Whether a label of :func:`fly_heldout`'s results is a refined row (one of :func:`refined_suffixes`'s)."""
-    return re.search(r", refined( #\d+)?$", label) is not None
+    return re.search(re.escape(REFINED) + r"( #\d+)?$", label) is not None
 
 
 def evaluate_heldout(

@@ -72,17 +72,14 @@ def main() -> None:
         parser.error(str(err))
     random = results.pop("RANDOM")
     greedy = figures(results.pop("GREEDY"), random)
-    suffixes = refined_suffixes(len(refinements))
-    rows: dict[str, list[tuple[float, float, float]]] = {"as trained": []}
-    for kappa in args.fairness:
-        rows[
-            f"refined: {args.candidates} moves, sigma {args.sigma:g}, kappa {kappa:g}, softness {args.softness:g} m, "
-            f"overlap {args.overlap:g}"
-        ] = []
-    names = list(rows)
+    row_of = {  # each refinement's label suffix -> its row
+        suffix: f"refined: {args.candidates} moves, sigma {args.sigma:g}, kappa {kappa:g}, softness {args.softness:g} m, "
+        f"overlap {args.overlap:g}"
+        for suffix, kappa in zip(refined_suffixes(len(refinements)), args.fairness, strict=True)
+    }
+    rows: dict[str, list[tuple[float, float, float]]] = {"as trained": [], **{name: [] for name in row_of.values()}}
     for label, flown in results.items():
-        j = next((j for j, suffix in enumerate(suffixes) if label.endswith(suffix)), -1)
-        rows[names[j + 1]].append(figures(flown, random))
+        rows[next((row_of[s] for s in row_of if label.endswith(s)), "as trained")].append(figures(flown, random))
     which = "tuning" if args.tuning else "held-out"
     print(f"\n{len(args.runs)} runs, {layouts} {which} layouts, M = {config.num_uavs}, N = {config.num_ues}\n")
     print("| policy | f^e at T (runs) | f^e mean | f^u | energy / RANDOM (runs) | energy mean |")
