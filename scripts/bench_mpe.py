@@ -29,8 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the reference li
 from mpe2 import simple_spread_v3
 
 from sb3_mat import MAT
-from sb3_mat.envs import vec_env_from_parallel
-from sb3_mat.evaluation import team_returns
+from sb3_mat.common.evaluation import team_returns
+from sb3_mat.common.vec_env import vec_env_from_parallel
 from tests.minimal_maddpg import MinimalMADDPG
 
 M, OBS, ACT, CYCLES = 3, 18, 5, 25

@@ -3,7 +3,7 @@
     python scripts/dagger_rounds.py --num-uavs 3 --rounds 15 [--preset demo]
 
 Builds MAT with a preset (default: the default preset) and runs its demonstration recipe
-(:func:`sb3_mat.training.learn_from_demonstrations`) with ``--rounds`` DAgger rounds (the model
+(:func:`sb3_mat.uav.demonstrations.learn_from_demonstrations`) with ``--rounds`` DAgger rounds (the model
 flies with N(0, noise), ROLLOUT labels, 1500 cloning updates), printing f^e, f^u, the UE energy and
 the penalties of the deterministic policy (2 seeded episodes) after cloning and after every round,
 then the stage the recipe keeps (the best validation return). One torch thread.
@@ -17,17 +17,17 @@ import torch as th
 
 from sb3_mat import MAT
 from sb3_mat.envs import MecConfig, make_vec_env
-from sb3_mat.evaluation import run_episodes
-from sb3_mat.imitation import learn_from_demonstrations
-from sb3_mat.presets import DEFAULT_PRESET, PRESETS, get_preset
+from sb3_mat.uav.demonstrations import learn_from_demonstrations
+from sb3_mat.uav.episodes import run_episodes
+from sb3_mat.uav.presets import get_preset, presets
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--num-uavs", type=int, default=3, choices=range(1, 17), metavar="M", help="M (1..16)")
-    with_demos = sorted(name for name, p in PRESETS.items() if p.demonstrations is not None)
+    with_demos = sorted(name for name, p in presets().items() if p.demonstrations is not None)
     parser.add_argument(
-        "--preset", default=DEFAULT_PRESET, choices=with_demos, help=f"a preset with demonstrations ({DEFAULT_PRESET})"
+        "--preset", default="demo", choices=with_demos, help="a preset with demonstrations (demo)"
     )
     parser.add_argument("--rounds", type=int, default=None, help="DAgger rounds (>= 0; default the preset's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the model, the envs and the noise")

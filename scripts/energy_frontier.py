@@ -29,12 +29,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from sb3_mat.baselines import GreedyPlanner, RandomPolicy, RolloutPlanner
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import env_id
-from sb3_mat.evaluation import run_episodes
-from sb3_mat.experiments import layout_of
+from sb3_mat.uav.baselines import GreedyPlanner, RandomPolicy, RolloutPlanner
+from sb3_mat.uav.episodes import run_episodes
+from sb3_mat.uav.experiments import layout_of
 
 # ROLLOUT's settings: the default planner, the `robust` preset's teacher, the `waypoint` and `energy`
 # presets' teachers, and more energy-weighted objectives.

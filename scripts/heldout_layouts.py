@@ -1,6 +1,6 @@
 """Runs on UE layouts they never saw: f^e, f^u and energy on the held-out layouts, against GREEDY planned per layout.
 
-A thin front end of :func:`sb3_mat.heldout.evaluate_heldout` for run folders given by path (``sb3-mat evaluate
+A thin front end of :func:`sb3_mat.uav.heldout.evaluate_heldout` for run folders given by path (``sb3-mat evaluate
 --heldout N`` does the same for runs found in a logs folder). Prints the per-layout table and the means with 95%
 intervals over the layouts, writes ``<out>/heldout_<env>.json`` and trajectory figures of the first layouts.
 
@@ -13,8 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS
-from sb3_mat.heldout import HELDOUT_BASELINES, evaluate_heldout
+from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS
+from sb3_mat.uav.heldout import HELDOUT_BASELINES, evaluate_heldout
 
 
 def main() -> None:

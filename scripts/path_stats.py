@@ -4,7 +4,7 @@ against GREEDY.
 A reversal is a move that turns by more than 120 degrees from the one before (both longer than 1 m): a UAV
 that zig-zags inside one region reverses nearly every slot. The coverage is counted where the UAVs are after each
 move: the UEs within R^max of at least one UAV, the share of those within R^max of two or more (coverage spent
-twice), and their mean distance to the nearest UAV. RANDOM flies too (:func:`sb3_mat.heldout.fly_heldout`).
+twice), and their mean distance to the nearest UAV. RANDOM flies too (:func:`sb3_mat.uav.heldout.fly_heldout`).
 
     python scripts/path_stats.py sb3_mat/pretrained/any/mat/UavMec-M3-random-v0_{1,2,3} --layouts 20
 """
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics
-from sb3_mat.heldout import fly_heldout
+from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics
+from sb3_mat.uav.heldout import fly_heldout
 
 
 def path_stats(results: list[EpisodeMetrics]) -> tuple[float, float]:

@@ -1,5 +1,5 @@
 """Random-layout runs flown on the held-out layouts as trained and refined at flight time by the coverage model
-(:class:`sb3_mat.refine.CoverageRefined`): f^e and f^u at T and UE energy / RANDOM's on the same layout, per run and
+(:class:`sb3_mat.uav.refine.CoverageRefined`): f^e and f^u at T and UE energy / RANDOM's on the same layout, per run and
 as a mean over the runs (training seeds) with a t-based 95% interval, beside GREEDY planned per layout.
 
     python scripts/refine_flight.py RUN [RUN ...] [--candidates 1024] [--sigma 0.3] [--fairness 2.5 3]
@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, TUNING_LAYOUT_SEEDS, EpisodeMetrics, seed_interval
-from sb3_mat.heldout import fly_heldout, refined_suffixes
-from sb3_mat.refine import COORDINATIONS, DEFAULTS
+from sb3_mat.common.evaluation import seed_interval
+from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS, TUNING_LAYOUT_SEEDS, EpisodeMetrics
+from sb3_mat.uav.heldout import fly_heldout, refined_suffixes
+from sb3_mat.uav.refine import COORDINATIONS, DEFAULTS
 
 
 def figures(flown: list[EpisodeMetrics], random: list[EpisodeMetrics]) -> tuple[float, float, float]:

@@ -24,7 +24,7 @@ import numpy as np
 
 from sb3_mat import MAT
 from sb3_mat.envs import make_vec_env
-from sb3_mat.zoo import load_env_config, run_env_name
+from sb3_mat.zoo.runs import load_env_config, run_env_name
 
 
 def _rounded(text: str | None, decimals: int) -> str | None:

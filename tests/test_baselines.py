@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from sb3_mat.baselines import CirclePolicy, GreedyPlanner, RandomPolicy, make_baseline
 from sb3_mat.envs import MecConfig, uav_mec_v0
-from sb3_mat.evaluation import run_episodes
+from sb3_mat.uav.baselines import CirclePolicy, GreedyPlanner, RandomPolicy, make_baseline
+from sb3_mat.uav.episodes import run_episodes
 
 
 def layout(config):

@@ -5,7 +5,7 @@ import pytest
 from gymnasium import spaces
 from scipy import stats
 
-from sb3_mat.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer, SumTrees
+from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer, SumTrees
 
 OBS = spaces.Box(0, 1, (3,), np.float32)
 ACT = spaces.Box(-1, 1, (2,), np.float32)
@@ -119,50 +119,3 @@ def test_bad_buffer_settings(kw, match):
         PrioritizedMultiAgentReplayBuffer(8, OBS, ACT, n_envs=3, num_agents=2)
 
 
-def test_n_step_returns_by_hand():
-    """3-step returns, gamma 0.5. Rewards of sub-env i at step t: i + 10 t (copy c, agent a: sub-env 2 c + a);
-    the episode ends at step 2 for every copy, and step 4 is the newest row."""
-    buffer = make(MultiAgentReplayBuffer, copies=2, agents=2, n_steps=3, gamma=0.5)
-    add_steps(buffer, 5, done_at=2)
-    # slots (row * K + copy): row 0 copy 1, row 1 copy 0, row 2 copy 1, row 3 copy 0, row 4 copy 1
-    data = buffer._get_samples(np.array([[1, 2, 5, 6, 9], [1, 2, 5, 6, 9]]))
-    r = data.rewards.squeeze(-1).numpy()
-    # agent 0 of copy 1 is sub-env 2: rewards 2, 12, 22, 32, 42; agent 1 of copy 1 is sub-env 3: 3, 13, 23, ...
-    # row 0: r0 + 0.5 r1 + 0.25 r2 (the end at row 2 is inside the 3 steps); row 1: r1 + 0.5 r2, then the end;
-    # row 2: the end itself; row 3: r3 + 0.5 r4, stopped by the newest row; row 4: r4 alone.
-    np.testing.assert_allclose(r[0], [2 + 6 + 5.5, 10 + 0.5 * 20, 22, 30 + 0.5 * 40, 42])
-    np.testing.assert_allclose(r[1], [3 + 6.5 + 5.75, 11 + 0.5 * 21, 23, 31 + 0.5 * 41, 43])
-    np.testing.assert_allclose(data.discounts.squeeze(-1)[0].numpy(), [0.125, 0.25, 0.5, 0.25, 0.5])
-    np.testing.assert_array_equal(data.dones.squeeze(-1)[0].numpy(), [1, 1, 1, 0, 0])  # bootstraps only past rows 3, 4
-    # the next state is the one after the last step taken: row 2 (copy 1 and copy 0), row 2, row 4, row 4
-    last_row = data.next_observations[0, :, 0].numpy() - 1  # next_obs = obs + 1, obs[:, 0] = t + sub-env / 100
-    np.testing.assert_allclose(np.floor(last_row + 1e-6), [2, 2, 2, 4, 4])
-    one = make(MultiAgentReplayBuffer, copies=2, agents=2)  # n_steps 1: the transitions as they were
-    add_steps(one, 5, done_at=2)
-    plain = one._get_samples(np.array([[1, 2], [1, 2]]))
-    assert plain.discounts is None and plain.rewards.squeeze(-1)[0].tolist() == [2.0, 10.0]
-    with pytest.raises(ValueError, match=r"n_steps=0 is invalid: allowed an integer >= 1"):
-        make(MultiAgentReplayBuffer, n_steps=0)
-
-
-def test_mat_n_step_targets_use_the_discounts():
-    import torch as th
-
-    from sb3_mat import MAT
-    from sb3_mat.envs import make_vec_env
-
-    env = make_vec_env(1, seed=0, num_uavs=2, num_ues=5)
-    model = MAT("MlpPolicy", env, n_steps=3, gamma=0.9, learning_starts=10, batch_size=8, policy_kwargs={"net_arch": [8]})
-    assert (model.replay_buffer.n_steps, model.replay_buffer.gamma) == (3, 0.9)
-    model.learn(60)
-    data = model.replay_buffer.sample(8)
-    target = model._td_target(data)
-    with th.no_grad():  # by hand: r + (1 - done) discount min_c Q'(s', pi'(s'))
-        m, b = 2, 8
-        next_obs = data.next_observations.view(m, b, m, -1).permute(2, 0, 1, 3).reshape(m, m * b, -1)
-        next_actions = model.actor_target(next_obs).view(m, m, b, -1).permute(1, 2, 0, 3).reshape(m, b, -1)
-        q = model.critic_target(data.next_observations, next_actions)[0]
-        expected = data.rewards + (1 - data.dones) * data.discounts * q
-    th.testing.assert_close(target, expected)
-    seen = {round(x, 6) for x in data.discounts.flatten().tolist()}
-    assert seen <= {0.9, 0.81, 0.729} and 0.729 in seen  # gamma^k, k <= 3 steps taken; most samples take all 3

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from sb3_mat.cli import app
-from sb3_mat.zoo import get_latest_run_id, read_yaml
+from sb3_mat.zoo.cli import app
+from sb3_mat.zoo.runs import get_latest_run_id, read_yaml
 
 runner = CliRunner()
 
@@ -215,19 +215,20 @@ def test_slim_checkpoints_script(trained, tmp_path, capsys):
 def test_slim_checkpoints_policy_only_keeps_one_model_per_run(trained, tmp_path):
     from sb3_mat import MAT
     from sb3_mat.envs import make_vec_env
+    from sb3_mat.zoo.runs import load_env_config
 
     folder = tmp_path / "mat"
     shutil.copytree(trained / "mat" / "UavMec-M2-v0_1", folder / "UavMec-M2-v0_1")
-    env = make_vec_env(1, seed=0, num_uavs=2)
+    env = make_vec_env(1, seed=0, config=load_env_config(folder / "UavMec-M2-v0_1", "UavMec-M2-v0"))
     obs = env.reset()
-    before = MAT.load(folder / "UavMec-M2-v0_1" / "best_model.zip", env=env).predict(obs)[0]
+    before = MAT.load(folder / "UavMec-M2-v0_1" / "best_model.zip", env=env).predict(obs, deterministic=True)[0]
     size = (folder / "UavMec-M2-v0_1" / "best_model.zip").stat().st_size
     assert run_script("slim_checkpoints.py", folder, "--policy-only", "--keep", "best") == 0
     assert [p.name for p in (folder / "UavMec-M2-v0_1").glob("*.zip")] == ["best_model.zip"]
     slim = folder / "UavMec-M2-v0_1" / "best_model.zip"
     assert slim.stat().st_size < size / 2
     model = MAT.load(slim, env=env)
-    np.testing.assert_array_equal(model.predict(obs)[0], before)
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], before)
     assert not model.critics_loaded
 
 
@@ -236,11 +237,12 @@ def test_slim_checkpoints_ships_the_running_average(tmp_path):
     flies the average (not the actor, which it lags)."""
     from sb3_mat import MAT
     from sb3_mat.envs import make_vec_env
-    from sb3_mat.training import train
+    from sb3_mat.zoo.runs import load_env_config
+    from sb3_mat.zoo.training import train
 
     averaged = {"policy_average": 0.05, "learning_starts": 50}
-    run = train("UavMec-M2-v0", "fast", episodes=12, folder=tmp_path, eval_every=0, overrides=averaged)
-    env = make_vec_env(1, seed=0, num_uavs=2)
+    run = train("UavMec-M2-v0", "fast", episodes=12, folder=tmp_path, eval_every=0, hyperparams=averaged)
+    env = make_vec_env(1, seed=0, config=load_env_config(run, "UavMec-M2-v0"))
     obs = env.reset()
     model = MAT.load(run / "UavMec-M2-v0.zip", env=env)
     average = model.predict(obs, deterministic=True)[0]
@@ -267,9 +269,9 @@ def test_slim_checkpoints_rounds_the_monitor_csv(tmp_path, capsys):
 
 
 def test_demonstration_episodes_marks_where_rl_starts(trained, tmp_path):
-    from sb3_mat.experiments import demonstration_episodes
-    from sb3_mat.reporting import plot_training_curves
-    from sb3_mat.zoo import write_yaml
+    from sb3_mat.uav.experiments import demonstration_episodes
+    from sb3_mat.uav.reporting import plot_training_curves
+    from sb3_mat.zoo.runs import write_yaml
 
     assert demonstration_episodes(trained / "mat" / "UavMec-M2-v0_1") is None  # the fast preset has none
     run = tmp_path / "mat" / "UavMec-M3-v0_1"
@@ -283,7 +285,7 @@ def test_demonstration_episodes_marks_where_rl_starts(trained, tmp_path):
 
 
 def test_a_short_run_still_draws_its_training_curve(tmp_path):
-    from sb3_mat.reporting import plot_training_curves
+    from sb3_mat.uav.reporting import plot_training_curves
 
     fig = plot_training_curves({"MAT": [np.arange(6.0)]}, tmp_path / "short.png", "t")  # 6 episodes, window 50
     x, y = fig.axes[0].lines[0].get_xydata().T
@@ -293,7 +295,7 @@ def test_a_short_run_still_draws_its_training_curve(tmp_path):
 
 
 def test_training_curves_draw_f_e_beside_the_return(tmp_path):
-    from sb3_mat.reporting import plot_training_curves
+    from sb3_mat.uav.reporting import plot_training_curves
 
     returns, fe = np.arange(10.0) * 100, np.array([0.5, 0.7] * 5)
     fig = plot_training_curves({"MAT": [returns]}, tmp_path / "c.png", "t", fairness={"MAT": [fe]})
@@ -315,7 +317,7 @@ def test_help_does_not_import_torch():
     import sys
 
     code = (
-        "import sys; from typer.testing import CliRunner; import sb3_mat.cli as cli; "
+        "import sys; from typer.testing import CliRunner; import sb3_mat.zoo.cli as cli; "
         "r = CliRunner().invoke(cli.app, ['--help']); assert r.exit_code == 0, r.output; "
         "print('torch' in sys.modules); import sb3_mat; sb3_mat.MAT; print('torch' in sys.modules)"
     )
@@ -355,20 +357,20 @@ def test_the_shipped_checkpoints_are_package_data_and_found(tmp_path):
 
 
 def test_train_says_up_front_what_a_preset_costs():
-    from sb3_mat.presets import get_preset
+    from sb3_mat.uav.presets import get_preset
 
-    # demo: 4 copies x (5 clean + 15 noisy + 15 DAgger rounds x 10) = 680 episodes; 3000 + 15 x 1500 = 25500 updates
+    # demo: 4 copies x (5 clean + 15 noisy + 8 DAgger rounds x 10) = 400 episodes; 3000 + 8 x 1500 = 15000 updates
     assert get_preset("demo").cost(1000) == (
-        "demo: 1000 RL episodes over 4 env copies, after learning from ROLLOUT's demonstrations: 680 more episodes "
-        "(planned, then 15 DAgger rounds) and 25500 cloning updates, not counted in --episodes"
+        "demo: 1000 RL episodes over 4 env copies, after learning from ROLLOUT's demonstrations: 400 more episodes "
+        "(planned, then 8 DAgger rounds) and 15000 cloning updates, not counted in --episodes"
     )
-    assert get_preset("rl").cost(2000) == "rl: 2000 RL episodes over 4 env copies (no demonstrations)"
+    assert get_preset("mat").cost(2000) == "mat: 2000 RL episodes over 4 env copies (no demonstrations)"
 
 
 def test_the_interval_over_training_seeds_by_hand():
     from types import SimpleNamespace
 
-    from sb3_mat.experiments import seed_intervals
+    from sb3_mat.uav.experiments import seed_intervals
 
     def run(fe, energy):  # two episodes each: f^e at T is the last slot's; the energy per episode
         return SimpleNamespace(
@@ -386,9 +388,9 @@ def test_the_interval_over_training_seeds_by_hand():
 
 
 def test_evaluate_on_held_out_layouts_per_layout_against_greedy_planned_for_each(trained, tmp_path):
-    from sb3_mat.baselines import GreedyPlanner
     from sb3_mat.envs import MecConfig
-    from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes
+    from sb3_mat.uav.baselines import GreedyPlanner
+    from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes
 
     out = tmp_path / "held"
     command = ["evaluate", "-f", str(trained), "--env", "UavMec-M2-v0", "--heldout", "2", "--baseline", "GREEDY"]
@@ -411,7 +413,7 @@ def test_evaluate_on_held_out_layouts_per_layout_against_greedy_planned_for_each
 
 
 def test_run_appends_the_held_out_layouts_to_the_report(trained, tmp_path):
-    from sb3_mat.cli import _heldout_report
+    from sb3_mat.zoo.cli import _heldout_report
 
     (tmp_path / "report.md").write_text("# report\n")
     _heldout_report([("MAT, RL only", trained)], tmp_path, 2, 2, True, False, [2])

@@ -114,13 +114,13 @@ def test_difference_rewards_match_an_independent_counterfactual(backend):
 
 def test_validation_scores_the_paper_reward(tmp_path):
     # Agents that learn from difference rewards are still validated (best_model.zip) on the team's eq. 26 reward.
-    from sb3_mat.training import _callbacks
+    from sb3_mat.zoo.training import _callbacks
 
     config = MecConfig(num_uavs=2, reward_credit="difference")
     schedule = {"eval_every": 1, "eval_episodes": 1, "checkpoint_every": 0}
     _, evaluation = _callbacks(tmp_path, "UavMec-M2-v0", config, 0, schedule, 40, 0, False)
-    assert evaluation.eval_env.config.reward_credit == "shared"
-    assert evaluation.eval_env.config == MecConfig(num_uavs=2)
+    flown = evaluation.eval_env.get_attr("config")[0]
+    assert flown.reward_credit == "shared" and flown == MecConfig(num_uavs=2)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sb3_mat.envs import MecConfig, uav_mec_v0
-from sb3_mat.experiments import PAPER_REWARD, paper_view
+from sb3_mat.uav.experiments import PAPER_REWARD, paper_view
 
 EPISODE = {"reward_horizon": "episode", "fairness_exponent": 3.0, "reward_energy_exponent": 4.0}
 
@@ -79,8 +79,8 @@ class Killed(Exception):
 
 
 def test_a_resumed_run_goes_on_where_the_schedule_was(tmp_path, monkeypatch):
-    import sb3_mat.training as training
-    from sb3_mat.checkpoints import RunCheckpointCallback
+    import sb3_mat.zoo.training as training
+    from sb3_mat.zoo.checkpoints import RunCheckpointCallback
 
     save = RunCheckpointCallback.save
 
@@ -92,9 +92,9 @@ def test_a_resumed_run_goes_on_where_the_schedule_was(tmp_path, monkeypatch):
 
     monkeypatch.setattr(RunCheckpointCallback, "save", save_then_die)
     tiny = {"num_envs": 2, "learning_starts": 40, "batch_size": 16, "policy_kwargs": {"net_arch": [8]}}
-    overrides = {**tiny, "env_kwargs": {**EPISODE, "fairness_schedule": (4.0, 6)}}
+    overrides = {**tiny, "env_kwargs": {**EPISODE, "saving_exponent": 0.0, "fairness_schedule": (4.0, 6)}}
     with pytest.raises(Killed):
-        training.train("UavMec-M2-v0", "fast", 8, 0, tmp_path, eval_every=0, checkpoint_every=2, overrides=overrides)
+        training.train("UavMec-M2-v0", "fast", 8, 0, tmp_path, eval_every=0, checkpoint_every=2, hyperparams=overrides)
     monkeypatch.setattr(RunCheckpointCallback, "save", save)
     run = tmp_path / "mat" / "UavMec-M2-v0_1"
     begun, learn = [], training._learn

@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from sb3_mat.baselines import make_baseline
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs import uav_mec_v0
 from sb3_mat.envs.config import MecConfig
-from sb3_mat.evaluation import run_episodes
-from sb3_mat.experiments import layout_of
+from sb3_mat.uav.baselines import make_baseline
+from sb3_mat.uav.episodes import run_episodes
+from sb3_mat.uav.experiments import layout_of
 
 
 @pytest.fixture(params=uav_mec_v0.BACKENDS)
@@ -176,9 +176,9 @@ def test_both_backends_agree_with_coverage_and_cartesian():
 def test_cartesian_waypoint_actor_emits_its_moves_and_passes_gradients():
     import torch as th
 
-    from sb3_mat.policies.mat_policy import MultiAgentActor
+    from sb3_mat.uav.policy import WaypointActor
 
-    actor = MultiAgentActor(2, 4, 2, [8], th.nn.ReLU, shared=True, waypoint_reach=0.2, action_encoding="cartesian")
+    actor = WaypointActor(2, 4, 2, [8], th.nn.ReLU, True, reach=0.2, action_encoding="cartesian", relative=False)
     obs = th.tensor([[[0.5, 0.5, 0.0, 0.0]], [[0.1, 0.9, 0.0, 0.0]]], requires_grad=True)  # (M=2, B=1, 4)
     with th.no_grad():
         for w in actor.mlp.weights:
@@ -193,18 +193,16 @@ def test_cartesian_waypoint_actor_emits_its_moves_and_passes_gradients():
     assert actor.mlp.biases[-1].grad.abs().sum() > 0
 
 
-def test_a_plain_actors_moves_are_its_actions_read_in_its_encoding():
+def test_actions_read_as_moves_in_each_encoding():
     import torch as th
 
-    from sb3_mat.policies.mat_policy import MultiAgentActor
+    from sb3_mat.envs.geometry import decode_moves_t
 
-    obs = th.rand(2, 3, 4)
-    cartesian = MultiAgentActor(2, 4, 2, [8], th.nn.ReLU, shared=True, action_encoding="cartesian")
-    np.testing.assert_allclose(cartesian.moves(obs).detach().numpy(), cartesian(obs).detach().numpy())
-    polar = MultiAgentActor(2, 4, 2, [8], th.nn.ReLU, shared=True)  # heading pi (a_0 + 1), distance (a_1 + 1) / 2
-    a = polar(obs).detach().numpy()
-    by_hand = 0.5 * (a[..., 1:] + 1) * np.stack((np.cos(np.pi * (a[..., 0] + 1)), np.sin(np.pi * (a[..., 0] + 1))), -1)
-    np.testing.assert_allclose(polar.moves(obs).detach().numpy(), by_hand, atol=1e-6)
+    a = th.rand(2, 3, 2) * 2 - 1
+    np.testing.assert_allclose(decode_moves_t(a, "cartesian").numpy(), a.numpy())
+    x = a.numpy()  # polar: heading pi (a_0 + 1), distance (a_1 + 1) / 2
+    by_hand = 0.5 * (x[..., 1:] + 1) * np.stack((np.cos(np.pi * (x[..., 0] + 1)), np.sin(np.pi * (x[..., 0] + 1))), -1)
+    np.testing.assert_allclose(decode_moves_t(a, "polar").numpy(), by_hand, atol=1e-6)
 
 
 def test_noise_floor_holds_in_training():
@@ -242,8 +240,8 @@ def test_critic_layer_norm_matches_a_plain_computation():
 
 def test_random_layout_scenario_is_reproducible_by_seed_and_held_out_seeds_are_refused():
     from sb3_mat.envs.registration import scenario_config
-    from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEED_FLOOR, layout_for_seed
-    from sb3_mat.training import train
+    from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS, HELDOUT_SEED_FLOOR, layout_for_seed
+    from sb3_mat.zoo.training import train
 
     config = scenario_config("UavMec-M3-random-v0")
     assert config.ue_layout == "random" and scenario_config("UavMec-M3-v0").ue_layout == "fixed"
@@ -255,14 +253,14 @@ def test_random_layout_scenario_is_reproducible_by_seed_and_held_out_seeds_are_r
     for s in (0, 1, 2):  # the first layouts a training run of seed s meets (copy k resets with s + k)
         assert not any(np.allclose(layout_for_seed(config, s), h) for h in held_out)
     with pytest.raises(ValueError, match=r"--seed 900000 is invalid.*held-out layouts"):
-        train("UavMec-M3-random-v0", "rl", 1, HELDOUT_SEED_FLOOR)
+        train("UavMec-M3-random-v0", "mat", 1, HELDOUT_SEED_FLOOR)
     with pytest.raises(ValueError, match=r"M=99 UAVs: allowed M in 1\.\.8"):
         scenario_config("UavMec-M99-v0")
 
 
 def test_run_layouts_plans_each_layout():
     from sb3_mat.envs.registration import scenario_config
-    from sb3_mat.evaluation import layout_for_seed, run_layouts
+    from sb3_mat.uav.episodes import layout_for_seed, run_layouts
 
     config = scenario_config("UavMec-M2-random-v0", num_ues=10)
     seeds = (1_000_000, 1_000_001)

@@ -1,4 +1,4 @@
-"""Learning from demonstrations (sb3_mat.imitation): the cloning losses by hand, the demonstration store,
+"""Learning from demonstrations (sb3_mat.uav.imitation): the cloning losses by hand, the demonstration store,
 pretraining, the cloning term, and the recipe's stages."""
 
 import numpy as np
@@ -6,12 +6,13 @@ import pytest
 import torch as th
 from stable_baselines3.common.logger import Logger
 
-from sb3_mat.baselines import RolloutPlanner
 from sb3_mat.envs import MecConfig, make_vec_env
 from sb3_mat.envs.geometry import polar_move_error
 from sb3_mat.envs.registration import layout_of
-from sb3_mat.evaluation import run_episodes
-from sb3_mat.imitation import MATfD, learn_from_demonstrations
+from sb3_mat.uav.baselines import RolloutPlanner
+from sb3_mat.uav.demonstrations import learn_from_demonstrations
+from sb3_mat.uav.episodes import run_episodes
+from sb3_mat.uav.imitation import MATfD
 
 SMALL = {"num_uavs": 2, "num_ues": 12, "num_slots": 5}
 TINY = {"net_arch": [32, 32]}
@@ -185,18 +186,18 @@ def test_move_loss_by_hand():
 
 
 def test_train_rejects_a_waypoint_reach_that_does_not_fit(tmp_path):
-    from sb3_mat.training import train
+    from sb3_mat.zoo.training import train
 
     with pytest.raises(
         ValueError, match=r"waypoint_reach=0.3 does not fit the scenario: allowed d\^max / L = 0.2 \(UavMec-M2-v0\)"
     ):
-        train("UavMec-M2-v0", "waypoint", episodes=1, folder=tmp_path, overrides={"policy_kwargs": {"waypoint_reach": 0.3}})
+        train("UavMec-M2-v0", "demo", episodes=1, folder=tmp_path, hyperparams={"policy_kwargs": {"waypoint_reach": 0.3}})
     assert not any(tmp_path.iterdir())  # nothing written
 
 
 def test_learn_from_demonstrations_plans_each_layout_of_a_random_layout_scenario():
-    from sb3_mat.baselines import GreedyPlanner
-    from sb3_mat.evaluation import layout_for_seed
+    from sb3_mat.uav.baselines import GreedyPlanner
+    from sb3_mat.uav.episodes import layout_for_seed
 
     config = MecConfig(**SMALL, ue_layout="random", obs_served=False, obs_coverage=True, action_encoding="cartesian")
     env = make_vec_env(2, seed=0, config=config)

@@ -65,20 +65,20 @@ def test_shuffled_ues_give_the_same_observations_and_actions():
 @pytest.fixture(scope="module")
 def anywhere(tmp_path_factory):
     """A tiny run of the rl-any preset on the random-layout scenario, M = 2."""
-    from sb3_mat.training import train
+    from sb3_mat.zoo.training import train
 
     root = tmp_path_factory.mktemp("any")
     tiny = {"num_envs": 1, "learning_starts": 40, "batch_size": 16, "buffer_size": 2000}
     policy = {"net_arch": [16], "share_actor": True, "n_critics": 2, "waypoint_relative": True}
-    run = train("UavMec-M2-random-v0", "rl-any", 6, 0, root, eval_every=2, eval_episodes=1,
-                overrides={**tiny, "policy_kwargs": policy})  # fmt: skip
+    run = train("UavMec-M2-random-v0", "mat-any", 6, 0, root, eval_every=2, eval_episodes=1,
+                hyperparams={**tiny, "policy_kwargs": policy})  # fmt: skip
     return root, run
 
 
 def test_a_random_layout_run_flies_held_out_layouts_of_another_n(anywhere, tmp_path):
     from typer.testing import CliRunner
 
-    from sb3_mat.cli import app
+    from sb3_mat.zoo.cli import app
 
     root, run = anywhere
     assert run.name == "UavMec-M2-random-v0_1" and (run / "best_model.zip").is_file()
@@ -94,7 +94,7 @@ def test_a_random_layout_run_flies_held_out_layouts_of_another_n(anywhere, tmp_p
 
 
 def test_run_reports_random_layout_runs_and_draws_one_on_several_layouts(anywhere, tmp_path):
-    from sb3_mat.cli import _heldout_report
+    from sb3_mat.zoo.cli import _heldout_report
 
     root, _ = anywhere
     (tmp_path / "report.md").write_text("# report\n")
@@ -143,16 +143,16 @@ def test_demo_any_round_trip_on_the_random_layout_scenario(tmp_path):
     # train (GREEDY planned for every demonstration layout) -> evaluate on held-out layouts, at a tiny budget
     from typer.testing import CliRunner
 
-    from sb3_mat.cli import app
-    from sb3_mat.training import train
+    from sb3_mat.zoo.cli import app
+    from sb3_mat.zoo.training import train
 
     tiny = {"num_envs": 1, "batch_size": 16, "buffer_size": 2000, "policy_kwargs": {"net_arch": [16], "share_actor": True,
             "n_critics": 2, "waypoint_relative": True}}  # fmt: skip
     demos = {"planner": "GREEDY", "clean_episodes": 1, "noisy_episodes": 1, "noise": 0.05, "pretrain_steps": 5,
              "pretrain_learning_rate": 1e-3, "dagger_rounds": 1, "dagger_episodes": 1, "dagger_steps": 5,
              "select_episodes": 1}  # fmt: skip
-    run = train("UavMec-M2-random-v0", "demo-any", 2, 0, tmp_path, eval_every=1, eval_episodes=1,
-                overrides={**tiny, "demonstrations": demos})  # fmt: skip
+    run = train("UavMec-M2-random-v0", "demo", 2, 0, tmp_path, eval_every=1, eval_episodes=1,
+                hyperparams={**tiny, "demonstrations": demos})  # fmt: skip
     outcome = (run / "UavMec-M2-random-v0" / "demonstrations.yml").read_text()
     assert "dagger_1" in outcome and (run / "best_model.zip").is_file()
     command = ["evaluate", "-f", str(tmp_path), "--env", "UavMec-M2-random-v0", "--heldout", "2", "--baseline", "GREEDY"]

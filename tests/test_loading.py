@@ -1,4 +1,4 @@
-"""Loading checkpoints never runs code from them unless asked to (sb3_mat.loading)."""
+"""Loading checkpoints never runs code from them unless asked to (sb3_mat.mat.loading)."""
 
 import base64
 import contextlib
@@ -11,7 +11,7 @@ import pytest
 
 from sb3_mat import MAT
 from sb3_mat.envs import make_vec_env
-from sb3_mat.loading import UnsafeCheckpoint, load_mat
+from sb3_mat.mat.loading import UnsafeCheckpoint, load_mat
 
 
 class Payload:
@@ -84,9 +84,9 @@ def test_cli_evaluate_refuses_a_crafted_file(saved, tmp_path):
     """sb3-mat evaluate loads safely by default: a payload in a run folder's model does not run."""
     from typer.testing import CliRunner
 
-    from sb3_mat.cli import app
     from sb3_mat.envs.config import MecConfig
-    from sb3_mat.zoo import save_env_config
+    from sb3_mat.zoo.cli import app
+    from sb3_mat.zoo.runs import save_env_config
 
     _, _, path = saved
     run = tmp_path / "logs" / "mat" / "UavMec-M2-v0_1"
@@ -111,7 +111,7 @@ def test_a_truncated_checkpoint_is_one_clear_error(saved, tmp_path):
 def test_nan_weights_are_refused_on_load(saved, tmp_path):
     import torch as th
 
-    from sb3_mat.loading import CorruptCheckpoint
+    from sb3_mat.mat.loading import CorruptCheckpoint
 
     env, _model, _ = saved
     broken = MAT("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, seed=0)

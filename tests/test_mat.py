@@ -6,9 +6,10 @@ import torch as th
 from stable_baselines3.common.logger import Logger, configure
 
 from sb3_mat import MAT
-from sb3_mat.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
-from sb3_mat.envs import make_vec_env, vec_env_from_parallel
-from sb3_mat.noise import DecayingNormalNoise
+from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.noise import DecayingNormalNoise
+from sb3_mat.common.vec_env import vec_env_from_parallel
+from sb3_mat.envs import make_vec_env
 from tests.reach_env import ReachEnv
 
 TINY = {"net_arch": [16]}
@@ -58,12 +59,27 @@ def test_critic_input_is_joint_state_and_action():
     assert data.rewards[:, 0, 0].tolist() == pytest.approx(rewards[3:6].tolist())
 
 
+def recorded_joint_actions(model):
+    """Wrap the critic's q1_forward so that each joint action the actor loss builds is kept (with its gradient)."""
+    seen, q1 = [], model.critic.q1_forward
+
+    def record(obs, joint):
+        joint.retain_grad()
+        seen.append(joint)
+        return q1(obs, joint)
+
+    model.critic.q1_forward = record
+    return seen
+
+
 @pytest.mark.parametrize("share_actor", [False, True])
 def test_actor_step_moves_only_own_action(share_actor):
     model = uav_model(num_uavs=3, policy_kwargs={"net_arch": [16], "share_actor": share_actor})
     fill(model, 5)
     data = model.replay_buffer.sample(4)
-    joint = model._actor_joint_action(data)[0].view(3, 4, 3, 2)
+    seen = recorded_joint_actions(model)
+    model.actor_q(data)
+    joint = seen[0].view(3, 4, 3, 2)
     batch_actions = data.actions.view(3, 4, 3, 2)
     obs = data.observations.view(3, 4, 3, -1)
     for m in range(3):
@@ -75,11 +91,11 @@ def test_actor_step_moves_only_own_action(share_actor):
     # The gradient of Q_m reaches the actor only through agent m's slot.
     for m in range(3):
         model.actor.zero_grad()
-        joint = model._actor_joint_action(data)[0]
-        q = model.critic.q1_forward(data.observations, joint)[m].sum()
-        slot_grad = th.autograd.grad(q, joint, retain_graph=True)[0].view(3, 4, 3, 2)
+        seen.clear()
+        q, _ = model.actor_q(data)
+        q[m].sum().backward()
+        slot_grad = seen[0].grad.view(3, 4, 3, 2)
         assert slot_grad[[j for j in range(3) if j != m]].abs().sum() == 0
-        q.backward()
         if not share_actor:
             weight_grad = model.actor.mlp.weights[0].grad
             assert weight_grad[m].abs().sum() > 0
@@ -193,7 +209,7 @@ def test_replay_settings_of_the_other_buffer_are_named():
 
 def test_episode_noise_schedule_counts_episodes_of_any_env():
     """An env without the UAV env's info keys (here the reach env, 10 steps) still decays sigma per episode."""
-    from sb3_mat.envs import vec_env_from_parallel
+    from sb3_mat.common.vec_env import vec_env_from_parallel
 
     env = vec_env_from_parallel(ReachEnv(), 2, seed=0)
     model = MAT(
@@ -241,7 +257,7 @@ def test_learns_cooperative_reach(prioritized):
 def test_uav_run_logs_metrics(tmp_path):
     model = uav_model(num_envs=2, num_uavs=3)
     model.set_logger(configure(str(tmp_path), ["csv"]))
-    from sb3_mat.callbacks import PaperMetricsCallback
+    from sb3_mat.uav.callbacks import PaperMetricsCallback
 
     model.learn(2 * 3 * 45, log_interval=1, callback=PaperMetricsCallback())
     import csv
@@ -334,7 +350,7 @@ def test_action_reg_keeps_actor_out_of_tanh_tails():
         fill(model, 10)
         model.train(gradient_steps=40, batch_size=8)
         data = model.replay_buffer.sample(32)
-        return model._actor_joint_action(data)[1].abs().mean().item()
+        return model.actor_q(data)[1].abs().mean().item()
 
     assert pre_squash_size(10.0) < 0.5 * pre_squash_size(0.0)
 
@@ -364,22 +380,24 @@ def test_save_is_atomic(tmp_path, monkeypatch):
 
 def test_generic_defaults_are_common_maddpg_practice():
     """MAT's own defaults suit any env; the paper's settings live in the paper preset."""
-    from sb3_mat.envs import vec_env_from_parallel
-    from sb3_mat.presets import paper_kwargs
+    from sb3_mat.common.vec_env import vec_env_from_parallel
+    from sb3_mat.envs import MecConfig
+    from sb3_mat.uav.presets import get_preset
 
     model = MAT("MlpPolicy", vec_env_from_parallel(ReachEnv(), 1, seed=0))
     assert model.learning_rate == 1e-3 and model.actor_learning_rate == 1e-3
     assert model.exploration_sigma == 0.1 and model.noise_decay == 1.0
     assert [w.shape[-1] for w in model.actor.mlp.weights] == [256, 256, 2]
-    paper = MAT("MlpPolicy", make_vec_env(1, num_uavs=2, num_ues=5), **paper_kwargs())
+    spec, config = get_preset("paper"), MecConfig(num_uavs=2, num_ues=5)
+    paper = MAT(spec.policy, make_vec_env(1, config=config), **spec.mat_kwargs(config))
     assert [w.shape[-1] for w in paper.actor.mlp.weights] == [400, 300, 200, 200, 2]
     assert (paper.learning_rate, paper.actor_learning_rate, paper.exploration_sigma) == (1e-4, 3e-5, 1.0)
 
 
 def test_team_return_is_logged_and_evaluated_for_any_env():
     """On the reach env (shared reward r each step, 10 steps) the team return is 2 agents x the episode's sum of r."""
-    from sb3_mat.envs import vec_env_from_parallel
-    from sb3_mat.evaluation import team_returns
+    from sb3_mat.common.evaluation import team_returns
+    from sb3_mat.common.vec_env import vec_env_from_parallel
 
     env = vec_env_from_parallel(ReachEnv(), 2, seed=0)
     model = MAT("MlpPolicy", env, learning_starts=10, batch_size=8, policy_kwargs={"net_arch": [8]}, seed=0)

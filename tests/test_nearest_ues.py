@@ -7,8 +7,8 @@ import pytest
 import torch as th
 
 from sb3_mat import MAT
-from sb3_mat.envs import MecConfig, make_vec_env, uav_mec_v0
-from sb3_mat.envs.uav_mec_v0 import nearest_ue_encoder
+from sb3_mat.envs import MecConfig, make_vec_env, uav_mec_v0, views
+from sb3_mat.envs.views import nearest_ue_encoder
 from sb3_mat.policies.networks import SetEncoder
 
 VIEW = {
@@ -135,23 +135,14 @@ def test_errors_name_the_field():
         MAT("MlpPolicy", env, policy_kwargs={"set_encoder": {"tokens": [[0, 1]], "context": [], "scale": [1, 1, 1]}})
     with pytest.raises(ValueError, match=r"set_encoder=.* is invalid: allowed None or a mapping with tokens and context"):
         MAT("MlpPolicy", env, policy_kwargs={"set_encoder": {"tokens": [[0, 1]]}})
-    with pytest.raises(ValueError, match="set_encoder is invalid with a pointer actor"):
-        MAT(
-            "MlpPolicy",
-            env,
-            policy_kwargs={
-                "set_encoder": {"tokens": [[0, 1]], "context": []},
-                "pointer": {"offsets": [[0, 0]], "features": [[2]], "context": []},
-            },
-        )
 
 
 def test_an_rl_any_reach_run_flies_held_out_layouts_of_another_n_and_m(tmp_path):
-    from sb3_mat.heldout import evaluate_heldout
-    from sb3_mat.training import train
+    from sb3_mat.uav.heldout import evaluate_heldout
+    from sb3_mat.zoo.training import train
 
-    run = train("UavMec-M3-random-v0", "rl-any-reach", episodes=6, folder=tmp_path, eval_every=0, threads=1,
-                checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    run = train("UavMec-M3-random-v0", "mat-any", episodes=6, folder=tmp_path, eval_every=0, threads=1,
+                checkpoint_every=0, hyperparams={"learning_starts": 20})  # fmt: skip
     summary = evaluate_heldout([run], tmp_path / "held", layouts=1, baselines=("GREEDY",), num_ues=25, num_uavs=4,
                                figures=0, load_best=False)  # fmt: skip
     assert summary["env"] == "UavMec-M4-random-v0-N25"
@@ -163,15 +154,17 @@ def test_critic_reach_by_hand():
     from torch import nn
 
     from sb3_mat.policies.networks import MultiAgentCritic
+    from sb3_mat.uav.policy import MoveReach
 
     # one agent whose observation lists two points: offsets (0.1, 0) and (0, -0.3), each with one feature (2 and 5);
     # radius 0.2, the longest move 0.2, softness 0.01 (offsets' units), cartesian moves
     reach = {"offsets": [[0, 1], [2, 3]], "features": [[4], [5]], "radius": 0.2, "reach": 0.2, "softness": 0.01,
              "action_encoding": "cartesian"}  # fmt: skip
-    critic = MultiAgentCritic(1, 6, 2, [8], nn.ReLU, shared=False, reach=reach)
+    features = MoveReach(1, **reach)
+    critic = MultiAgentCritic(1, 6, 2, [8], nn.ReLU, shared=False, action_features=features)
     state = th.tensor([[[0.1, 0.0, 0.0, -0.3, 2.0, 5.0]]])
     move = th.tensor([[[0.5, -0.5]]], requires_grad=True)  # ends at (0.1, -0.1): 0.1 from the first, 0.224 from the second
-    got = critic.reached_points(state, move)
+    got = critic.action_features(state, move)
     sig = lambda x: 1 / (1 + np.exp(-x))  # noqa: E731
     w = np.array([sig((0.2 - 0.1) / 0.01), sig((0.2 - np.hypot(0.1, 0.2)) / 0.01)])
     np.testing.assert_allclose(got.detach().numpy()[0, 0], [w.sum(), w @ [2.0, 5.0]], rtol=1e-5)
@@ -181,24 +174,24 @@ def test_critic_reach_by_hand():
     env = make_vec_env(1, seed=0, num_uavs=2, obs_nearest_ues=2, **VIEW)
     given = {k: v for k, v in reach.items() if k != "action_encoding"}
     with pytest.raises(ValueError, match="critic_reach softness=0 is invalid: allowed a finite number > 0"):
-        MAT("MlpPolicy", env, policy_kwargs={"critic_reach": {**given, "softness": 0}})
+        MAT("UavPolicy", env, policy_kwargs={"critic_reach": {**given, "softness": 0}})
     with pytest.raises(ValueError, match=r"critic_reach offsets of shape \(2, 1\) are invalid"):
-        MAT("MlpPolicy", env, policy_kwargs={"critic_reach": {**given, "offsets": [[0], [1]]}})
+        MAT("UavPolicy", env, policy_kwargs={"critic_reach": {**given, "offsets": [[0], [1]]}})
 
 
 def test_nearest_ue_reach_reads_the_tokens():
     config = MecConfig(num_uavs=2, obs_nearest_ues=3, **VIEW)
-    reach, encoder = uav_mec_v0.nearest_ue_reach(config), nearest_ue_encoder(config)
+    reach, encoder = views.nearest_ue_reach(config), nearest_ue_encoder(config)
     assert [row[:2] for row in encoder["tokens"]] == reach["offsets"]
     assert [row[2:] for row in encoder["tokens"]] == reach["features"]
     assert reach["radius"] == pytest.approx(0.2) and reach["reach"] == pytest.approx(0.2)
     env = make_vec_env(1, seed=0, config=config)
     kwargs = {"critic_reach": reach, "net_arch": [16], "action_encoding": "cartesian"}
-    model = MAT("MlpPolicy", env, policy_kwargs=kwargs)
+    model = MAT("UavPolicy", env, policy_kwargs=kwargs)
     obs = th.as_tensor(env.reset(), dtype=th.float32)
     state = obs.reshape(1, 1, -1).expand(2, -1, -1)
     hover = th.zeros(2, 1, 4)
-    covered = model.critic.reached_points(state, hover)  # (2, 1, 2 * 4): per agent, the count and 3 sums
+    covered = model.critic.action_features(state, hover)  # (2, 1, 2 * 4): per agent, the count and 3 sums
     # hovering reaches the tokens by their own distance from the UAV, read off the observation
     for k in range(2):
         offsets, features = obs[k, reach["offsets"]].numpy(), obs[k, reach["features"]].numpy()

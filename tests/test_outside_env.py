@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from sb3_mat import MAT
-from sb3_mat.envs import vec_env_from_parallel
-from sb3_mat.evaluation import team_returns
+from sb3_mat.common.evaluation import team_returns
+from sb3_mat.common.vec_env import vec_env_from_parallel
 from tests.minimal_maddpg import MinimalMADDPG
 
 simple_spread_v3 = pytest.importorskip("mpe2.simple_spread_v3", reason="mpe2 is a dev dependency")
@@ -81,7 +81,7 @@ def test_raw_supersuit_path_and_replay_settings_are_named_errors_on_mpe():
     import supersuit as ss
 
     raw = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(spread()), 2, num_cpus=0, base_class="stable_baselines3")
-    with pytest.raises(ValueError, match=r"build it with sb3_mat\.envs\.vec_env_from_parallel"):
+    with pytest.raises(ValueError, match=r"build it with sb3_mat\.common\.vec_env\.vec_env_from_parallel"):
         MAT("MlpPolicy", raw, num_agents=3, seed=0)
     venv = vec_env_from_parallel(spread(), 1, seed=0)
     with pytest.raises(ValueError, match=r"\['alpha'\] are invalid for MultiAgentReplayBuffer .*prioritized=True"):

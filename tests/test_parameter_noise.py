@@ -6,8 +6,8 @@ import torch as th
 from torch import nn
 
 from sb3_mat import MAT
+from sb3_mat.common.noise import ParameterNoise
 from sb3_mat.envs import make_vec_env
-from sb3_mat.noise import ParameterNoise
 
 
 def _actor():

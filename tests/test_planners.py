@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from sb3_mat.baselines import GreedyPlanner, RolloutPlanner
 from sb3_mat.envs import MecConfig, uav_mec_v0
-from sb3_mat.evaluation import run_episodes
+from sb3_mat.uav.baselines import GreedyPlanner, RolloutPlanner
+from sb3_mat.uav.episodes import run_episodes
 
 SMALL = {"num_uavs": 2, "num_ues": 12, "num_slots": 5}
 TINY = {"net_arch": [32, 32]}
@@ -126,9 +126,9 @@ RANDOM_VIEW = {**SMALL, "ue_layout": "random", "obs_served": False, "obs_coverag
 
 
 def test_planner_per_layout_flies_greedy_of_each_copys_own_layout():
-    from sb3_mat.baselines import PlannerPerLayout
     from sb3_mat.envs import make_vec_env
-    from sb3_mat.evaluation import layout_for_seed
+    from sb3_mat.uav.baselines import PlannerPerLayout
+    from sb3_mat.uav.episodes import layout_for_seed
 
     config = MecConfig(**RANDOM_VIEW)
     env = make_vec_env(2, seed=3, config=config)

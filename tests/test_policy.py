@@ -1,4 +1,4 @@
-"""The actors' action heads: periodic headings, the moves they make, waypoint actors."""
+"""The actors' action heads: the moves they make, waypoint actors."""
 
 import numpy as np
 import pytest
@@ -6,60 +6,9 @@ import torch as th
 
 from sb3_mat import MAT
 from sb3_mat.envs import MecConfig, make_vec_env, uav_mec_v0
-from sb3_mat.envs.geometry import polar_move_error
 
 SMALL = {"num_uavs": 2, "num_ues": 12, "num_slots": 5}
 TINY = {"net_arch": [32, 32]}
-
-
-def clone_heading(periodic, start, target, steps=400):
-    """Fit one actor's bias to ``target`` from an output of ``start`` by the polar cloning loss; the
-    heading reached."""
-    from sb3_mat.policies.networks import MultiAgentActor
-
-    actor = MultiAgentActor(1, 1, 2, [], th.nn.ReLU, False, (0,) if periodic else ())
-    with th.no_grad():
-        actor.mlp.weights[0].zero_()
-        actor.mlp.biases[0][...] = th.tensor([start if periodic else np.arctanh(start), 0.0])
-    optimizer = th.optim.Adam(actor.parameters(), lr=0.01)
-    obs, goal = th.zeros(1, 1, 1), th.tensor([[[target, 1.0]]])
-    for _ in range(steps):
-        optimizer.zero_grad()
-        polar_move_error(actor(obs), goal).sum().backward()
-        optimizer.step()
-    return float(actor(obs)[0, 0, 0].detach())
-
-
-def test_periodic_heading_turns_past_the_seam():
-    # From heading 0.95 (0.05 half-turns short of the seam at +-1, both east) to -0.83:
-    # the shorter way is up through +1 (0.22 half-turns), the other way down through 0 (1.78).
-    # tanh cannot pass +1, so cloning stalls at the seam, 0.17 half-turns (31 degrees) off;
-    # the wrapped output passes it and reaches the target.
-    stuck = clone_heading(periodic=False, start=0.95, target=-0.83)
-    assert stuck > 0.99  # pressed against the seam
-    turned = clone_heading(periodic=True, start=0.95, target=-0.83)
-    assert abs(turned - -0.83) < 0.01
-    assert abs(clone_heading(periodic=True, start=0.5, target=0.2) - 0.2) < 0.01  # away from the seam as before
-
-
-def test_periodic_actions_wrap_and_round_trip(tmp_path):
-    env = make_vec_env(1, **SMALL)
-    model = MAT("MlpPolicy", env, seed=0, policy_kwargs={**TINY, "periodic_actions": [0]})
-    actor = model.actor
-    with th.no_grad():
-        actor.mlp.weights[-1].zero_()
-        actor.mlp.biases[-1][...] = th.tensor([1.17, 0.5])  # heading 1.17 half-turns = -0.83; distance tanh(0.5)
-    out = actor(th.zeros(2, 3, actor.mlp.in_dim))
-    np.testing.assert_allclose(out[..., 0].detach().numpy(), -0.83, atol=1e-6)
-    np.testing.assert_allclose(out[..., 1].detach().numpy(), np.tanh(0.5), atol=1e-6)
-    obs = env.reset()
-    expected, _ = model.predict(obs, deterministic=True)
-    model.save(tmp_path / "model")
-    loaded = MAT.load(tmp_path / "model", env=env)
-    assert loaded.policy.periodic_actions == [0]
-    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], expected)
-    with pytest.raises(ValueError, match=r"periodic_actions=\[2\] is invalid: allowed indices of the action in 0..1"):
-        MAT("MlpPolicy", env, policy_kwargs={**TINY, "periodic_actions": [2]})
 
 
 def test_actions_to_moves_is_the_env_motion_and_inverts():
@@ -86,7 +35,7 @@ def test_waypoint_actor_flies_to_its_point(tmp_path):
     # from (90, 90), 72.1 m away, it flies d^max = 20 m toward it and lands 20 m along that line.
     config = MecConfig(num_uavs=2, num_ues=12, num_slots=5, uav_starts=((10.0, 50.0), (90.0, 90.0)))
     env = make_vec_env(1, config=config)
-    model = MAT("MlpPolicy", env, seed=0, policy_kwargs={**TINY, "waypoint_reach": 0.2})
+    model = MAT("UavPolicy", env, seed=0, policy_kwargs={**TINY, "waypoint_reach": 0.2})
     with th.no_grad():
         model.actor.mlp.weights[-1].zero_()
         model.actor.mlp.biases[-1][...] = th.logit(th.tensor([0.3, 0.5]))
@@ -99,17 +48,14 @@ def test_waypoint_actor_flies_to_its_point(tmp_path):
     model.save(tmp_path / "model")
     assert MAT.load(tmp_path / "model", env=env).policy.waypoint_reach == 0.2
     with pytest.raises(ValueError, match=r"waypoint_reach=0 is invalid: allowed None or a number in \(0, 2\]"):
-        MAT("MlpPolicy", env, policy_kwargs={**TINY, "waypoint_reach": 0})
-    with pytest.raises(ValueError, match=r"waypoint_reach=0.2 needs uav_mec_v0's 2-d action .* periodic_actions=\[0\]"):
-        MAT("MlpPolicy", env, policy_kwargs={**TINY, "waypoint_reach": 0.2, "periodic_actions": [0]})
+        MAT("UavPolicy", env, policy_kwargs={**TINY, "waypoint_reach": 0})
 
 
 def test_a_waypoint_beyond_reach_is_what_action_reg_pulls_back():
-    from sb3_mat.policies.networks import MultiAgentActor
+    from sb3_mat.uav.policy import WaypointActor
 
     # one relative waypoint actor with no hidden layer and zero weights: its point is sigmoid(logit(position) + b)
-    actor = MultiAgentActor(1, 2, 2, [], th.nn.ReLU, False, waypoint_reach=0.2, action_encoding="cartesian",
-                            waypoint_relative=True)  # fmt: skip
+    actor = WaypointActor(1, 2, 2, [], th.nn.ReLU, False, reach=0.2, action_encoding="cartesian", relative=True)
     with th.no_grad():
         actor.mlp.weights[0].zero_()
         actor.mlp.biases[0][...] = th.tensor([2.0, 0.0])

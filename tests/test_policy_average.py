@@ -74,7 +74,7 @@ def test_deterministic_predictions_fly_the_average_and_exploration_the_actor():
     np.testing.assert_allclose(explored, unscale(by_actor.numpy()), rtol=1e-5)
 
 
-def test_the_average_is_saved_loaded_reset_and_carried_to_other_m(tmp_path):
+def test_the_average_is_saved_loaded_and_carried_to_other_m(tmp_path):
     model = _model(policy_average=0.1, policy_kwargs={"net_arch": [8], "share_actor": True, "actor_agent_id": False})
     model.learn(40)
     model.save(tmp_path / "m.zip")
@@ -89,9 +89,6 @@ def test_the_average_is_saved_loaded_reset_and_carried_to_other_m(tmp_path):
     assert not np.allclose(model.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=False)[0])
     other = model.with_agents(make_vec_env(1, seed=0, num_uavs=3, num_ues=5, **VIEW))
     for a, b in zip(_weights(model.policy.actor_average), _weights(other.policy.actor_average), strict=True):
-        th.testing.assert_close(a, b)
-    model.reset_networks()
-    for a, b in zip(_weights(model.policy.actor_average), _weights(model.policy.actor), strict=True):
         th.testing.assert_close(a, b)
     assert _model().policy.actor_average is None  # off by default
 

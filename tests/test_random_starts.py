@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from sb3_mat.envs import MecConfig, uav_mec_v0
+from sb3_mat.uav.presets import get_preset
 
 
 def test_random_starts_are_inside_apart_and_reproducible_by_seed():
@@ -38,14 +39,14 @@ def test_random_starts_is_a_probability_per_reset():
 
 
 def test_evaluation_flies_the_paper_starts(tmp_path):
-    from sb3_mat.evaluation import run_episodes
-    from sb3_mat.experiments import load_model, score_run
-    from sb3_mat.training import train
+    from sb3_mat.uav.episodes import run_episodes
+    from sb3_mat.uav.experiments import load_model, score_run
+    from sb3_mat.zoo.training import train
 
     overrides = {"learning_starts": 20, "env_kwargs": {**_rl_view(), "random_starts": 1.0}}
-    run = train("UavMec-M2-v0", "rl", episodes=8, folder=tmp_path, eval_every=1, eval_episodes=1, threads=1,
-                checkpoint_every=0, overrides=overrides)  # fmt: skip
-    config = MecConfig.from_kwargs(num_uavs=2, **{**_rl_view(), "random_starts": 1.0})
+    run = train("UavMec-M2-v0", "mat", episodes=8, folder=tmp_path, eval_every=1, eval_episodes=1, threads=1,
+                checkpoint_every=0, hyperparams=overrides)  # fmt: skip
+    config = get_preset("mat").scenario(MecConfig(num_uavs=2, random_starts=1.0))
     assert config.as_evaluated() == config.replace(random_starts=0.0) and config.as_evaluated().random_starts == 0
     scored = score_run(run, "UavMec-M2-v0", episodes=2)
     flown = config.as_evaluated().replace(fairness_exponent=1.0)
@@ -57,9 +58,7 @@ def test_evaluation_flies_the_paper_starts(tmp_path):
 
 
 def _rl_view():
-    from sb3_mat.presets import get_preset
-
-    return dict(get_preset("rl").env_kwargs)
+    return dict(get_preset("mat").env_kwargs)
 
 
 @pytest.mark.parametrize("value", [-0.1, 1.5, True, "half"])

@@ -1,13 +1,13 @@
-"""A learned policy refined at flight time by the coverage model (``sb3_mat.refine.CoverageRefined``): each UAV flies
+"""A learned policy refined at flight time by the coverage model (``sb3_mat.uav.refine.CoverageRefined``): each UAV flies
 the best of its policy's move and moves around it by the gain the model gives from its own observation."""
 
 import numpy as np
 import pytest
 
 from sb3_mat import MAT
-from sb3_mat.envs import MecConfig, make_vec_env, uav_mec_v0
-from sb3_mat.evaluation import run_episodes
-from sb3_mat.refine import CoverageRefined
+from sb3_mat.envs import MecConfig, make_vec_env, uav_mec_v0, views
+from sb3_mat.uav.episodes import run_episodes
+from sb3_mat.uav.refine import CoverageRefined
 
 CONFIG = MecConfig(num_uavs=3, num_ues=15, obs_coverage=True, obs_time=True, obs_served=False, obs_nearest_ues=6,
                    action_encoding="cartesian")  # fmt: skip
@@ -70,24 +70,24 @@ def test_the_hard_edge_is_the_soft_edges_limit_and_the_softness_is_checked():
     env, obs = _flown(seed=5, slots=4)
     moves = np.random.default_rng(0).uniform(-1, 1, (200, 2))
     for k in range(CONFIG.num_uavs):
-        hard = uav_mec_v0.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=0)
+        hard = views.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=0)
         by_hand = [_hard_gain_by_hand(env, k, move, 2.5) for move in moves]
         np.testing.assert_allclose(hard, by_hand, rtol=1e-5, atol=1e-6)
-        sharp = uav_mec_v0.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=1e-6)
+        sharp = views.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=1e-6)
         np.testing.assert_allclose(sharp, hard, atol=1e-5)  # no gap lies within micrometres of R^max
-    assert np.ptp(uav_mec_v0.coverage_gain(CONFIG, obs[0], moves, 2.5, softness=0)) > 0
+    assert np.ptp(views.coverage_gain(CONFIG, obs[0], moves, 2.5, softness=0)) > 0
     covered = obs[:, -5 * CONFIG.obs_nearest_ues :][:, 4::5]  # the tokens' covered-by-another flags (last block)
     assert covered.any()  # some UE another UAV covers: overlap matters
     for k in range(CONFIG.num_uavs):
         for overlap in (0.25, 1.0):
-            got = uav_mec_v0.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=0, overlap=overlap)
+            got = views.coverage_gain(CONFIG, obs[k], moves, 2.5, softness=0, overlap=overlap)
             np.testing.assert_allclose(got, [_hard_gain_by_hand(env, k, m, 2.5, overlap) for m in moves], atol=1e-6)
     for bad in (-0.1, 1.5, float("nan")):
         with pytest.raises(ValueError, match=rf"overlap={bad!r} is invalid: allowed a number in \[0, 1\]"):
-            uav_mec_v0.coverage_gain(CONFIG, obs[0], moves, overlap=bad)
+            views.coverage_gain(CONFIG, obs[0], moves, overlap=bad)
     for bad in (-1.0, float("inf"), True):
         with pytest.raises(ValueError, match=rf"softness={bad!r} is invalid: allowed a finite number >= 0"):
-            uav_mec_v0.coverage_gain(CONFIG, obs[0], moves, softness=bad)
+            views.coverage_gain(CONFIG, obs[0], moves, softness=bad)
 
 
 def test_each_uav_reads_only_its_own_observation(model):
@@ -179,7 +179,7 @@ def test_wide_draws_the_last_share_over_the_whole_action_box(model, monkeypatch)
     """With ``wide`` w, the last round(w K) of the K draws are uniform over [-1, 1]^2 (the same generator, after the
     normal draws): against a gain that grows toward the east, each UAV flies the eastmost of them, its own move and
     the first draws around it, unless that end would leave the area."""
-    import sb3_mat.refine as refine
+    import sb3_mat.uav.refine as refine
 
     monkeypatch.setattr(refine, "coverage_gain", lambda _c, _row, moves, _f, **_: moves[:, 0])
     obs = _observations()
@@ -269,7 +269,7 @@ def test_errors_name_the_field(model):
     with pytest.raises(ValueError, match="coordination='all' is invalid: allowed one of none, common"):
         CoverageRefined(model, CONFIG, coordination="all")
     with pytest.raises(ValueError, match=r"share of shape \(3,\) is invalid: allowed one value per token, \(6,\)"):
-        uav_mec_v0.coverage_gain(CONFIG, _observations()[0], np.zeros((1, 2)), share=np.ones(3))
+        views.coverage_gain(CONFIG, _observations()[0], np.zeros((1, 2)), share=np.ones(3))
 
 
 def test_the_cli_flies_each_run_refined_on_held_out_layouts(tmp_path):
@@ -277,11 +277,11 @@ def test_the_cli_flies_each_run_refined_on_held_out_layouts(tmp_path):
 
     from typer.testing import CliRunner
 
-    from sb3_mat.cli import app
-    from sb3_mat.training import train
+    from sb3_mat.zoo.cli import app
+    from sb3_mat.zoo.training import train
 
-    train("UavMec-M3-random-v0", "rl-any-reach", episodes=4, folder=tmp_path, eval_every=0, threads=1,
-          checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    train("UavMec-M3-random-v0", "mat-any", episodes=4, folder=tmp_path, eval_every=0, threads=1,
+          checkpoint_every=0, hyperparams={"learning_starts": 20})  # fmt: skip
     runner = CliRunner()
     command = ["evaluate", "-f", str(tmp_path), "--env", "UavMec-M3-random-v0", "--exp-id", "1", "--no-load-best",
                "--heldout", "1", "--baseline", "GREEDY", "--out", str(tmp_path / "out")]  # fmt: skip
@@ -303,7 +303,7 @@ def test_the_cli_flies_each_run_refined_on_held_out_layouts(tmp_path):
 def test_a_drawn_move_that_leaves_the_area_is_never_chosen(model, monkeypatch):
     """Against a gain that grows toward the west, a UAV at the west edge (x = 0.5 m) flies the westmost of the drawn
     moves whose end stays inside (cartesian moves, shortened to length 1), unless its own move is further west."""
-    import sb3_mat.refine as refine
+    import sb3_mat.uav.refine as refine
 
     monkeypatch.setattr(refine, "coverage_gain", lambda _c, _row, moves, _f, **_: -moves[:, 0])
     obs = _observations()
@@ -324,14 +324,16 @@ def test_a_drawn_move_that_leaves_the_area_is_never_chosen(model, monkeypatch):
 def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_them_is_refused(tmp_path):
     from pathlib import Path
 
-    from sb3_mat.cli import _heldout_report
-    from sb3_mat.heldout import evaluate_heldout
-    from sb3_mat.training import train
+    from sb3_mat.uav.heldout import evaluate_heldout
+    from sb3_mat.zoo.cli import _heldout_report
+    from sb3_mat.zoo.training import train
 
-    seeing = train("UavMec-M3-random-v0", "rl-any-reach", episodes=2, folder=tmp_path / "seeing", eval_every=0,
-                   threads=1, checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
-    blind = train("UavMec-M3-random-v0", "rl-any", episodes=2, folder=tmp_path / "blind", eval_every=0, threads=1,
-                  checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    seeing = train("UavMec-M3-random-v0", "mat-any", episodes=2, folder=tmp_path / "seeing", eval_every=0,
+                   threads=1, checkpoint_every=0, hyperparams={"learning_starts": 20})  # fmt: skip
+    no_tokens = {"learning_starts": 20, "env_kwargs": {"obs_nearest_ues": 0},
+                 "policy_kwargs": {"set_encoder": None, "critic_reach": None}}  # fmt: skip
+    blind = train("UavMec-M3-random-v0", "mat-any", episodes=2, folder=tmp_path / "blind", eval_every=0, threads=1,
+                  checkpoint_every=0, hyperparams=no_tokens)  # fmt: skip
     (tmp_path / "report.md").write_text("# report\n")
     _heldout_report([], tmp_path, 1, 1, False, False, [3], [("RL", tmp_path / "seeing"), ("blind", tmp_path / "blind")])
     report = (tmp_path / "report.md").read_text()
@@ -359,10 +361,10 @@ def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layou
     import sys
     from pathlib import Path
 
-    from sb3_mat.baselines import make_baseline
-    from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, TUNING_LAYOUT_SEEDS, run_layouts
-    from sb3_mat.experiments import paper_view
-    from sb3_mat.zoo import load_env_config, run_env_name
+    from sb3_mat.uav.baselines import make_baseline
+    from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS, TUNING_LAYOUT_SEEDS, run_layouts
+    from sb3_mat.uav.experiments import paper_view
+    from sb3_mat.zoo.runs import load_env_config, run_env_name
 
     assert not set(TUNING_LAYOUT_SEEDS) & set(HELDOUT_LAYOUT_SEEDS)
     run = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
@@ -395,8 +397,8 @@ def test_runs_of_one_name_in_two_folders_are_both_flown(tmp_path):
     import shutil
     from pathlib import Path
 
-    from sb3_mat.evaluation import TUNING_LAYOUT_SEEDS
-    from sb3_mat.heldout import fly_heldout
+    from sb3_mat.uav.episodes import TUNING_LAYOUT_SEEDS
+    from sb3_mat.uav.heldout import fly_heldout
 
     shipped = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat"
     runs = []
@@ -416,8 +418,8 @@ def test_several_refinements_fly_as_each_alone(tmp_path):
     each as that refinement alone flies it; one refinement keeps the plain ", refined" label."""
     from pathlib import Path
 
-    from sb3_mat.evaluation import TUNING_LAYOUT_SEEDS
-    from sb3_mat.heldout import fly_heldout, is_refined, refined_suffixes
+    from sb3_mat.uav.episodes import TUNING_LAYOUT_SEEDS
+    from sb3_mat.uav.heldout import fly_heldout, is_refined, refined_suffixes
 
     run = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
     seeds = TUNING_LAYOUT_SEEDS[:2]

@@ -2,7 +2,7 @@
 
 
 def test_paper_level_line():
-    from sb3_mat.reporting import paper_level_line
+    from sb3_mat.uav.reporting import paper_level_line
 
     row = {"policy": "MAT", "fairness_ue": 0.86, "fairness_load": 0.99, "energy_ratio_to_random": 0.74}
     assert paper_level_line(row, 3) == (
@@ -14,10 +14,10 @@ def test_paper_level_line():
 
 def test_many_trajectory_panels_wrap_onto_rows(tmp_path, monkeypatch):
     """Eight policies' episodes: two rows of six panels, the last four blank, one colour bar; a long label wraps."""
-    import sb3_mat.reporting as reporting
-    from sb3_mat.baselines import make_baseline
+    import sb3_mat.uav.reporting as reporting
     from sb3_mat.envs import MecConfig, uav_mec_v0
-    from sb3_mat.evaluation import run_episodes
+    from sb3_mat.uav.baselines import make_baseline
+    from sb3_mat.uav.episodes import run_episodes
 
     config = MecConfig(num_uavs=3, num_ues=10, num_slots=4)
     env = uav_mec_v0.parallel_env(backend="numpy", config=config)

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from sb3_mat import MAT
-from sb3_mat.checkpoints import RunCheckpointCallback, latest_checkpoint
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
-from sb3_mat.experiments import CheckpointMismatch, check_run, evaluate_groups
-from sb3_mat.training import resume, train
-from sb3_mat.zoo import load_env_config, read_yaml, save_env_config, write_yaml
+from sb3_mat.uav.experiments import CheckpointMismatch, check_run, evaluate_groups
+from sb3_mat.zoo.checkpoints import RunCheckpointCallback, latest_checkpoint
+from sb3_mat.zoo.runs import load_env_config, read_yaml, save_env_config, write_yaml
+from sb3_mat.zoo.training import resume, train
 
 ENV = "UavMec-M2-v0"
 TINY = {"num_envs": 1, "learning_starts": 40, "batch_size": 16, "buffer_size": 2000, "policy_kwargs": {"net_arch": [8]}}
@@ -33,7 +33,7 @@ def killed_run(tmp_path, monkeypatch):
 
     monkeypatch.setattr(RunCheckpointCallback, "save", save_then_die)
     with pytest.raises(Killed):
-        train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=1, eval_episodes=1, checkpoint_every=2, overrides=TINY)
+        train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=1, eval_episodes=1, checkpoint_every=2, hyperparams=TINY)
     monkeypatch.setattr(RunCheckpointCallback, "save", original)
     return tmp_path / "mat" / f"{ENV}_1"
 
@@ -73,7 +73,7 @@ def test_resume_needs_a_checkpoint(tmp_path, monkeypatch):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(MAT, "learn", interrupt)
-    run = train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=0, checkpoint_every=0, overrides=TINY)
+    run = train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=0, checkpoint_every=0, hyperparams=TINY)
     assert read_yaml(run / ENV / "status.yml")["status"] == "interrupted"
     with pytest.raises(FileNotFoundError, match=r"has no checkpoint to resume from .*--checkpoint-every > 0"):
         resume(run)
@@ -84,7 +84,7 @@ def test_resume_needs_a_checkpoint(tmp_path, monkeypatch):
 def test_cli_resume_and_bad_checkpoint_every(tmp_path):
     from typer.testing import CliRunner
 
-    from sb3_mat.cli import app
+    from sb3_mat.zoo.cli import app
 
     runner = CliRunner()
     result = runner.invoke(app, ["train", "--checkpoint-every", "-1", "-f", str(tmp_path)])
@@ -119,7 +119,7 @@ def test_a_renamed_or_edited_run_is_named(tmp_path):
 
 
 def test_an_edited_env_config_is_labelled_in_the_table(tmp_path):
-    run = train(ENV, "fast", 2, 0, tmp_path, eval_every=0, checkpoint_every=0, overrides=TINY)
+    run = train(ENV, "fast", 2, 0, tmp_path, eval_every=0, checkpoint_every=0, hyperparams=TINY)
     save_env_config(run, ENV, load_env_config(run, ENV).replace(tx_power=0.2))  # edited after training
     with pytest.warns(UserWarning, match=r"not UavMec-M2-v0's scenario \(it differs in \['tx_power'\]\)"):
         summary = evaluate_groups([("MAT", tmp_path, [0])], ENV, tmp_path / "out", 1, 0, baselines=("RANDOM",))
@@ -127,15 +127,15 @@ def test_an_edited_env_config_is_labelled_in_the_table(tmp_path):
 
 
 def test_an_interrupt_during_the_demonstrations_leaves_a_loadable_model(tmp_path, monkeypatch):
-    import sb3_mat.training as training
-    from sb3_mat.loading import load_mat
-    from sb3_mat.zoo import get_model_path
+    import sb3_mat.zoo.training as training
+    from sb3_mat.mat.loading import load_mat
+    from sb3_mat.zoo.runs import get_model_path
 
     def interrupted(*args, **kwargs):  # Ctrl-C while the planner's demonstrations are collected
         raise KeyboardInterrupt
 
     monkeypatch.setattr(training, "learn_from_demonstrations", interrupted)
-    run = train(ENV, "demo", 2, 0, tmp_path, eval_every=0, overrides=TINY)
+    run = train(ENV, "demo", 2, 0, tmp_path, eval_every=0, hyperparams=TINY)
     assert read_yaml(run / ENV / "status.yml") == {"status": "interrupted", "timesteps": 0, "n_timesteps": 80}
     env = make_vec_env(1, seed=0, config=load_env_config(run, ENV))
     assert load_mat(run / f"{ENV}.zip", env).predict(env.reset())[0].shape == (2, 2)
@@ -150,7 +150,7 @@ def test_sigterm_during_training_leaves_an_interrupted_loadable_run(tmp_path):
     import sys
     import time
 
-    code = "from sb3_mat.cli import app; app()"
+    code = "from sb3_mat.zoo.cli import app; app()"
     args = ["train", "--num-uavs", "2", "--episodes", "4000", "--preset", "fast", "-f", str(tmp_path), "--eval-every", "0",
             "--no-progress", "--threads", "1", "--checkpoint-every", "0"]  # fmt: skip
     proc = subprocess.Popen([sys.executable, "-c", code, *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)

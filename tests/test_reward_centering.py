@@ -6,7 +6,7 @@ import pytest
 import torch as th
 
 from sb3_mat import MAT
-from sb3_mat.loading import load_mat
+from sb3_mat.mat.loading import load_mat
 from tests.test_mat import fill, uav_model
 
 
@@ -46,24 +46,6 @@ def test_reward_average_and_centered_target_by_hand():
         np.testing.assert_allclose(y[m], expected, rtol=1e-5, atol=1e-5)
 
 
-def test_n_step_rewards_are_centered_once_per_step_they_sum():
-    gamma = 0.9
-    model = uav_model(num_uavs=2, gamma=gamma, n_steps=3, reward_centering=1.0, prioritized=False)
-    fill(model, 21)
-    constant_target_critics(model, 0.0)  # y is the centered n-step reward alone
-    data = model.replay_buffer._get_samples(np.tile(np.arange(21), (2, 1)))
-    discounts = data.discounts.numpy()[..., 0]
-    steps = np.rint(np.log(discounts) / np.log(gamma)).astype(int)  # how many rewards each sample sums
-    assert set(steps.ravel()) == {1, 2, 3}  # 3 inside the episode, fewer before its end
-    weight = np.array([[sum(gamma**i for i in range(k)) for k in row] for row in steps])
-    rewards = data.rewards.numpy()[..., 0]
-    model._update_reward_average(data)  # beta = 1: r_bar is this batch's mean reward per step
-    r_bar = (rewards / weight).mean(axis=1)
-    assert model.reward_average == pytest.approx(r_bar.tolist(), rel=1e-5)
-    expected = rewards - r_bar[:, None] * weight
-    np.testing.assert_allclose(model._td_target(data).numpy()[..., 0], expected, rtol=1e-5, atol=5e-4)  # float32, ~100
-
-
 def _trained_actor(centering, shift, updates=6):
     model = uav_model(num_uavs=2, gamma=0.99, reward_centering=centering, policy_delay=1)
     fill(model, 25)
@@ -85,13 +67,8 @@ def test_centered_training_ignores_a_constant_reward_shift():
 
 @pytest.mark.parametrize("value", [-0.1, 1.5, True, "0.1"])
 def test_reward_centering_errors(value):
-    with pytest.raises(ValueError, match=r"reward_centering=.* is invalid: allowed a step size in \[0, 1\]"):
+    with pytest.raises(ValueError, match=r"reward_centering=.* is invalid: allowed a rate in \[0, 1\]"):
         uav_model(num_uavs=2, reward_centering=value)
-
-
-def test_reward_centering_with_n_steps_needs_gamma_below_one():
-    with pytest.raises(ValueError, match="n_steps=3 needs gamma < 1"):
-        uav_model(num_uavs=2, reward_centering=0.1, n_steps=3, gamma=1.0)
 
 
 def test_reward_average_is_saved_and_loaded(tmp_path):

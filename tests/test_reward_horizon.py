@@ -8,7 +8,7 @@ import pytest
 
 from sb3_mat.envs import MecConfig, uav_mec_v0
 from sb3_mat.envs import system_model as sm
-from sb3_mat.experiments import paper_view
+from sb3_mat.uav.experiments import paper_view
 
 BACKENDS = ["numpy", "numba"]
 
@@ -120,7 +120,7 @@ def test_energy_exponent_errors(value):
 
 
 def test_runs_are_scored_on_the_papers_reward_whatever_they_learnt():
-    from sb3_mat.experiments import PAPER_REWARD
+    from sb3_mat.uav.experiments import PAPER_REWARD
 
     learnt = MecConfig(fairness_exponent=3.0, reward_horizon="episode", reward_energy_exponent=4.0)
     assert learnt.replace(**PAPER_REWARD) == MecConfig()

@@ -6,7 +6,7 @@ import pytest
 from gymnasium import spaces
 
 from sb3_mat import MAT
-from sb3_mat.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
 
 OBS = spaces.Box(0, 1, (3,), np.float32)
 ACT = spaces.Box(-1, 1, (2,), np.float32)
@@ -63,14 +63,6 @@ def test_reward_scale_cancels_out():
     fill(plain, REWARDS, ENDS)
     assert plain.reward_std().tolist() == [1.0, 1.0]
     np.testing.assert_allclose(plain._get_samples(slots).rewards[..., 0].numpy(), 250 * REWARDS[[1, 3, 4]].T)
-
-
-def test_n_step_returns_are_divided_too():
-    buffer = make(normalize_reward=True, n_steps=2)
-    fill(buffer, REWARDS, ENDS)
-    data = buffer._get_samples(np.array([[3], [3]]))  # steps 3 and 4 (the episode after the end)
-    by_hand = (REWARDS[3] + GAMMA * REWARDS[4]) / returns_by_hand(REWARDS, ENDS).std(axis=0)
-    np.testing.assert_allclose(data.rewards[:, 0, 0].numpy(), by_hand, rtol=1e-3)
 
 
 def test_state_round_trip_and_mismatch():

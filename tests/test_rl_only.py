@@ -8,24 +8,24 @@ import pytest
 
 from sb3_mat import MAT
 from sb3_mat.envs import make_vec_env
-from sb3_mat.experiments import CheckpointMismatch, evaluate_groups, physics
-from sb3_mat.training import train
-from sb3_mat.zoo import load_env_config, read_yaml, save_env_config
+from sb3_mat.uav.experiments import CheckpointMismatch, evaluate_groups, physics
+from sb3_mat.zoo.runs import load_env_config, read_yaml, save_env_config
+from sb3_mat.zoo.training import train
 
 TINY = {"num_envs": 1, "learning_starts": 40, "batch_size": 16, "buffer_size": 2000}
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """One tiny run of the rl preset and one of fast (the paper's view), both M = 2."""
+    """One tiny run of the mat preset and one of paper (the paper's view), both M = 2."""
     root = tmp_path_factory.mktemp("runs")
     rl = train(
-        "UavMec-M2-v0", "rl", 6, 0, root / "rl", eval_every=2, eval_episodes=1,
-        overrides={**TINY, "policy_kwargs": {"net_arch": [16], "share_actor": True, "n_critics": 2,
+        "UavMec-M2-v0", "mat", 6, 0, root / "rl", eval_every=2, eval_episodes=1,
+        hyperparams={**TINY, "policy_kwargs": {"net_arch": [16], "share_actor": True, "n_critics": 2,
                                               "waypoint_reach": 0.2, "action_encoding": "cartesian"}},
     )  # fmt: skip
     fast = train(
-        "UavMec-M2-v0", "fast", 6, 0, root / "demo", eval_every=0, overrides={**TINY, "policy_kwargs": {"net_arch": [16]}}
+        "UavMec-M2-v0", "paper", 6, 0, root / "demo", eval_every=0, hyperparams={**TINY, "policy_kwargs": {"net_arch": [16]}}
     )
     return root, rl, fast
 
@@ -38,9 +38,12 @@ def test_rl_run_records_its_scenario_view(runs):
         "obs_coverage": True,
         "obs_time": True,
         "action_encoding": "cartesian",
-        "fairness_exponent": 2.0,
+        "reward_horizon": "episode",
+        "fairness_exponent": 4.0,
+        "saving_exponent": 5.0,
     }
-    assert config.fairness_exponent == 2.0 and read_yaml(rl / "UavMec-M2-v0" / "config.yml")["reward_centering"] == 1e-3
+    assert config.obs_nearest_ues == 25  # derived: round(50 pi 40^2 / 100^2)
+    assert config.fairness_exponent == 4.0 and read_yaml(rl / "UavMec-M2-v0" / "config.yml")["reward_centering"] == 1e-3
     assert "demonstrations" not in read_yaml(rl / "UavMec-M2-v0" / "config.yml")
     plain = load_env_config(fast, "UavMec-M2-v0")
     assert physics(config) == physics(plain) and config != plain
@@ -65,7 +68,7 @@ def test_groups_are_evaluated_side_by_side(runs, tmp_path):
 def test_groups_of_another_scenario_are_refused(runs, tmp_path):
     root, _, _ = runs
     other = train(
-        "UavMec-M2-v0", "fast", 2, 0, root / "other", eval_every=0, overrides={**TINY, "policy_kwargs": {"net_arch": [8]}}
+        "UavMec-M2-v0", "fast", 2, 0, root / "other", eval_every=0, hyperparams={**TINY, "policy_kwargs": {"net_arch": [8]}}
     )
     save_env_config(other, "UavMec-M2-v0", load_env_config(other, "UavMec-M2-v0").replace(coverage_radius=25.0))
     groups = [("A", root / "rl", [1]), ("B", root / "other", [1])]
@@ -84,7 +87,7 @@ def test_policy_only_checkpoint_predicts_as_saved(runs, tmp_path):
     assert (tmp_path / "policy.zip").stat().st_size < 0.5 * (tmp_path / "full.zip").stat().st_size
     slim = MAT.load(tmp_path / "policy.zip", env=env)
     obs = env.reset()
-    np.testing.assert_array_equal(slim.predict(obs)[0], model.predict(obs)[0])
+    np.testing.assert_array_equal(slim.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
     assert not slim.critics_loaded
     for a, b in zip(slim.actor.parameters(), slim.actor_target.parameters(), strict=True):
         assert np.array_equal(a.detach().numpy(), b.detach().numpy())  # the target starts as the actor
@@ -94,7 +97,7 @@ def test_policy_only_checkpoint_predicts_as_saved(runs, tmp_path):
 
 
 def test_runs_say_whether_they_finished_and_the_lookup_skips_the_rest(runs, tmp_path, monkeypatch):
-    from sb3_mat.zoo import get_model_path, run_status
+    from sb3_mat.zoo.runs import get_model_path, run_status
 
     root, rl, _ = runs
     assert read_yaml(rl / "UavMec-M2-v0" / "status.yml") == {"status": "finished", "timesteps": 6 * 20 * 2, "n_timesteps": 240}
@@ -105,7 +108,7 @@ def test_runs_say_whether_they_finished_and_the_lookup_skips_the_rest(runs, tmp_
 
     monkeypatch.setattr(MAT, "learn", interrupt)
     cut = train(
-        "UavMec-M2-v0", "fast", 6, 0, root / "demo", eval_every=0, overrides={**TINY, "policy_kwargs": {"net_arch": [8]}}
+        "UavMec-M2-v0", "fast", 6, 0, root / "demo", eval_every=0, hyperparams={**TINY, "policy_kwargs": {"net_arch": [8]}}
     )
     assert read_yaml(cut / "UavMec-M2-v0" / "status.yml") == {"status": "interrupted", "timesteps": 40, "n_timesteps": 240}
     assert (cut / "UavMec-M2-v0.zip").is_file() and run_status(cut) == "interrupted"
@@ -122,7 +125,7 @@ def test_runs_say_whether_they_finished_and_the_lookup_skips_the_rest(runs, tmp_
 def test_the_finite_guard_names_the_first_non_finite_quantity(tmp_path):
     """A reward overflow stops at the first step, by name. (MecConfig's bounds now keep the UAV env finite, so
     the overflow comes from an env whose reward blows up: the adapter guards any PettingZoo env.)"""
-    from sb3_mat.envs import vec_env_from_parallel
+    from sb3_mat.common.vec_env import vec_env_from_parallel
     from tests.reach_env import ReachEnv
 
     class Overflowing(ReachEnv):
@@ -154,7 +157,7 @@ def test_a_failed_run_keeps_its_last_good_files(tmp_path, monkeypatch):
 
     monkeypatch.setattr(MAT, "learn", overflow)
     with pytest.raises(FloatingPointError):
-        train("UavMec-M2-v0", "fast", 2, 0, tmp_path, eval_every=0, overrides={**TINY, "policy_kwargs": {"net_arch": [8]}})
+        train("UavMec-M2-v0", "fast", 2, 0, tmp_path, eval_every=0, hyperparams={**TINY, "policy_kwargs": {"net_arch": [8]}})
     run = tmp_path / "mat" / "UavMec-M2-v0_1"
     assert read_yaml(run / "UavMec-M2-v0" / "status.yml")["status"] == "failed"
     assert not (run / "UavMec-M2-v0.zip").exists()  # nothing saved from the non-finite model
@@ -165,7 +168,7 @@ def test_runs_without_a_model_join_the_report_as_training_curves(runs, tmp_path)
     episodes are reported, from a monitor file written here by hand."""
     import shutil
 
-    from sb3_mat.experiments import training_record, write_report
+    from sb3_mat.uav.experiments import training_record, write_report
 
     root, _, fast = runs
     record_run = tmp_path / "paper" / "mat" / "UavMec-M2-v0_1"

@@ -5,25 +5,25 @@ import json
 import numpy as np
 import pytest
 
-from sb3_mat.sweep import grid_trials, parse_assignments, parse_search, summarize
+from sb3_mat.zoo.sweep import grid_trials, parse_assignments, parse_search, summarize
 
 TINY = {"num_envs": 1, "learning_starts": 40, "batch_size": 16, "buffer_size": 2000, "policy_kwargs": {"net_arch": [8]}}
 
 
 def test_parsing_and_its_errors():
-    assert parse_assignments(["n_steps=3", "gamma=0.9", "prioritized=false"], "--variant") == {
-        "n_steps": 3, "gamma": 0.9, "prioritized": False,
+    assert parse_assignments(["batch_size=3", "gamma=0.9", "prioritized=false"], "--variant") == {
+        "batch_size": 3, "gamma": 0.9, "prioritized": False,
     }  # fmt: skip
     assert parse_search(["learning_rate=loguniform:1e-4:1e-2", "batch_size=choice:64,128"]) == {
         "learning_rate": ("loguniform", [1e-4, 1e-2]), "batch_size": ("choice", [64, 128]),
     }  # fmt: skip
-    with pytest.raises(ValueError, match=r"--variant 'n_steps' is invalid: allowed KEY=VALUE"):
-        parse_assignments(["n_steps"], "--variant")
+    with pytest.raises(ValueError, match=r"--variant 'batch_size' is invalid: allowed KEY=VALUE"):
+        parse_assignments(["batch_size"], "--variant")
     with pytest.raises(ValueError, match=r"--search 'lr=normal:0:1' is invalid: allowed NAME=KIND:ARGS"):
         parse_search(["lr=normal:0:1"])
     with pytest.raises(ValueError, match=r"allowed LOW < HIGH \(and LOW > 0 for loguniform\)"):
         parse_search(["lr=loguniform:0:1"])
-    assert grid_trials({"a": {}, "b": {"n_steps": 3}}, [0, 1]) == [
+    assert grid_trials({"a": {}, "b": {"batch_size": 3}}, [0, 1]) == [
         {"variant": "a", "seed": 0}, {"variant": "a", "seed": 1}, {"variant": "b", "seed": 0}, {"variant": "b", "seed": 1},
     ]  # fmt: skip
 
@@ -42,7 +42,7 @@ def test_summary_is_the_mean_and_t_interval_over_seeds():
 def test_a_two_trial_optuna_sweep_with_asha_on_a_local_ray(tmp_path):
     pytest.importorskip("ray.tune", reason="the sweep extra")
     pytest.importorskip("optuna", reason="the sweep extra")
-    from sb3_mat.sweep import run_sweep
+    from sb3_mat.zoo.sweep import run_sweep
 
     out = run_sweep(
         "UavMec-M2-v0", "fast", [0], 2, tmp_path, variants={"tiny": TINY},

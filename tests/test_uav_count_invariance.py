@@ -117,19 +117,19 @@ def test_config_errors_name_the_field():
 
 
 def test_a_run_on_three_uavs_flies_four_on_held_out_layouts(tmp_path):
-    from sb3_mat.heldout import evaluate_heldout
-    from sb3_mat.training import train
+    from sb3_mat.uav.heldout import evaluate_heldout
+    from sb3_mat.zoo.training import train
 
-    run = train("UavMec-M3-random-v0", "rl-any-m", episodes=8, folder=tmp_path, eval_every=1, eval_episodes=1,
-                threads=1, checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    run = train("UavMec-M3-random-v0", "mat-any", episodes=8, folder=tmp_path, eval_every=1, eval_episodes=1,
+                threads=1, checkpoint_every=0, hyperparams={"learning_starts": 20})  # fmt: skip
     summary = evaluate_heldout([run], tmp_path / "held", layouts=1, baselines=("GREEDY",), num_uavs=4, figures=1)
     assert summary["env"] == "UavMec-M4-random-v0"
     data = json.loads((tmp_path / "held" / "heldout_UavMec-M4-random-v0.json").read_text())
     flown = data["results"][f"MAT {tmp_path.name}/{run.name}, trained with M = 3"]
     assert len(flown["fairness_ue"]) == 1 and 0 < flown["fairness_ue"][0] <= 1
     # GREEDY flies the 4-UAV scenario: the same figure as planning it from scratch
-    from sb3_mat.baselines import GreedyPlanner
-    from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes
+    from sb3_mat.uav.baselines import GreedyPlanner
+    from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes
 
     config = MecConfig(num_uavs=4, ue_layout="random")
     layout = layout_for_seed(config, HELDOUT_LAYOUT_SEEDS[0])
@@ -142,38 +142,18 @@ def test_a_run_on_three_uavs_flies_four_on_held_out_layouts(tmp_path):
     assert greedy["fairness_ue"][0] == pytest.approx(1 / (1 + greedy["served_cv"][0] ** 2))
     assert "Who is served" in summary["table"]
     # a run whose view lists the UAVs cannot: a clear error
-    from sb3_mat.experiments import CheckpointMismatch
+    from sb3_mat.uav.experiments import CheckpointMismatch
 
-    listed = train("UavMec-M3-random-v0", "rl", episodes=4, folder=tmp_path / "l",
-                   eval_every=0, threads=1, checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    listed = train("UavMec-M3-random-v0", "mat", episodes=4, folder=tmp_path / "l",
+                   eval_every=0, threads=1, checkpoint_every=0, hyperparams={"learning_starts": 20})  # fmt: skip
     with pytest.raises(CheckpointMismatch, match="cannot fly M=4 UAVs"):
         evaluate_heldout([listed], tmp_path / "held2", layouts=1, baselines=("GREEDY",), num_uavs=4, load_best=False)
-
-
-def test_coverage_pointer_with_probe_view_scores_crowding_and_sees_the_load_weight():
-    from sb3_mat.envs.uav_mec_v0 import coverage_pointer
-
-    config = MecConfig(num_uavs=3, **VIEW)
-    pointer = coverage_pointer(config)
-    env = uav_mec_v0.parallel_env(config=config)
-    env.reset(seed=0)
-    env.step({a: np.array([0.5, 0.5], np.float32) for a in env.agents})
-    o, coverage = env._visible()[2], env._coverage()[2]  # counts (P), weights (P), offsets (2(M-1)), crowding (P), w
-    p = 1 + len(config.coverage_rings) * config.coverage_directions
-    features = np.asarray(pointer["features"])
-    assert features.shape == (p, 3)
-    for column, block in enumerate((coverage[:p], coverage[p : 2 * p], coverage[2 * p + 4 : 3 * p + 4])):
-        np.testing.assert_array_equal(o[features[:, column]], block.astype(np.float32))
-    context = o[pointer["context"]]
-    np.testing.assert_allclose(context[:2], env.positions[2] / 100, rtol=1e-6)
-    assert context[2] == pytest.approx(coverage[-1], rel=1e-6) and context[3] == pytest.approx(1 / 20)
-    assert len(context) == 4  # position, load weight, t / T: nothing per UAV
 
 
 def test_num_uavs_needs_heldout_on_the_command_line(tmp_path):
     from typer.testing import CliRunner
 
-    from sb3_mat.cli import app
+    from sb3_mat.zoo.cli import app
 
     result = CliRunner().invoke(app, ["evaluate", "-f", str(tmp_path), "--num-uavs", "4"])
     assert result.exit_code == 2
@@ -181,12 +161,12 @@ def test_num_uavs_needs_heldout_on_the_command_line(tmp_path):
 
 
 def test_run_flies_any_m_runs_on_the_scenarios_they_were_not_trained_for(tmp_path):
-    from sb3_mat.cli import _heldout_report
-    from sb3_mat.training import train
+    from sb3_mat.zoo.cli import _heldout_report
+    from sb3_mat.zoo.training import train
 
     root = tmp_path / "anym"
-    train("UavMec-M2-random-v0", "rl-any-m", episodes=8, folder=root, eval_every=1, eval_episodes=1, threads=1,
-          checkpoint_every=0, overrides={"learning_starts": 20})  # fmt: skip
+    train("UavMec-M2-random-v0", "mat-any", episodes=8, folder=root, eval_every=1, eval_episodes=1, threads=1,
+          checkpoint_every=0, hyperparams={"learning_starts": 20})  # fmt: skip
     (tmp_path / "report.md").write_text("# report\n")
     _heldout_report([], tmp_path, 1, 1, True, False, [2, 3], any_m=[("MAT, any M", root)])
     report = (tmp_path / "report.md").read_text()
@@ -197,7 +177,7 @@ def test_run_flies_any_m_runs_on_the_scenarios_they_were_not_trained_for(tmp_pat
 
 
 def test_served_summary_by_hand():
-    from sb3_mat.heldout import served_summary
+    from sb3_mat.uav.heldout import served_summary
 
     out = served_summary(np.array([[0, 2, 4, 6], [3, 3, 3, 3], [0, 0, 0, 0]]))
     # layout 0: mean 3, least 0, one of four never served, population std sqrt(5): cv sqrt(5) / 3

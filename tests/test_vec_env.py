@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from stable_baselines3 import DDPG
 
-from sb3_mat.envs import make_vec_env, uav_mec_v0, vec_env_from_parallel
+from sb3_mat.common.vec_env import vec_env_from_parallel
+from sb3_mat.envs import make_vec_env, uav_mec_v0
 
 
 def test_shapes_and_convention():

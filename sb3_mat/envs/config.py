@@ -144,6 +144,9 @@ class MecConfig:
         from 0: the exponent linear between knots, ``fairness_exponent`` from ``e_n`` on (a curriculum of phases).
         A training distribution, like ``random_starts``: validation and evaluation score with ``fairness_exponent``
         (:meth:`as_evaluated`).
+    :param saving_exponent: j > 0 (with ``reward_horizon="episode"``): the episode objective is ``J_t = f^u_t (f^e_t)^k
+        sigma_t^j``, ``sigma_t`` the share of the UEs' local energy over slots 1..t that offloading saved, in place of
+        the mean UE energy; 0: off (docs/MODEL.md).
     """
 
     num_uavs: int = 4
@@ -185,6 +188,7 @@ class MecConfig:
     reward_horizon: str = "slot"
     reward_energy_exponent: float = 1.0
     fairness_schedule: tuple[float, int] | tuple[tuple[int, float], ...] | None = None
+    saving_exponent: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -262,6 +266,16 @@ class MecConfig:
                 _fail(name, k, "a number in (0, 10]")
         if self.fairness_schedule is not None:
             object.__setattr__(self, "fairness_schedule", self._checked_schedule(self.fairness_schedule))
+        j = self.saving_exponent
+        if isinstance(j, bool) or not isinstance(j, (int, float, np.floating)) or not (np.isfinite(j) and 0 <= j <= 10):
+            _fail("saving_exponent", j, "a number in [0, 10] (0: off)")
+        if j > 0 and (self.reward_horizon != "episode" or self.reward_energy_exponent != 1 or self.reward_credit != "shared"):
+            _fail(
+                "saving_exponent",
+                j,
+                "0 unless reward_horizon='episode', reward_energy_exponent=1 and reward_credit='shared' (the episode "
+                "objective's energy term is then the share of the UEs' local energy saved)",
+            )
 
     def _check_starts(self) -> None:
         starts = self.uav_starts

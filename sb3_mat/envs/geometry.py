@@ -10,14 +10,12 @@ kernel (:mod:`sb3_mat.envs.fast_slot`) decodes the polar action as :func:`action
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 if TYPE_CHECKING:
     import torch as th
-
-    from sb3_mat.envs.config import MecConfig
 
 ACTION_ENCODINGS = ("polar", "cartesian")
 
@@ -148,13 +146,6 @@ def polar_move_error(actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
     return (target_distance * heading) ** 2 + (actions[..., 1] - targets[..., 1]) ** 2
 
 
-# ------------------------------------------------------------------------------------------ for the policy
-def waypoint_kwargs(config: MecConfig) -> dict[str, Any]:
-    """The ``policy_kwargs`` of a waypoint actor for a scenario: its reach d^max / L and the env's encoding.
-    The observation's first two features are the UAV's own position ``X / L, Y / L`` (docs/MODEL.md)."""
-    return {"waypoint_reach": config.max_flight / config.side_length, "action_encoding": config.action_encoding}
-
-
 __all__ = [
     "ACTION_ENCODINGS",
     "action_moves",
@@ -168,6 +159,5 @@ __all__ = [
     "polar_move_error",
     "polar_to_moves",
     "polar_to_moves_t",
-    "waypoint_kwargs",
     "waypoint_moves_t",
 ]

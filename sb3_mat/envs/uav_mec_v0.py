@@ -89,7 +89,6 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable
 from typing import Any, ClassVar
@@ -100,7 +99,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
-from sb3_mat.envs import checks, geometry
+from sb3_mat.envs import checks
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 
@@ -189,6 +188,7 @@ class raw_env(ParallelEnv):
         self.load = np.zeros(c.num_uavs)  # C_m
         self.t = 0
         self._energy_sum, self._objective = 0.0, 0.0  # the UEs' energy so far and J_t (reward_horizon="episode")
+        self._local_sum = 0.0  # their local energy so far (saving_exponent)
         self._energy_weight = (c.reward_energy_exponent, c.local_task_energy)  # j and E_ref of the reward
         self.episodes_begun = 0  # resets so far: the step of c.fairness_schedule
         self.fairness_exponent = c.fairness_exponent  # the reward's fairness exponent this episode
@@ -232,7 +232,7 @@ class raw_env(ParallelEnv):
         self.served = np.zeros(c.num_ues)
         self.load = np.zeros(c.num_uavs)
         self.t = 0
-        self._energy_sum, self._objective = 0.0, 0.0
+        self._energy_sum, self._objective, self._local_sum = 0.0, 0.0, 0.0
         self.trajectory = [self.positions.copy()]
         self._state = np.concatenate((self.positions.reshape(-1), self.served, self.load))  # packed, for the fused slot
         self._draws = np.empty((0, 2, c.num_ues))
@@ -291,7 +291,7 @@ class raw_env(ParallelEnv):
             if c.reward_horizon == "episode":
                 self._objective_gain(fairness_load, fairness_ue, total_energy)
         elif c.reward_horizon == "episode":
-            reward = self._objective_gain(fairness_load, fairness_ue, total_energy) - penalties
+            reward = self._objective_gain(fairness_load, fairness_ue, total_energy, cycles) - penalties
         else:
             reward = sm.reward(fairness_load, fairness_ue, energy, penalties, self.fairness_exponent, *self._energy_weight)
 
@@ -335,7 +335,7 @@ class raw_env(ParallelEnv):
             if c.reward_horizon == "episode":
                 self._objective_gain(f_u, f_e, total_energy)
         elif c.reward_horizon == "episode":
-            rewards = self._objective_gain(f_u, f_e, total_energy) - penalties
+            rewards = self._objective_gain(f_u, f_e, total_energy, out[n : 2 * n]) - penalties
         elif self.fairness_exponent != 1 or c.reward_energy_exponent != 1:
             fairness = f_u * f_e**self.fairness_exponent
             rewards = sm.energy_weighted(fairness, total_energy / n, *self._energy_weight) - penalties
@@ -357,14 +357,22 @@ class raw_env(ParallelEnv):
 
         return value
 
-    def _objective_gain(self, fairness_load: float, fairness_ue: float, total_energy: float) -> float:
+    def _objective_gain(
+        self, fairness_load: float, fairness_ue: float, total_energy: float, cycles: np.ndarray | None = None
+    ) -> float:
         """``J_t - J_{t-1}`` (``reward_horizon="episode"``), after the slot's ``t`` and energy: the episode's
         objective so far (:func:`~sb3_mat.envs.system_model.episode_objective`) and how much this slot raised it."""
         c = self.config
         self._energy_sum += total_energy
-        objective = sm.episode_objective(
-            fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, self.fairness_exponent, *self._energy_weight
-        )
+        if c.saving_exponent > 0:
+            assert cycles is not None
+            self._local_sum += c.energy_coeff * c.ue_cpu_hz ** (c.energy_exponent - 1.0) * float(cycles.sum())
+            saved = max(0.0, 1.0 - self._energy_sum / self._local_sum)  # sigma_t
+            objective = fairness_load * fairness_ue**self.fairness_exponent * saved**c.saving_exponent
+        else:
+            objective = sm.episode_objective(
+                fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, self.fairness_exponent, *self._energy_weight
+            )
         gain, self._objective = objective - self._objective, objective
         return gain
 
@@ -580,150 +588,6 @@ class raw_env(ParallelEnv):
         self._fig = None
 
 
-def _seen_index(env: raw_env) -> dict[int, int]:
-    """Each index of the kernels' full observation that the agents see -> its index in what they see."""
-    visible = np.arange(env.obs_dim) if env._view is None else env._view
-    return {int(full): i for i, full in enumerate(visible)}
-
-
-def coverage_pointer(config: MecConfig) -> dict[str, Any]:
-    """The ``pointer`` of a pointer actor (:class:`~sb3_mat.policies.networks.MultiAgentActor`) over the probe points
-    of the coverage observation: each probe's offset in units of d^max, its two sums (UE count and f^e weight) as
-    its features, and the own position, the slot (if observed) and the other UAVs' offsets as the context (with
-    ``obs_others="probes"``: each probe's crowding as a third feature, the own load's weight instead); indices
-    into the observation the scenario's view gives (``obs_coverage`` must be on)."""
-    if not config.obs_coverage:
-        raise ValueError("coverage_pointer needs the coverage observation: obs_coverage=False is invalid: allowed True")
-    env = raw_env(config=config, backend="numpy")
-    m, probes = config.num_uavs, 1 + len(config.coverage_rings) * config.coverage_directions
-    offsets = sm.coverage_points(np.zeros((1, 2)), 1.0, config.coverage_rings, config.coverage_directions)[0]  # d^max
-    start = env._coverage_start
-    columns = [start + np.arange(probes), start + probes + np.arange(probes)]
-    others = start + 2 * probes + 2 * (m - 1)  # with obs_others="probes": the crowding block, then the load weight
-    if config.obs_others == "probes":  # each probe's crowding is a third feature, the own load's weight context
-        columns.append(others + np.arange(probes))
-        context = [0, 1, others + probes]
-    else:
-        context = [0, 1, *range(start + 2 * probes, others)]
-    features = np.stack(columns, axis=1)
-    if config.obs_time:
-        context.append(m + 1 + config.num_ues + m)  # t / T follows the load block
-    where = _seen_index(env)
-    return {
-        "offsets": offsets.tolist(),
-        "features": [[where[int(i)] for i in row] for row in features],
-        "context": [where[int(i)] for i in context],
-    }
-
-
-def nearest_ue_encoder(config: MecConfig, hidden: tuple[int, ...] = (64, 64)) -> dict[str, Any]:
-    """The ``set_encoder`` of MAT's actors (:class:`~sb3_mat.policies.MATPolicy`) over the ``obs_nearest_ues`` tokens:
-    each of the K nearest UEs is one token of its 5 features, every other entry of the observation is the context,
-    and the offsets are scaled to units of d^max; indices into the observation the scenario's view gives."""
-    if not config.obs_nearest_ues:
-        raise ValueError("nearest_ue_encoder needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
-    env = raw_env(config=config, backend="numpy")
-    where = _seen_index(env)
-    first = env._nearest_start
-    tokens = first + np.arange(config.obs_nearest_ues * NEAREST_FEATURES).reshape(-1, NEAREST_FEATURES)
-    reach = config.side_length / config.max_flight  # offsets / L -> offsets / d^max
-    return {
-        "tokens": [[where[int(i)] for i in row] for row in tokens],
-        "context": [seen for full, seen in where.items() if full < first],
-        "hidden": list(hidden),
-        "scale": [reach, reach, 1.0, 1.0, 1.0],
-    }
-
-
-def nearest_ue_reach(config: MecConfig, softness: float = 2.0) -> dict[str, Any]:
-    """The ``critic_reach`` of MAT's critics (:class:`~sb3_mat.policies.MATPolicy`) over the ``obs_nearest_ues``
-    tokens: each token's offset, its ``S_n / T``, f^e weight and covered-by-another flag as its features, R^max and
-    d^max in units of L, and the edge's ``softness`` (metres) in the same units: the critic sees how many of the K
-    nearest UEs each move's end covers, and what they hold. Of the features (``S_n / T``, ``w_n``, covered by another
-    UAV), ``weight`` and ``covered`` name the columns of the last two."""
-    encoder = nearest_ue_encoder(config)
-    tokens = np.asarray(encoder["tokens"])
-    return {
-        "offsets": tokens[:, :2].tolist(),
-        "features": tokens[:, 2:].tolist(),
-        "weight": 1,
-        "covered": 2,
-        "radius": config.coverage_radius / config.side_length,
-        "reach": config.max_flight / config.side_length,
-        "softness": softness / config.side_length,
-    }
-
-
-@functools.lru_cache(maxsize=16)
-def token_columns(config: MecConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Where the UE tokens' offsets (K, 2), f^e weights (K,) and covered-by-another flags (K,) lie in the observation
-    the scenario's view gives: once per scenario (finding them builds an env)."""
-    reach = nearest_ue_reach(config)
-    features = np.asarray(reach["features"])
-    columns = np.asarray(reach["offsets"]), features[:, reach["weight"]], features[:, reach["covered"]]
-    for array in columns:
-        array.setflags(write=False)  # shared by every caller of the cache
-    return columns
-
-
-def coverage_gain(
-    config: MecConfig,
-    obs: np.ndarray,
-    actions: np.ndarray,
-    fairness: float = 3.0,
-    softness: float = 2.0,
-    overlap: float = 0.0,
-    share: np.ndarray | None = None,
-) -> np.ndarray:
-    """What the known coverage model says one UAV's moves gain this slot among the UEs its observation lists
-    (``obs_nearest_ues`` tokens), from its observation ``obs`` alone: for each action of ``actions`` (..., 2), in the
-    config's ``action_encoding``, the mean over the K tokens of ``sigma((R^max - |u_k - e|) / softness) (1 - covered_k)
-    (1 + fairness w_k)``, with ``e`` the move's end, ``u_k`` the token's UE, ``covered_k`` whether another UAV covers it
-    now and ``w_k`` its f^e weight: each UE the move covers and no other UAV does saves its local energy (the 1) and
-    moves f^e by its weight. ``overlap`` in [0, 1] is what a UE another UAV covers now counts for instead of 0, its
-    ``1 - covered_k`` becoming ``1 - (1 - overlap) covered_k``: that UAV moves too, and may leave it. ``softness`` is in
-    metres; 0 is the hard edge ``|u_k - e| <= R^max``, the env's own coverage rule, for a search (a softness > 0 gives
-    the edge a slope, for a gradient). ``share`` (K,), if given, is what each token counts for in place of
-    ``1 - (1 - overlap) covered_k`` (e.g. 0 for a UE another UAV will cover: ``CoverageRefined(coordination="common")``).
-    The numpy twin of :meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain` (what MAT's ``model_gain``
-    climbs)."""
-    if not config.obs_nearest_ues:
-        raise ValueError("coverage_gain needs UE tokens: obs_nearest_ues=0 is invalid: allowed an integer >= 1")
-    if isinstance(softness, bool) or not isinstance(softness, (int, float)) or not (np.isfinite(softness) and softness >= 0):
-        raise ValueError(f"softness={softness!r} is invalid: allowed a finite number >= 0 (metres; 0: the hard edge)")
-    if isinstance(overlap, bool) or not isinstance(overlap, (int, float)) or not 0 <= overlap <= 1:
-        raise ValueError(f"overlap={overlap!r} is invalid: allowed a number in [0, 1]")
-    offset_index, weight_index, covered_index = token_columns(config)
-    obs = np.asarray(obs, dtype=np.float64)
-    offsets = obs[offset_index] * config.side_length  # (K, 2), metres
-    weight, other = obs[weight_index], obs[covered_index]
-    ends = geometry.action_moves(actions, config.action_encoding, config.max_flight)  # (..., 2)
-    gaps = np.linalg.norm(offsets - ends[..., None, :], axis=-1)  # (..., K)
-    if softness == 0:
-        edge = (gaps <= config.coverage_radius).astype(np.float64)
-    else:  # the logistic sigmoid, written with tanh so that no exp overflows
-        edge = 0.5 * (1 + np.tanh((config.coverage_radius - gaps) / (2 * softness)))
-    if share is None:
-        share = 1 - (1 - overlap) * other
-    elif np.shape(share) != other.shape:
-        raise ValueError(f"share of shape {np.shape(share)} is invalid: allowed one value per token, {other.shape}")
-    return np.mean(edge * share * (1 + fairness * weight), axis=-1)
-
-
-def coverage_probes(config: MecConfig, bandwidth: float = 0.25) -> dict[str, Any]:
-    """The ``critic_probes`` of MAT's critics (:class:`~sb3_mat.policies.MATPolicy`) over the coverage observation's
-    probe points: the points within one longest move of the UAV (the own point and the rings up to d^max), their
-    features as the pointer actor's (:func:`coverage_pointer`), and the kernel's ``bandwidth`` in units of d^max."""
-    pointer = coverage_pointer(config)
-    offsets = np.asarray(pointer["offsets"])
-    near = np.flatnonzero(np.hypot(offsets[:, 0], offsets[:, 1]) <= 1.0 + 1e-9)
-    return {
-        "offsets": offsets[near].tolist(),
-        "features": [pointer["features"][i] for i in near],
-        "bandwidth": bandwidth,
-    }
-
-
 def parallel_env(
     render_mode: str | None = None, config: MecConfig | None = None, backend: str = "numba", **fields: Any
 ) -> raw_env:
@@ -736,14 +600,4 @@ def env(render_mode: str | None = None, config: MecConfig | None = None, backend
     return parallel_to_aec(parallel_env(render_mode=render_mode, config=config, backend=backend, **fields))
 
 
-__all__ = [
-    "BACKENDS",
-    "InfeasibleTaskError",
-    "coverage_gain",
-    "env",
-    "nearest_ue_encoder",
-    "nearest_ue_reach",
-    "parallel_env",
-    "raw_env",
-    "token_columns",
-]
+__all__ = ["BACKENDS", "NEAREST_FEATURES", "InfeasibleTaskError", "env", "parallel_env", "raw_env"]

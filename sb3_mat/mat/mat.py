@@ -15,29 +15,17 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_learning_rate
 
-from sb3_mat.agents import AgentLayout
-from sb3_mat.buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
-from sb3_mat.envs.geometry import decode_moves_t
+from sb3_mat.common.agents import AgentLayout
+from sb3_mat.common.buffers import MultiAgentReplayBuffer, MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.noise import DecayingNormalNoise, ParameterNoise
 from sb3_mat.mat.saving import SavingMixin
-from sb3_mat.noise import DecayingNormalNoise, ParameterNoise
 from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCritic
 
 SelfMAT = TypeVar("SelfMAT", bound="MAT")
-POLICY_GRADIENTS = ("per-agent", "joint")
+PRECISIONS = ("fp32", "bf16")
 # the replay buffer's arguments that MAT fills in itself, not replay_buffer_kwargs
-_BUFFER_ARGUMENTS = {
-    "self",
-    "args",
-    "kwargs",
-    "buffer_size",
-    "observation_space",
-    "action_space",
-    "device",
-    "n_envs",
-    "num_agents",
-    "n_steps",
-    "gamma",
-}
+_BUFFER_ARGUMENTS = {"self", "args", "kwargs", "buffer_size", "observation_space", "action_space", "device", "n_envs",
+                     "num_agents", "gamma"}  # fmt: skip
 
 
 class MAT(SavingMixin, DDPG):
@@ -49,23 +37,20 @@ class MAT(SavingMixin, DDPG):
     (Algorithm 1); MADDPG: Lowe et al., 2017, https://arxiv.org/abs/1706.02275.
 
     It trains on a VecEnv of ``K * M`` sub-envs where sub-env ``i`` is agent ``i % M`` of env copy
-    ``i // M`` (:class:`sb3_mat.agents.AgentLayout`, ``model.agent_layout``). Each VecEnv step becomes ``K`` joint
-    transitions. Agent ``m`` has a decentralized actor ``pi_m(o_m)`` and a centralized critic
-    ``Q_m(s, a)`` on the joint state (all observations) and joint action, with target networks.
-    Timesteps count sub-env steps, as SB3 counts them for any VecEnv: one VecEnv step is
-    ``K * M`` timesteps; ``gradient_steps`` counts updates of all ``M`` agents.
+    ``i // M`` (:class:`sb3_mat.common.agents.AgentLayout`; :func:`sb3_mat.common.vec_env.vec_env_from_parallel`
+    builds it from any PettingZoo env). Each VecEnv step becomes ``K`` joint transitions. Agent ``m`` has a
+    decentralized actor ``pi_m(o_m)`` and a centralized critic ``Q_m(s, a)`` on the joint state (all observations)
+    and the joint action, with target networks. Timesteps count sub-env steps, as SB3 counts them for any VecEnv:
+    one VecEnv step is ``K * M`` timesteps; ``gradient_steps`` counts updates of all ``M`` agents. SB3's
+    ``rollout/ep_rew_mean`` and ``evaluate_policy`` report per-agent episodes; ``rollout/team_return`` sums a copy's
+    agents.
 
-    With ``n_critics=2`` (in ``policy_kwargs``), ``policy_delay=2`` and a positive
-    ``target_policy_noise`` it is MATD3.
+    With ``n_critics=2`` (in ``policy_kwargs``), ``policy_delay=2`` and a positive ``target_policy_noise`` it is
+    MATD3. The defaults are common MADDPG practice for any env (lr 1e-3, constant N(0, 0.1) noise, [256, 256]
+    networks).
 
     :param policy: ``"MlpPolicy"`` or a :class:`~sb3_mat.policies.MATPolicy` subclass.
     :param env: the VecEnv.
-    The defaults are common MADDPG practice for any env (lr 1e-3, constant N(0, 0.1) noise, [256, 256]
-    networks); the paper's settings are the ``paper`` preset (:func:`sb3_mat.presets.paper_kwargs`).
-    ``total_timesteps`` and ``learning_starts`` count sub-env steps, that is agent steps: one joint step of
-    K copies is K * M timesteps (:func:`sb3_mat.presets.total_timesteps` converts episodes). SB3's
-    ``rollout/ep_rew_mean`` and ``evaluate_policy`` likewise report per-agent episodes.
-
     :param learning_rate: the critics' learning rate (the paper: 1e-4), or a schedule.
     :param actor_learning_rate: the actors' learning rate (the paper: 3e-5); ``None``: as ``learning_rate``.
     :param buffer_size: joint transitions kept (the paper: 1e5).
@@ -75,79 +60,44 @@ class MAT(SavingMixin, DDPG):
     :param gamma: the discount (the paper: 0.95).
     :param train_freq: update every ``train_freq`` VecEnv steps (or ``(n, "episode")``).
     :param gradient_steps: updates after each rollout (-1: as many as VecEnv steps).
-    :param action_noise: exploration noise; ``None`` builds :class:`~sb3_mat.noise.DecayingNormalNoise`
-        from the three ``noise_*`` arguments.
+    :param action_noise: exploration noise; ``None`` builds :class:`~sb3_mat.common.noise.DecayingNormalNoise` from
+        the four ``noise_*`` arguments.
     :param noise_sigma: sigma0 of the default noise (the paper: 1).
     :param noise_decay: its decay factor (the paper: 0.9995).
     :param noise_decay_unit: ``"step"`` or ``"episode"``: what the decay counts.
     :param noise_min_sigma: the floor of the default noise's sigma (0: none, as the paper).
-    :param noise_correlation: rho in [0, 1) of the default noise: 0 is white (the paper); rho > 0 correlates it in
-        time, an AR(1) (Ornstein-Uhlenbeck) process of the same sigma that starts anew each episode
-        (:class:`~sb3_mat.noise.DecayingNormalNoise`).
-    :param parameter_noise: explore by noise on the actor's weights instead of on its actions (parameter space
-        noise, Plappert et al. 2018; :class:`~sb3_mat.noise.ParameterNoise`): each env copy flies its own perturbed
-        copy of the actor, drawn anew at each of its episode ends, whose weight std adapts so that its actions lie
-        the default noise's sigma (the schedule above) from the actor's; no noise is added to the actions.
-    :param prioritized: prioritized replay with one sum tree per agent; False: uniform joint sampling.
+    :param parameter_noise: explore by noise on the actor's weights instead of on its actions (Plappert et al. 2018;
+        :class:`~sb3_mat.common.noise.ParameterNoise`): each env copy flies its own perturbed copy of the actor, drawn
+        anew at each of its episode ends, whose weight std adapts so that its actions lie the default noise's sigma
+        (the schedule above) from the actor's.
+    :param prioritized: prioritized replay (:class:`~sb3_mat.common.buffers.PrioritizedMultiAgentReplayBuffer`);
+        False: uniform joint sampling.
     :param replay_buffer_class: overrides ``prioritized`` when given.
-    :param replay_buffer_kwargs: e.g. ``alpha``, ``beta``, ``epsilon``, ``beta_anneal_steps``.
-    :param optimize_memory_usage: not supported (must be False).
+    :param replay_buffer_kwargs: e.g. ``alpha``, ``beta``, ``epsilon``, ``beta_anneal_steps``, ``joint``,
+        ``reward_scale``, ``normalize_reward``.
     :param policy_delay: critic updates per actor and target update (1: MADDPG).
     :param target_policy_noise: std of the noise on target actions (0: none, as MADDPG).
     :param target_noise_clip: its clip.
-    :param action_reg: weight of ``mean(u^2)`` added to the actor loss, ``u`` the actor's output before
-        tanh: it keeps the actor out of tanh's flat tails, where its gradient vanishes (0: off, as the paper). For
-        waypoint actors ``u`` is how far the point lies beyond one move, where the move's length gets no gradient
-        (:meth:`~sb3_mat.policies.networks.MultiAgentActor.forward_pre_squash`).
-    :param n_steps: n-step returns (SB3's name): each sample's target sums ``n_steps`` rewards before it
-        bootstraps, stopping at an episode's end (1: one-step, as the paper).
+    :param action_reg: weight of ``mean(u^2)`` added to the actor loss, ``u`` the actor's output before its squashing
+        (:meth:`~sb3_mat.policies.networks.MultiAgentActor.forward_pre_squash`): it keeps the actor out of tanh's flat
+        tails, where its gradient vanishes (0: off, as the paper).
     :param reward_centering: step size ``beta`` of reward centering (Naik et al. 2024, "Reward Centering",
         https://arxiv.org/abs/2405.09999); 0: off, as the paper. Each agent's critic learns from ``r - r_bar``,
-        ``r_bar`` a running average of its rewards (set to the first batch's mean, then
-        ``r_bar += beta (mean(r) - r_bar)`` each update), so it fits the values' differences instead of the
-        large constant ``r_bar / (1 - gamma)``. It changes no policy's ranking when every episode has the same
-        length, or when episodes end only by time limits (bootstrapped); with true ends at varying times it
-        does (a constant per step then pays for longer or shorter episodes).
-    :param action_search: K > 0 replaces the actor's gradient step with a search (0: off, as the paper). For each
-        sample the critic scores the actor's action and K - 1 actions around it, ``clip(pi_m(o_m) + s_k N(0, I), -1,
-        1)`` with stds ``s_k`` spread evenly up to ``action_search_sigma`` (the other agents keep the batch's
-        actions), and the actor regresses onto the best of them: ``|pi_m(o_m) - a*|^2``, zero where its own scores
-        best. The gradient of Q climbs to the nearest of Q's local maxima and stays there; the search looks past it
-        (the sampled argmax of QT-Opt, Kalashnikov et al. 2018, distilled into the actor as in Greedy Actor-Critic,
-        Neumann et al. 2023, and GRAC, Shao et al. 2020).
-    :param action_search_sigma: the largest std of the searched actions around the actor's, in the action space's
-        units.
-    :param action_search_ascent: the weight of MADDPG's ascent ``-Q_m(pi_m) / mean|Q_m|`` kept beside the search's
-        regression (Q's scale taken out, as in TD3+BC, Fujimoto and Gu 2021); 0: the search alone.
-    :param model_gain: a weight ``lambda`` > 0 adds to each actor's ascent on its critic (Q's scale taken out,
-        ``-Q_m(pi_m) / mean|Q_m|``) the known model's gain of the slot on the points its observation lists,
-        ``-lambda G_m(pi_m(o_m))`` (:meth:`~sb3_mat.policies.networks.MultiAgentCritic.reach_gain`, smooth in the
-        move): the one-step part of the value taken from the model, whose gradient in the action is exact where the
-        learned critic's may not be (the model-based actor gradient of SVG(1), Heess et al. 2015, here with the
-        model's one-slot coverage in place of the reward and the critic kept for the rest). Needs ``policy_kwargs``
-        ``critic_reach`` with its ``weight`` and ``covered`` columns. With ``action_search`` the gain is added to the
-        search's score instead, ``Q_m / mean|Q_m| + lambda G_m`` for each candidate. 0: off, as the paper.
-    :param model_gain_fairness: ``kappa`` in the gain's ``(1 + kappa w_k)``: how much a point's f^e weight counts beside
-        the energy its coverage saves.
-    :param policy_gradient: ``"per-agent"`` (MADDPG, the paper): agent m's actor step scores its own actor's action
-        with the batch's actions of the other agents. ``"joint"``: every agent's action comes from its current actor,
-        and each critic's gradient reaches every actor, so the actors climb the critics over the joint action
-        together (the centralised policy gradient of FACMAC, Peng et al. 2021): a change that pays only when several
-        agents move at once can be found, where MADDPG's step holds the others to what they did.
-    :param reset_interval: every ``reset_interval`` updates, the actors and critics (and their targets) are drawn
-        anew as at construction and the optimizers' state is cleared, while the replay buffer is kept (0: never, as
-        the paper). Resets counter the primacy bias (Nikishin et al., "The Primacy Bias in Deep Reinforcement
-        Learning", ICML 2022): networks fitted to the first experience stay near what they learned first, while
-        fresh ones relearn from all the experience gathered since.
-    :param policy_average: a rate ``eta`` in (0, 1] keeps a running average of the actors' weights,
-        ``w_avg <- (1 - eta) w_avg + eta w`` after each actor update (as the target actor's, at its own rate), which
-        deterministic predictions (validation, evaluation, deployment) fly; exploration flies the actors themselves
-        (Polyak averaging of the iterates, Polyak and Juditsky 1992; in deep RL, Nikishin et al. 2018, "Improving
-        Stability in Deep Reinforcement Learning with Weight Averaging"). 0: off, as the paper.
+        ``r_bar`` a running average of its rewards (set to the first batch's mean, then ``r_bar += beta (mean(r) -
+        r_bar)`` each update), so it fits the values' differences instead of the large constant ``r_bar / (1 -
+        gamma)``. It changes no policy's ranking when every episode has the same length, or when episodes end only
+        by time limits (bootstrapped).
+    :param policy_average: a rate ``eta`` in (0, 1] keeps a running average of the actors' weights, ``w_avg <- (1 -
+        eta) w_avg + eta w`` after each actor update, which deterministic predictions (validation, evaluation,
+        deployment) fly; exploration flies the actors themselves (Polyak averaging of the iterates, Polyak and
+        Juditsky 1992; in deep RL, Nikishin et al. 2018). 0: off, as the paper.
+    :param precision: ``"fp32"``, or ``"bf16"``: the networks' forward and backward passes of an update run under
+        ``torch.autocast`` in bfloat16, while the weights, the optimizers' state, the TD targets' rewards and the
+        priorities stay in float32 (mixed precision, Micikevicius et al. 2018).
     :param num_agents: M; taken from ``env.num_agents`` when omitted.
     :param stats_window_size: episodes averaged in the rollout logs.
     :param tensorboard_log: TensorBoard folder.
-    :param policy_kwargs: ``net_arch``, ``share_actor``, ``share_critic``, ``n_critics``, ...
+    :param policy_kwargs: ``net_arch``, ``share_actor``, ``share_critic``, ``n_critics``, ... of the policy.
     :param verbose: 0, 1 or 2.
     :param seed: seed of torch, numpy, the action space and the env.
     :param device: torch device.
@@ -181,26 +131,17 @@ class MAT(SavingMixin, DDPG):
         noise_decay: float = 1.0,
         noise_decay_unit: str = "step",
         noise_min_sigma: float = 0.0,
-        noise_correlation: float = 0.0,
         parameter_noise: bool = False,
         prioritized: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
-        optimize_memory_usage: bool = False,
         policy_delay: int = 1,
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
         action_reg: float = 0.0,
-        n_steps: int = 1,
         reward_centering: float = 0.0,
-        action_search: int = 0,
-        action_search_sigma: float = 0.3,
-        action_search_ascent: float = 0.0,
-        model_gain: float = 0.0,
-        model_gain_fairness: float = 3.0,
-        policy_gradient: str = "per-agent",
-        reset_interval: int = 0,
         policy_average: float = 0.0,
+        precision: str = "fp32",
         num_agents: int | None = None,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -213,8 +154,8 @@ class MAT(SavingMixin, DDPG):
         if type(env).__module__.startswith("supersuit"):
             raise ValueError(
                 f"env is SuperSuit's {type(env).__name__}, which SB3 cannot seed and which ends every episode as a true "
-                "end (time limits are not bootstrapped): build it with sb3_mat.envs.vec_env_from_parallel(parallel_env, "
-                "num_envs) instead of pettingzoo_env_to_vec_env_v1 + concat_vec_envs_v1"
+                "end (time limits are not bootstrapped): build it with sb3_mat.common.vec_env.vec_env_from_parallel("
+                "parallel_env, num_envs) instead of pettingzoo_env_to_vec_env_v1 + concat_vec_envs_v1"
             )
         super().__init__(
             policy=policy,  # type: ignore[arg-type]
@@ -230,7 +171,6 @@ class MAT(SavingMixin, DDPG):
             action_noise=action_noise,
             replay_buffer_class=replay_buffer_class,
             replay_buffer_kwargs=replay_buffer_kwargs,
-            optimize_memory_usage=optimize_memory_usage,
             tensorboard_log=tensorboard_log,
             policy_kwargs=policy_kwargs,
             verbose=verbose,
@@ -244,18 +184,9 @@ class MAT(SavingMixin, DDPG):
         self.target_noise_clip = target_noise_clip
         self.stats_window_size = stats_window_size
         self.action_reg = action_reg
-        self.n_steps = n_steps
         self.reward_centering = reward_centering
-        self.action_search = action_search
-        self.action_search_sigma = action_search_sigma
-        self.action_search_ascent = action_search_ascent
-        self.model_gain = model_gain
-        self.model_gain_fairness = model_gain_fairness
-        self.policy_gradient = policy_gradient
-        self.reset_interval = reset_interval
-        if isinstance(policy_average, bool) or not isinstance(policy_average, (int, float)) or not 0 <= policy_average <= 1:
-            raise ValueError(f"policy_average={policy_average!r} is invalid: allowed a rate in [0, 1] (0: off)")
         self.policy_average = policy_average
+        self.precision = precision
         self.reward_average: list[float] | None = None  # r_bar per agent (reward_centering), set by the first update
         self.save_optimizers = True
         self.save_critics = True
@@ -265,45 +196,40 @@ class MAT(SavingMixin, DDPG):
         self.noise_decay = noise_decay
         self.noise_decay_unit = noise_decay_unit
         self.noise_min_sigma = noise_min_sigma
-        self.noise_correlation = noise_correlation
-        if not isinstance(parameter_noise, (bool, np.bool_)):
-            raise ValueError(f"parameter_noise={parameter_noise!r} is invalid: allowed True or False")
-        self.parameter_noise = bool(parameter_noise)
+        self.parameter_noise = parameter_noise
         self.prioritized = prioritized
         if num_agents is None and self.env is not None:
             num_agents = getattr(self.env, "num_agents", None)
             if num_agents is None:
                 raise ValueError(
                     "num_agents is required: the env has no num_agents attribute. Build the VecEnv with "
-                    "sb3_mat.envs.vec_env_from_parallel(parallel_env, num_envs) (any PettingZoo env: it seeds the "
-                    "copies, keeps time limits apart from true ends and tells MAT the agents), or "
-                    "sb3_mat.envs.make_vec_env for this package's own scenarios"
+                    "sb3_mat.common.vec_env.vec_env_from_parallel(parallel_env, num_envs) (any PettingZoo env: it seeds "
+                    "the copies, keeps time limits apart from true ends and tells MAT the agents)"
                 )
         self.num_agents = num_agents  # type: ignore[assignment]  # None until load() restores it
         if _init_setup_model:
             self._setup_model()
 
-    def _setup_model(self) -> None:
+    def _check_settings(self) -> None:
+        """MAT's own settings, checked: a one-line error naming the first bad one."""
         m = self.num_agents
         if isinstance(m, bool) or not isinstance(m, int) or m < 1:
             raise ValueError(f"num_agents={m!r} is invalid: allowed an integer >= 1")
-        self.agent_layout = AgentLayout.of(self.n_envs, m)
         if self.policy_delay < 1:
             raise ValueError(f"policy_delay={self.policy_delay!r} is invalid: allowed an integer >= 1")
-        beta = self.reward_centering
-        if isinstance(beta, bool) or not isinstance(beta, (int, float)) or not 0 <= beta <= 1:
-            raise ValueError(f"reward_centering={beta!r} is invalid: allowed a step size in [0, 1] (0: off)")
-        if beta > 0 and self.n_steps != 1 and self.gamma >= 1:
-            raise ValueError(
-                f"reward_centering={beta!r} with n_steps={self.n_steps!r} needs gamma < 1 (got {self.gamma!r}): the "
-                "steps an n-step reward sums are read from its discount gamma^k"
-            )
-        interval = self.reset_interval
-        if isinstance(interval, bool) or not isinstance(interval, (int, np.integer)) or interval < 0:
-            raise ValueError(f"reset_interval={interval!r} is invalid: allowed 0 (never) or an integer >= 1 (updates)")
-        if self.policy_gradient not in POLICY_GRADIENTS:
-            raise ValueError(f"policy_gradient={self.policy_gradient!r} is invalid: allowed one of {POLICY_GRADIENTS}")
-        self._check_actor_objective()
+        for name in ("reward_centering", "policy_average"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
+                raise ValueError(f"{name}={value!r} is invalid: allowed a rate in [0, 1] (0: off)")
+        if not isinstance(self.parameter_noise, (bool, np.bool_)):
+            raise ValueError(f"parameter_noise={self.parameter_noise!r} is invalid: allowed True or False")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision={self.precision!r} is invalid: allowed one of {PRECISIONS}")
+
+    def _setup_model(self) -> None:
+        self._check_settings()
+        m = self.num_agents
+        self.agent_layout = AgentLayout.of(self.n_envs, m)
         if self.replay_buffer_class is None:
             self.replay_buffer_class = PrioritizedMultiAgentReplayBuffer if self.prioritized else MultiAgentReplayBuffer
         if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
@@ -319,47 +245,18 @@ class MAT(SavingMixin, DDPG):
                 f"replay_buffer_kwargs {unknown} are invalid for {self.replay_buffer_class.__name__}{hint}: allowed "
                 f"{sorted(accepted - _BUFFER_ARGUMENTS)}"
             )
-        self.replay_buffer_kwargs["num_agents"] = m
-        self.replay_buffer_kwargs["gamma"] = self.gamma  # n-step returns and normalize_reward's returns
-        if self.n_steps != 1:
-            self.replay_buffer_kwargs["n_steps"] = self.n_steps
+        self.replay_buffer_kwargs.update(num_agents=m, gamma=self.gamma)  # gamma: normalize_reward's returns
         self.policy_kwargs["num_agents"] = m
         self.policy_kwargs.setdefault("n_critics", 1)
-        n_steps, self.n_steps = self.n_steps, 1  # SB3 would pick its own n-step buffer: this one does n-step itself
         super()._setup_model()
-        self.n_steps = n_steps
+        # a plain record of the policy class, by which sb3_mat.mat.loading rebuilds it without unpickling anything
+        self.policy_name = f"{self.policy_class.__module__}.{self.policy_class.__qualname__}"
         self.actor_lr_schedule = FloatSchedule(self.actor_learning_rate)
-        if self.model_gain > 0 and getattr(self.critic, "reach_weight", None) is None:
-            raise ValueError(
-                f"model_gain={self.model_gain!r} is invalid here: allowed 0, or > 0 with policy_kwargs critic_reach "
-                "naming its weight and covered columns (uav_mec_v0.nearest_ue_reach)"
-            )
-        self._setup_average()
+        if self.policy_average > 0:  # the running average of the actors that deterministic predictions fly
+            self.policy.add_average_actor()
         self._setup_noise()
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
-
-    def _check_actor_objective(self) -> None:
-        """The settings of the actors' objective (``action_search``, ``model_gain``), checked."""
-        k = self.action_search
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0 or k == 1:
-            raise ValueError(f"action_search={k!r} is invalid: allowed 0 (off) or an integer >= 2 (actions scored per sample)")
-        bounds = {
-            "action_search_sigma": "> 0",
-            "action_search_ascent": ">= 0",
-            "model_gain": ">= 0",
-            "model_gain_fairness": ">= 0",
-        }
-        for name, least in bounds.items():
-            value = getattr(self, name)
-            number = not isinstance(value, bool) and isinstance(value, (int, float)) and np.isfinite(value)
-            if not (number and (value > 0 if least == "> 0" else value >= 0)):
-                raise ValueError(f"{name}={value!r} is invalid: allowed a finite number {least}")
-
-    def _setup_average(self) -> None:
-        """The running average of the actors that deterministic predictions fly (``policy_average``)."""
-        if self.policy_average > 0:
-            self.policy.add_average_actor()
 
     def _setup_noise(self) -> None:
         """The default exploration noise (unless ``action_noise`` was given) and the parameter noise."""
@@ -367,12 +264,7 @@ class MAT(SavingMixin, DDPG):
             # SB3 gives each of the n_envs sub-envs its own copy (VectorizedActionNoise).
             action_dim = int(np.prod(self.action_space.shape))  # type: ignore[arg-type]
             self.action_noise = DecayingNormalNoise(
-                action_dim,
-                self.noise_sigma,
-                self.noise_decay,
-                self.noise_decay_unit,
-                self.noise_min_sigma,
-                self.noise_correlation,
+                action_dim, self.noise_sigma, self.noise_decay, self.noise_decay_unit, self.noise_min_sigma
             )
         self._parameter_noise: ParameterNoise | None = None
         if self.parameter_noise:
@@ -382,6 +274,10 @@ class MAT(SavingMixin, DDPG):
                     "default noise (action_noise=None), whose sigma schedule sets the perturbed actions' distance"
                 )
             self._parameter_noise = ParameterNoise()
+
+    def _autocast(self) -> Any:
+        """The context of an update's forward passes: bfloat16 autocast with ``precision="bf16"``, else none."""
+        return th.autocast(self.device.type, dtype=th.bfloat16, enabled=self.precision == "bf16")
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """``gradient_steps`` updates, as SB3's TD3: the critics every update, the actors and the targets every
@@ -394,26 +290,11 @@ class MAT(SavingMixin, DDPG):
             data: MultiAgentReplayBufferSamples = self.replay_buffer.sample(batch_size)  # type: ignore[assignment]
             self._critic_step(data, logs)
             if self._n_updates % self.policy_delay == 0:
-                self._actor_step(self.actor_loss(data), logs)
+                with self._autocast():
+                    loss = self.actor_loss(data)
+                self._actor_step(loss.float(), logs)
                 self._update_targets()
-            if self.reset_interval and self._n_updates % self.reset_interval == 0:
-                self.reset_networks()
-                self.logger.record("train/resets", self._n_updates // self.reset_interval)
         self._record(logs)
-
-    def reset_networks(self) -> None:
-        """Draw the actors and critics anew as at construction, their targets equal to them, and clear the
-        optimizers' state (``reset_interval``); the replay buffer, the noise and the step counters are kept."""
-        fresh = self.policy_class(  # type: ignore[operator]
-            self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs
-        ).to(self.device)
-        for name in ("actor", "critic"):
-            network, target = getattr(self.policy, name), getattr(self.policy, f"{name}_target")
-            network.load_state_dict(getattr(fresh, name).state_dict())
-            target.load_state_dict(network.state_dict())
-            network.optimizer.state.clear()
-        if self.policy.actor_average is not None:
-            self.policy.actor_average.load_state_dict(self.actor.state_dict())
 
     def _update_learning_rates(self, actor_learning_rate: float | None = None) -> None:
         update_learning_rate(self.critic.optimizer, self.lr_schedule(self._current_progress_remaining))
@@ -428,7 +309,8 @@ class MAT(SavingMixin, DDPG):
         if self.reward_centering > 0:
             self._update_reward_average(data)
         target_q = self._td_target(data)
-        current_q = self.critic(data.observations, data.actions)
+        with self._autocast():
+            current_q = [q.float() for q in self.critic(data.observations, data.actions)]
         weights = data.weights if data.weights is not None else 1.0
         per_agent = [(weights * (target_q - q) ** 2).mean(dim=(1, 2)) for q in current_q]
         critic_loss = th.stack(per_agent).sum()
@@ -448,73 +330,59 @@ class MAT(SavingMixin, DDPG):
             td_error = (target_q - current_q[0]).detach().squeeze(-1)  # delta_m
             self.replay_buffer.update_priorities(data.indices, td_error.cpu().numpy())
 
+    def _td_target(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
+        """``y_m = r_m + gamma (1 - done) min_c Q'_{m,c}(s', pi'_1(o'_1), ..., pi'_M(o'_M))``, shape (M, B, 1); with
+        ``reward_centering``, ``r_m`` less ``r_bar_m``.
+
+        Where every agent's batch is the same sample (the buffer's ``shared_sample``: uniform or joint prioritized
+        replay), the target actors run once on it; otherwise actor ``j`` runs on ``o'_j`` of all M batches."""
+        m, b = self.num_agents, data.observations.shape[1]
+        shared = self.replay_buffer.shared_sample
+        with th.no_grad(), self._autocast():
+            batches = data.next_observations[:1] if shared else data.next_observations  # (M or 1, B, D)
+            g = batches.shape[0]
+            next_obs = batches.view(g, b, m, -1).permute(2, 0, 1, 3).reshape(m, g * b, -1)  # o'_j of each batch
+            next_actions = self.actor_target(next_obs).float().view(m, g, b, -1).permute(1, 2, 0, 3)  # (g, B, M, act)
+            if self.target_policy_noise > 0:
+                noise = th.randn(m, b, m, next_actions.shape[-1], device=self.device) * self.target_policy_noise
+                next_actions = (next_actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
+            joint = next_actions.expand(m, b, m, -1).reshape(m, b, -1)
+            next_q = th.stack([q.float() for q in self.critic_target(data.next_observations, joint)], dim=0)
+        rewards = data.rewards
+        if self.reward_centering > 0 and self.reward_average is not None:  # the critic learns r - r_bar
+            rewards = rewards - th.as_tensor(self.reward_average, dtype=rewards.dtype, device=rewards.device)[:, None, None]
+        return rewards + (1 - data.dones) * self.gamma * next_q.min(dim=0).values
+
+    def _update_reward_average(self, data: MultiAgentReplayBufferSamples) -> None:
+        """``r_bar`` of reward centering, per agent, from the batch's mean reward: the first batch sets it, then
+        ``r_bar += reward_centering * (mean - r_bar)``."""
+        batch_mean = data.rewards.mean(dim=(1, 2))  # (M,)
+        if self.reward_average is not None:
+            average = th.as_tensor(self.reward_average, dtype=batch_mean.dtype, device=batch_mean.device)
+            batch_mean = average + self.reward_centering * (batch_mean - average)
+        self.reward_average = batch_mean.tolist()
+
     def actor_loss(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
-        """The actors' losses (M,) on ``data``: MADDPG's ``-Q_m(s, a_1, .., pi_m(o_m), .., a_M)``, plus ``action_reg``
-        times the mean squared output before tanh; with ``action_search``, the squared distance to the searched action
-        (plus ``action_search_ascent`` times the ascent, Q's scale taken out); with ``model_gain``, the ascent with Q's
-        scale taken out less ``model_gain`` times the model's gain of the own move. The hook to override for another actor
-        objective."""
-        if self.action_search > 0:
-            joint, pre_squash = self._actor_joint_action(data)
-            best = self._searched_actions(data, joint)
-            loss = ((self._own_blocks(joint) - best) ** 2).sum(dim=-1).mean(dim=1)
-            if self.action_search_ascent > 0:
-                loss = loss - self.action_search_ascent * self._scaled_q(data, joint)
-        elif self.model_gain > 0:
-            joint, pre_squash = self._actor_joint_action(data)
-            moves = decode_moves_t(self._own_blocks(joint), self.critic.action_encoding)
-            gain = self.critic.reach_gain(self._own_blocks(data.observations), moves, self.model_gain_fairness)
-            loss = -self._scaled_q(data, joint) - self.model_gain * gain.mean(dim=1)
-        else:
-            q, pre_squash = self._actor_q(data)
-            loss = -q.mean(dim=(1, 2))
+        """The actors' losses (M,) on ``data``: MADDPG's ``-Q_m(s, a_1, .., pi_m(o_m), .., a_M)`` averaged over agent
+        m's batch, plus ``action_reg`` times the mean squared output before squashing. The hook to override for
+        another actor objective (:meth:`actor_q` gives the first term)."""
+        q, pre_squash = self.actor_q(data)
+        loss = -q.mean(dim=(1, 2))
         if self.action_reg > 0:
             loss = loss + self.action_reg * (pre_squash**2).mean(dim=(1, 2))
         return loss
 
-    def _scaled_q(self, data: MultiAgentReplayBufferSamples, joint: th.Tensor) -> th.Tensor:
-        """Each agent's mean ``Q_m`` (M,) of the joint actions ``joint`` over its batch, with its scale out
-        (:meth:`_without_scale`): the ascent of TD3+BC (Fujimoto and Gu 2021)."""
-        return self._without_scale(self.critic.q1_forward(data.observations, joint)).mean(dim=(1, 2))
-
-    @staticmethod
-    def _without_scale(q: th.Tensor) -> th.Tensor:
-        """Each agent's values ``q`` (M, B, ...) over their mean ``|Q_m|`` (held fixed)."""
-        return q / q.abs().mean(dim=(1, 2), keepdim=True).detach().clamp_min(1e-8)
-
-    def _actor_q(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
-        """``Q_m`` (M, B, 1) of each agent's own actor action (the batch's actions elsewhere), and the actor
-        outputs before tanh (M, B, act)."""
-        joint, pre_squash = self._actor_joint_action(data)
-        return self.critic.q1_forward(data.observations, joint), pre_squash
-
-    def _own_blocks(self, joint: th.Tensor) -> th.Tensor:
-        """Agent m's own block (M, B, d) out of each agent's batch of joint rows (M, B, M * d): its action out of joint
-        actions, its observation out of joint states."""
-        m, b = joint.shape[0], joint.shape[1]
-        agents = th.arange(m, device=joint.device)
-        return joint.view(m, b, m, -1)[agents, :, agents]
-
-    def _searched_actions(self, data: MultiAgentReplayBufferSamples, joint: th.Tensor) -> th.Tensor:
-        """``action_search``: for each agent's sample, the best by ``Q_m`` of its actor's action (candidate 0) and
-        ``K - 1`` actions around it, (M, B, act)."""
-        m, b, k = joint.shape[0], joint.shape[1], self.action_search
-        with th.no_grad():
-            own = self._own_blocks(joint.detach())  # (M, B, act)
-            act = own.shape[-1]
-            stds = th.linspace(0.0, self.action_search_sigma, k, device=own.device)  # candidate 0: the actor's own
-            candidates = (own[:, :, None, :] + th.randn(m, b, k, act, device=own.device) * stds[:, None]).clamp(-1, 1)
-            joints = joint.detach().view(m, b, 1, m, act).repeat(1, 1, k, 1, 1)
-            for i in range(m):
-                joints[i, :, :, i] = candidates[i]
-            q = self.critic.q1_candidates(data.observations, joints.view(m, b, k, m * act))  # (M, B, K)
-            if self.model_gain > 0:  # the critic with its scale out, plus the model's gain of each candidate
-                q = self._without_scale(q)
-                moves = decode_moves_t(candidates, self.critic.action_encoding)  # (M, B, K, 2)
-                own_obs = self._own_blocks(data.observations)[:, :, None]  # (M, B, 1, obs)
-                q = q + self.model_gain * self.critic.reach_gain(own_obs, moves, self.model_gain_fairness)
-            index = q.argmax(dim=-1)
-            return th.gather(candidates, 2, index[:, :, None, None].expand(m, b, 1, act))[:, :, 0]
+    def actor_q(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
+        """``Q_m`` (M, B, 1) of each agent's own actor action ``pi_m(o_m)`` in agent m's slot of its batch's joint
+        action (the batch's actions elsewhere, so Q_m's gradient reaches actor m alone), and the actor outputs before
+        squashing (M, B, act)."""
+        m, b = self.num_agents, data.observations.shape[1]
+        agents = th.arange(m, device=self.device)
+        own_obs = data.observations.view(m, b, m, -1)[agents, :, agents]  # (M, B, obs): o_m from agent m's batch
+        actions, pre_squash = self.actor.forward_pre_squash(own_obs)
+        own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]  # (M, 1, M, 1): agent m's slot
+        joint = th.where(own, actions[:, :, None, :].to(data.actions.dtype), data.actions.view(m, b, m, -1))
+        return self.critic.q1_forward(data.observations, joint.reshape(m, b, -1)).float(), pre_squash.float()
 
     def _actor_step(self, loss: th.Tensor, logs: dict[str, list[th.Tensor]]) -> None:
         """One actor update on the per-agent losses (M,); the critics' weights get no gradient from it."""
@@ -550,64 +418,6 @@ class MAT(SavingMixin, DDPG):
         if sigma is not None:
             self.logger.record("train/noise_sigma", sigma)
 
-    def _td_target(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
-        """``y_m = r_m + gamma (1 - done) min_c Q'_{m,c}(s', pi'_1(o'_1), ..., pi'_M(o'_M))``, shape (M, B, 1); with
-        n-step samples ``r_m`` is the n-step return, ``s'`` the state after it and ``gamma`` its ``discounts``; with
-        ``reward_centering``, ``r_m`` less ``r_bar_m`` for each step it sums."""
-        m, b = self.num_agents, data.observations.shape[1]
-        with th.no_grad():
-            # Every agent's target action at s', for every agent's batch: actor j runs on o'_j of all M batches.
-            next_obs = data.next_observations.view(m, b, m, -1).permute(2, 0, 1, 3).reshape(m, m * b, -1)
-            next_actions = self.actor_target(next_obs).view(m, m, b, -1).permute(1, 2, 0, 3)  # (M_batch, B, M, act)
-            if self.target_policy_noise > 0:
-                noise = (th.randn_like(next_actions) * self.target_policy_noise).clamp(
-                    -self.target_noise_clip, self.target_noise_clip
-                )
-                next_actions = (next_actions + noise).clamp(-1, 1)
-            next_q = th.stack(self.critic_target(data.next_observations, next_actions.reshape(m, b, -1)), dim=0)
-            discounts = data.discounts if data.discounts is not None else self.gamma  # n-step: gamma^k per sample
-            rewards = data.rewards
-            if self.reward_centering > 0 and self.reward_average is not None:  # the critic learns r - r_bar
-                average = th.as_tensor(self.reward_average, dtype=rewards.dtype, device=rewards.device)
-                rewards = rewards - average[:, None, None] * self._reward_steps(data)
-            return rewards + (1 - data.dones) * discounts * next_q.min(dim=0).values
-
-    def _reward_steps(self, data: MultiAgentReplayBufferSamples) -> th.Tensor:
-        """How many steps each sample's reward sums, discounted (M, B, 1): 1, or for an n-step reward of ``k`` steps
-        ``sum_{i<k} gamma^i = (1 - gamma^k) / (1 - gamma)``, read from its discount ``gamma^k``."""
-        if data.discounts is None:
-            return th.ones_like(data.rewards)
-        return (1 - data.discounts) / (1 - self.gamma)
-
-    def _update_reward_average(self, data: MultiAgentReplayBufferSamples) -> None:
-        """``r_bar`` of reward centering, per agent, from the batch's mean reward per step: the first batch sets it,
-        then ``r_bar += reward_centering * (mean - r_bar)``."""
-        batch_mean = (data.rewards / self._reward_steps(data)).mean(dim=(1, 2))  # (M,)
-        if self.reward_average is not None:
-            average = th.as_tensor(self.reward_average, dtype=batch_mean.dtype, device=batch_mean.device)
-            batch_mean = average + self.reward_centering * (batch_mean - average)
-        self.reward_average = batch_mean.tolist()
-
-    def _actor_joint_action(self, data: MultiAgentReplayBufferSamples) -> tuple[th.Tensor, th.Tensor]:
-        """The joint action for agent m's actor step: ``pi_m(o_m)`` in agent m's slot, the batch's actions elsewhere
-        (with ``policy_gradient="joint"``: every agent's current ``pi_j(o_j)``).
-
-        Per agent, only agent m's own action depends on its actor, so Q_m's gradient reaches actor m alone. Returns
-        the joint actions (M, B, M * act) and agent m's actor outputs before tanh (M, B, act).
-        """
-        m, b = self.num_agents, data.observations.shape[1]
-        agents = th.arange(m, device=self.device)
-        if self.policy_gradient == "joint":  # every agent's current action, in every agent's batch
-            every_obs = data.observations.view(m, b, m, -1).permute(2, 0, 1, 3).reshape(m, m * b, -1)
-            actions, pre_squash = self.actor.forward_pre_squash(every_obs)  # (M_agent, M_batch * B, act)
-            joint = actions.view(m, m, b, -1).permute(1, 2, 0, 3)  # (M_batch, B, M_agent, act)
-            return joint.reshape(m, b, -1), pre_squash.view(m, m, b, -1)[agents, agents]
-        own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]  # (M, 1, M, 1): agent m's slot
-        own_obs = self._own_blocks(data.observations)  # (M, B, obs): o_m from agent m's batch
-        actions, pre_squash = self.actor.forward_pre_squash(own_obs)
-        joint = th.where(own, actions[:, :, None, :], data.actions.view(m, b, m, -1))
-        return joint.reshape(m, b, -1), pre_squash
-
     def with_agents(self, env: GymEnv) -> MAT:
         """This model's shared actor acting for ``env``'s agents, however many: a new MAT (for ``predict``, or
         to train on) whose actor and target actor hold this one's weights; its critics are new.
@@ -622,7 +432,7 @@ class MAT(SavingMixin, DDPG):
                 f"with_agents needs one shared actor that sees no agent id: share_actor={policy.share_actor}, "
                 f"actor_agent_id={policy.actor_agent_id} is invalid: allowed share_actor=True, actor_agent_id=False"
             )
-        new = MAT(
+        new = type(self)(
             type(policy),
             env,
             buffer_size=1,
@@ -641,10 +451,10 @@ class MAT(SavingMixin, DDPG):
                     f"shape {getattr(ours, 'shape', ours)}{' with the same bounds' if same_shape else ''} (an "
                     "observation whose size depends on M cannot serve another number of agents)"
                 )
-        new.policy.actor.load_state_dict(policy.actor.state_dict())
-        new.policy.actor_target.load_state_dict(policy.actor_target.state_dict())
-        if policy.actor_average is not None and new.policy.actor_average is not None:  # the deployed actor goes along
-            new.policy.actor_average.load_state_dict(policy.actor_average.state_dict())
+        for name in ("actor", "actor_target", "actor_average"):
+            theirs, ours = getattr(new.policy, name), getattr(policy, name)
+            if theirs is not None and ours is not None:
+                theirs.load_state_dict(ours.state_dict())
         return new
 
     def _decaying_noises(self) -> list[DecayingNormalNoise]:

@@ -11,7 +11,7 @@ import numpy as np
 import torch as th
 from stable_baselines3 import DDPG
 
-from sb3_mat.files import atomic_path
+from sb3_mat.common.files import atomic_path
 
 
 class SavingMixin(DDPG):

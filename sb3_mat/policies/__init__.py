@@ -1,5 +1,6 @@
-"""Policies of MAT."""
+"""Policies of MAT: batched decentralized actors and centralized critics."""
 
-from sb3_mat.policies.mat_policy import BatchedMLP, MATPolicy, MlpPolicy, MultiAgentActor, MultiAgentCritic
+from sb3_mat.policies.mat_policy import MATPolicy, MlpPolicy
+from sb3_mat.policies.networks import BatchedMLP, MultiAgentActor, MultiAgentCritic, SetEncoder
 
-__all__ = ["BatchedMLP", "MATPolicy", "MlpPolicy", "MultiAgentActor", "MultiAgentCritic"]
+__all__ = ["BatchedMLP", "MATPolicy", "MlpPolicy", "MultiAgentActor", "MultiAgentCritic", "SetEncoder"]

@@ -14,8 +14,6 @@ import math
 import torch as th
 from torch import nn
 
-from sb3_mat.envs.geometry import decode_moves_t, encode_moves_t, waypoint_moves_t
-
 
 class BatchedMLP(nn.Module):
     """``G`` independent MLPs evaluated together.
@@ -77,24 +75,14 @@ class BatchedMLP(nn.Module):
 
     def forward(self, x: th.Tensor, side: th.Tensor | None = None) -> th.Tensor:
         """``x`` (G or any number of groups, B, in) [and ``side`` (.., B, side_dim)] -> (.., B, out)."""
+        return th.tanh(self.forward_raw(x, side)) if self.squash else self.forward_raw(x, side)
+
+    def forward_raw(self, x: th.Tensor, side: th.Tensor | None = None) -> th.Tensor:
+        """The output before the squashing ``tanh`` (the output itself without ``squash``)."""
+        x = self._affine(x, self.weights[0], self.biases[0])
         if self.side_dim:
             assert side is not None
-            x = self._affine(x, self.weights[0], self.biases[0]) + self._affine(side, self.side_weight, None)
-        else:
-            x = self._affine(x, self.weights[0], self.biases[0])
-        return self._after_first(x)
-
-    def forward_sides(self, x: th.Tensor, sides: th.Tensor) -> th.Tensor:
-        """The network on ``x`` (.., B, in) with each of ``K`` side inputs ``sides`` (.., B, K, side_dim) -> (.., B, K,
-        out): the same as :meth:`forward` on ``x`` repeated K times, with ``x``'s share of the first layer computed once."""
-        b, k = sides.shape[-3], sides.shape[-2]
-        first = self._affine(x, self.weights[0], self.biases[0])  # (.., B, H)
-        side = self._affine(sides.reshape(*sides.shape[:-3], b * k, sides.shape[-1]), self.side_weight, None)
-        out = self._after_first((first[..., None, :] + side.view(*side.shape[:-2], b, k, -1)).flatten(-3, -2))
-        return out.view(*out.shape[:-2], b, k, -1)
-
-    def _after_first(self, x: th.Tensor) -> th.Tensor:
-        """The rest of the network from the first layer's affine output."""
+            x = x + self._affine(side, self.side_weight, None)
         last = len(self.weights) - 1
         for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
             if i > 0:
@@ -103,16 +91,7 @@ class BatchedMLP(nn.Module):
                 if self.layer_norm:
                     x = nn.functional.layer_norm(x, x.shape[-1:])
                 x = self.activation(x)
-        return th.tanh(x) if self.squash else x
-
-    def forward_pre_squash(self, x: th.Tensor, side: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
-        """``(output, output before tanh)``; the second is what a saturation penalty acts on."""
-        squash, self.squash = self.squash, False
-        try:
-            pre = self.forward(x, side)
-        finally:
-            self.squash = squash
-        return (th.tanh(pre) if squash else pre), pre
+        return x
 
 
 class SetEncoder(nn.Module):
@@ -157,71 +136,36 @@ class SetEncoder(nn.Module):
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """Observations (..., obs_dim) -> encodings (..., C + 2 H)."""
-        return self.embed(obs)[1]
-
-    def embed(self, obs: th.Tensor, tokens: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
-        """Observations (..., obs_dim) -> each token's embedding (..., K, H) and the encoding (..., C + 2 H); ``tokens``
-        are :meth:`tokens` of ``obs`` if the caller has them already."""
         lead = obs.shape[:-1]
-        tokens = self.tokens(obs) if tokens is None else tokens
+        tokens = obs[..., self.token_index] * self.scale  # (..., K, F)
         k, f = tokens.shape[-2:]
         embedded = self.activation(self.phi(tokens.reshape(1, -1, f))).reshape(*lead, k, -1)
         pooled = [nn.functional.layer_norm(x, x.shape[-1:]) for x in (embedded.mean(dim=-2), embedded.amax(dim=-2))]
-        return embedded, th.cat((obs[..., self.context_index], *pooled), dim=-1)
-
-    def tokens(self, obs: th.Tensor) -> th.Tensor:
-        """The tokens' features (..., K, F), scaled."""
-        return obs[..., self.token_index] * self.scale
+        return th.cat((obs[..., self.context_index].to(pooled[0].dtype), *pooled), dim=-1)
 
 
 class MultiAgentActor(nn.Module):
-    """Decentralized actors ``pi_m(o_m)``, per-agent or shared.
+    """Decentralized actors ``pi_m(o_m)``, per-agent or shared: an MLP whose output is squashed by ``tanh``.
+
+    A subclass changes what the network's output means by overriding :meth:`forward_pre_squash` (the
+    application's waypoint actors, :class:`sb3_mat.uav.policy.WaypointActor`, fly toward the point it names).
 
     :param num_agents: M.
     :param obs_dim: one agent's observation size.
     :param action_dim: one agent's action size.
     :param net_arch: hidden widths.
     :param activation_fn: hidden activation.
-    :param shared: one network for all agents, with a one-hot agent id appended to its input.
-    :param periodic: the action components that are periodic over [-1, 1] (a heading ``pi (a + 1)``, whose
-        -1 and +1 are the same): they are the network's output wrapped into [-1, 1) instead of
-        squashed by tanh, so the output can turn past the seam at +-1 (through tanh it cannot, and an
-        imitation loss on the wrapped heading error stalls there with the heading up to 30 degrees off).
-    :param waypoint_reach: None, or the actor is a waypoint actor for uav_mec_v0: the network outputs the
-        point to fly to, ``sigmoid(output)`` in the area's coordinates ``/ L``, and the action is the move
-        toward it (at most ``waypoint_reach`` = d^max / L) in the env's encoding, from the agent's own
-        position, the observation's first two features (``X / L, Y / L``). A policy that holds its point
-        needs no change of output when the UAV is off its path, so imitation errors do not compound.
-    :param action_encoding: the env's encoding a waypoint actor emits: ``"polar"`` or ``"cartesian"`` (the move).
-    :param waypoint_relative: a waypoint actor's point is ``sigmoid(logit(X / L, Y / L) + output)`` instead of
-        ``sigmoid(output)``: an output of 0 hovers, the output says where to go from here (suits egocentric
-        observations), and the point stays inside the area with a gradient that never vanishes at a wall.
-    :param pointer: None, or the actor is a pointer actor over ``K`` candidate points: a mapping with ``offsets``
-        (K, 2), the points relative to the agent in units of the longest move, ``features`` (K, F), for each point
-        the indices of the observation that describe it, and ``context`` (C,), indices every point also sees. One
-        small network (``net_arch``) scores each point from its features, its offset and the context; the agent
-        flies toward the softmax-weighted mean of the offsets, at most 1 (the longest move), and the move is
-        written in ``action_encoding``. The same weights score every point, so the actor ranks points by what
-        they hold wherever they lie (attention over candidates, as pointer networks, Vinyals et al. 2015).
+    :param shared: one network for all agents.
     :param agent_id: a shared network sees the one-hot agent id (True); False: the observation alone, so its weights
         do not depend on M.
     :param set_encoder: None, or the network sees the observation through a :class:`SetEncoder` (one for all agents):
         a mapping of ``tokens`` (K, F) and ``context`` (C,) observation indices, ``hidden`` widths and an optional
         ``scale`` (F,). Its weights do not depend on K, and the actions do not change when the tokens are listed in
         another order.
-    :param token_pointer: the actor points at the ``set_encoder``'s tokens, whose first two (scaled) features are
-        each token's offset from the agent in units of the longest move: one network (``net_arch``) scores each token
-        from its embedding and the whole encoding, and a learned "here" token of offset 0; the agent flies toward the
-        softmax-weighted mean of the offsets, at most 1 (the longest move), written in ``action_encoding``. Where
-        ``pointer``'s candidates are fixed points, these move with what the agent sees (for uav_mec_v0, its nearest
-        UEs), so a weighted mean can put the UAV over any group of them.
+    :param out_dim: the network's output size (None: ``action_dim``).
     """
 
     agent_ids: th.Tensor
-    periodic_mask: th.Tensor
-    offsets: th.Tensor
-    feature_index: th.Tensor
-    context_index: th.Tensor
     optimizer: th.optim.Optimizer
 
     def __init__(
@@ -232,151 +176,51 @@ class MultiAgentActor(nn.Module):
         net_arch: list[int],
         activation_fn: type[nn.Module],
         shared: bool,
-        periodic: tuple[int, ...] = (),
-        waypoint_reach: float | None = None,
-        action_encoding: str = "polar",
-        waypoint_relative: bool = False,
-        pointer: dict | None = None,
         agent_id: bool = True,
         set_encoder: dict | None = None,
-        token_pointer: bool = False,
+        out_dim: int | None = None,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
+        self.shared = shared
+        self.agent_id = shared and agent_id
+        self.action_dim = action_dim
         self.encoder: SetEncoder | None = None
         if set_encoder is not None:
             self.encoder = SetEncoder(
                 set_encoder["tokens"], set_encoder["context"], set_encoder["hidden"], activation_fn, set_encoder.get("scale")
             )
-        self.token_pointer = bool(token_pointer)
-        side_dim = 0
-        if self.token_pointer and (self.encoder is None or pointer is not None or waypoint_reach is not None or periodic):
-            raise ValueError("token_pointer needs a set_encoder, and no pointer, waypoint_reach or periodic actions")
-        self.agent_id = shared and agent_id
-        self.action_encoding = action_encoding
-        self.waypoint_relative = waypoint_relative
-        self.shared = shared
-        self.periodic = tuple(periodic)
-        self.waypoint_reach = waypoint_reach
-        self.pointer = pointer is not None
-        if pointer is not None:
-            self.register_buffer("offsets", th.as_tensor(pointer["offsets"], dtype=th.float32), persistent=False)
-            self.register_buffer("feature_index", th.as_tensor(pointer["features"], dtype=th.long), persistent=False)
-            self.register_buffer("context_index", th.as_tensor(pointer["context"], dtype=th.long), persistent=False)
-            in_dim = self.feature_index.shape[1] + 2 + len(self.context_index)
-            out_dim = 1
-        elif self.token_pointer:
-            assert self.encoder is not None
-            width = int(set_encoder["hidden"][-1])  # type: ignore[index]
-            self.here = nn.Parameter(th.zeros(width))  # the "here" token's embedding: offset 0, a hover
-            in_dim, out_dim, side_dim = self.encoder.out_dim, 1, width  # each candidate is a side input
-        else:
-            in_dim, out_dim = (obs_dim if self.encoder is None else self.encoder.out_dim), action_dim
+        in_dim = obs_dim if self.encoder is None else self.encoder.out_dim
         self.mlp = BatchedMLP(
             1 if shared else num_agents,
             in_dim + (num_agents if self.agent_id else 0),
             net_arch,
-            out_dim,
+            action_dim if out_dim is None else out_dim,
             activation_fn,
-            squash=not self.periodic and waypoint_reach is None and pointer is None and not self.token_pointer,
-            side_dim=side_dim,
+            squash=True,
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
-        mask = th.zeros(action_dim, dtype=th.bool)
-        mask[list(self.periodic)] = True
-        self.register_buffer("periodic_mask", mask, persistent=False)
 
-    def _inputs(self, obs: th.Tensor) -> th.Tensor:
-        return self._inputs_of(obs if self.encoder is None else self.encoder(obs))
-
-    def _inputs_of(self, obs: th.Tensor) -> th.Tensor:
-        """The network's input from the (encoded) observations: with the agent id, if it sees one."""
+    def features(self, obs: th.Tensor) -> th.Tensor:
+        """The network's input from own observations (M, B, obs_dim): encoded, with the agent id if it sees one."""
+        x = obs if self.encoder is None else self.encoder(obs)
         if self.agent_id:
-            return th.cat((obs, self.agent_ids[:, None, :].expand(-1, obs.shape[1], -1)), dim=-1)
-        return obs
+            return th.cat((x, self.agent_ids[:, None, :].expand(-1, x.shape[1], -1).to(x.dtype)), dim=-1)
+        return x
+
+    def raw(self, obs: th.Tensor) -> th.Tensor:
+        """The network's output before squashing, (M, B, out_dim)."""
+        return self.mlp.forward_raw(self.features(obs))
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """Own observations (M, B, obs_dim), agent-major -> actions (M, B, action_dim) in [-1, 1]."""
-        if self.waypoint_reach is not None and not self.pointer:  # its excess beyond one move is for action_reg only
-            return encode_moves_t(self._waypoint_moves(obs)[0], self.action_encoding)
         return self.forward_pre_squash(obs)[0]
 
     def forward_pre_squash(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Actions and their values before tanh, both (M, B, action_dim); the periodic components' values
-        are 0 in the second (they saturate nowhere). A waypoint actor's second output is how far its point lies beyond
-        one move, ``max(0, |point - position| / reach - 1)`` (then 0): there the move is a full one whatever the
-        point's distance, so its length gets no gradient, and ``action_reg`` pulls the point back within reach (where
-        the move is the same)."""
-        if self.pointer or self.token_pointer:
-            moves = self._pointer_moves(obs)
-            return encode_moves_t(moves, self.action_encoding), th.zeros_like(moves)
-        if self.waypoint_reach is not None:
-            moves, out = self._waypoint_moves(obs)
-            actions = encode_moves_t(moves, self.action_encoding)
-            delta = th.sigmoid(out) - obs[..., :2]
-            excess = th.relu(th.sqrt((delta * delta).sum(dim=-1, keepdim=True) + 1e-12) / self.waypoint_reach - 1.0)
-            return actions, th.cat((excess, th.zeros_like(excess)), dim=-1)
-        if not self.periodic:
-            return self.mlp.forward_pre_squash(self._inputs(obs))
-        out = self.mlp(self._inputs(obs))
-        wrapped = th.remainder(out + 1.0, 2.0) - 1.0
-        return th.where(self.periodic_mask, wrapped, th.tanh(out)), out.masked_fill(self.periodic_mask, 0.0)
-
-    def _waypoint_moves(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """A waypoint actor's moves (M, B, 2) in units of d^max (at most 1 long) and its raw output."""
-        assert self.waypoint_reach is not None
-        out = self.mlp(self._inputs(obs))
-        position = obs[..., :2]
-        if self.waypoint_relative:  # the output shifts the own position in logit space: 0 hovers
-            out = out + th.logit(position.clamp(1e-4, 1.0 - 1e-4))
-        return waypoint_moves_t(th.sigmoid(out), position, self.waypoint_reach), out
-
-    def candidate_scores(self, obs: th.Tensor) -> th.Tensor:
-        """A pointer actor's score of each candidate, (M, B, K), from own observations (M, B, obs_dim)."""
-        m, b, k = obs.shape[0], obs.shape[1], self.offsets.shape[0]
-        parts = [
-            obs[..., self.feature_index],  # (M, B, K, F)
-            self.offsets.expand(m, b, k, 2),
-            obs[..., self.context_index][:, :, None, :].expand(m, b, k, -1),
-        ]
-        if self.agent_id:
-            parts.append(self.agent_ids[:, None, None, :].expand(m, b, k, -1))
-        x = th.cat(parts, dim=-1)
-        return self.mlp(x.reshape(1 if self.shared else m, -1, x.shape[-1])).reshape(m, b, k)
-
-    def token_scores(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """A token pointer's scores (M, B, K + 1), the K tokens' then the "here" token's, and the tokens' offsets
-        (M, B, K, 2), from own observations (M, B, obs_dim)."""
-        assert self.encoder is not None
-        tokens = self.encoder.tokens(obs)  # (M, B, K, F), the offsets first
-        embedded, encoding = self.encoder.embed(obs, tokens)  # (M, B, K, H), (M, B, D)
-        m, b, k, h = embedded.shape
-        candidates = th.cat((embedded, self.here.expand(m, b, 1, h)), dim=-2)
-        x = self._inputs_of(encoding)
-        groups = 1 if self.shared else m  # the encoding's share of the first layer is computed once per agent
-        scores = self.mlp.forward_sides(x.reshape(groups, -1, x.shape[-1]), candidates.reshape(groups, -1, k + 1, h))
-        return scores.reshape(m, b, k + 1), tokens[..., :2]
-
-    def _pointer_moves(self, obs: th.Tensor) -> th.Tensor:
-        """A pointer actor's moves (M, B, 2): toward the offsets weighted by the softmax of the points' scores, at
-        most 1 long."""
-        if self.token_pointer:
-            scores, offsets = self.token_scores(obs)
-            target = (th.softmax(scores, dim=-1)[..., :-1, None] * offsets).sum(dim=-2)  # "here" adds offset 0
-        else:
-            target = th.softmax(self.candidate_scores(obs), dim=-1) @ self.offsets
-        length = th.linalg.vector_norm(target, dim=-1, keepdim=True)
-        return target / length.clamp_min(1.0)
-
-    def moves(self, obs: th.Tensor) -> th.Tensor:
-        """The moves (M, B, 2) the actions make, in units of d^max (uav_mec_v0's ``d (cos alpha, sin alpha)``).
-
-        A waypoint actor's are computed without its headings, so a loss on them has no seam or pole."""
-        if self.pointer or self.token_pointer:
-            return self._pointer_moves(obs)
-        if self.waypoint_reach is not None:
-            return self._waypoint_moves(obs)[0]
-        return decode_moves_t(self(obs), self.action_encoding)
+        """Actions (M, B, action_dim) and what a saturation penalty (MAT's ``action_reg``) acts on, here the values
+        before ``tanh``."""
+        pre = self.raw(obs)
+        return th.tanh(pre), pre
 
 
 class MultiAgentCritic(nn.Module):
@@ -390,30 +234,13 @@ class MultiAgentCritic(nn.Module):
     :param shared: one network for all agents, with a one-hot agent id appended to its input.
     :param n_critics: critics per agent (2 for the TD3 variant).
     :param layer_norm: layer norm on the hidden layers (:class:`BatchedMLP`).
-    :param probes: None, or the critics also see what each agent's move reaches: a mapping of ``offsets`` (K, 2),
-        points around an agent in units of its longest move, ``features`` (K, F), for each point the indices of the
-        agent's observation that describe it, ``bandwidth`` h, and ``action_encoding``, how actions write moves. For
-        each agent's move ``d`` the critic gets the points' features weighted by ``softmax_k(-|offset_k - d|^2 / 2 h^2)``:
-        what lies where the move ends, read off the observation and smooth in the action, beside the joint action.
-    :param reach: None, or the critics also see what each agent's move reaches among points listed in its observation
-        (tokens): a mapping of ``offsets`` (K, 2), the observation indices of each point's offset from the agent,
-        ``features`` (K, F) indices of what each point holds, ``radius`` (how far a move's end reaches, in the
-        offsets' units), ``reach`` (the longest move in the offsets' units) and ``softness`` (in the same units), and
-        ``action_encoding``. For each agent's move ``d`` the critic gets ``sum_k sigma((radius - |offset_k - reach d|)
-        / softness) [1, features_k]``: how many points the move's end covers and what they hold, exact where the
-        probes interpolate, and smooth in the action.
-    :param split: each critic is the sum of two networks, ``Q_m(s, a) = V_m(s) + A_m(a, what the moves reach)``:
-        ``V_m`` sees the joint state and no action, ``A_m`` the joint action with what ``probes`` and ``reach`` read
-        where each move ends, and nothing else of the state (with ``shared``, the one-hot id of m too). The moves
-        are then ranked by egocentric features whatever the layout, and the state's value cannot swamp them
-        (the split of dueling networks, Wang et al. 2016, with the action's stream restricted to what moves reach).
+    :param action_features: None, or a module ``f(state, joint_action) -> (..., F)`` whose output each critic sees
+        beside the joint action (with an ``out_dim`` attribute, F): what the application knows of what an action does
+        (:class:`sb3_mat.uav.policy.MoveReach`, what each UAV's move covers). It is evaluated in the same forward
+        pass, so the actors' gradient flows through it.
     """
 
     agent_ids: th.Tensor
-    offsets: th.Tensor
-    feature_index: th.Tensor
-    reach_offsets: th.Tensor
-    reach_features: th.Tensor
     optimizer: th.optim.Optimizer
 
     def __init__(
@@ -426,138 +253,43 @@ class MultiAgentCritic(nn.Module):
         shared: bool,
         n_critics: int = 1,
         layer_norm: bool = False,
-        probes: dict | None = None,
-        reach: dict | None = None,
-        split: bool = False,
+        action_features: nn.Module | None = None,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
         self.shared = shared
-        self.split = bool(split)
-        # how actions write moves, for probes and reach (both carry the policy's action_encoding)
-        self.action_encoding = (probes or reach or {}).get("action_encoding", "polar")
+        self.action_features = action_features
         in_dim = state_dim + (num_agents if shared else 0)
+        side_dim = joint_action_dim + (0 if action_features is None else int(action_features.out_dim))
         groups = 1 if shared else num_agents
-        side_dim = joint_action_dim
-        self.probes = probes is not None
-        if probes is not None:
-            self.register_buffer("offsets", th.as_tensor(probes["offsets"], dtype=th.float32), persistent=False)
-            self.register_buffer("feature_index", th.as_tensor(probes["features"], dtype=th.long), persistent=False)
-            self.bandwidth = float(probes["bandwidth"])
-            side_dim += num_agents * self.feature_index.shape[1]
-        self.reach = reach is not None
-        if reach is not None:
-            self.register_buffer("reach_offsets", th.as_tensor(reach["offsets"], dtype=th.long), persistent=False)
-            self.register_buffer("reach_features", th.as_tensor(reach["features"], dtype=th.long), persistent=False)
-            self.reach_radius, self.reach_scale = float(reach["radius"]), float(reach["reach"])
-            self.reach_softness = float(reach["softness"])
-            self.reach_weight, self.reach_covered = reach.get("weight"), reach.get("covered")
-            side_dim += num_agents * (1 + self.reach_features.shape[1])
-        if self.split:  # V_m(s) in q_networks, A_m(side) in a_networks
-            if not (self.probes or self.reach):
-                raise ValueError("split=True is invalid without probes or reach: allowed with what the moves reach")
-            self.q_networks = nn.ModuleList(
-                BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, layer_norm=layer_norm) for _ in range(n_critics)
-            )
-            a_dim = side_dim + (num_agents if shared else 0)
-            self.a_networks = nn.ModuleList(
-                BatchedMLP(groups, a_dim, net_arch, 1, activation_fn, layer_norm=layer_norm) for _ in range(n_critics)
-            )
-        else:
-            self.q_networks = nn.ModuleList(
-                BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=side_dim, layer_norm=layer_norm)
-                for _ in range(n_critics)
-            )
+        self.q_networks = nn.ModuleList(
+            BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=side_dim, layer_norm=layer_norm)
+            for _ in range(n_critics)
+        )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
 
-    def reached(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
-        """With ``probes``: the features (..., M * F) where each agent's move ends, from the joint state (..., M * obs)
-        and the joint action (..., M * act); the leading dimensions broadcast."""
-        obs, moves = self._per_agent(state, joint_action)
-        features = obs[..., self.feature_index]  # (..., M, K, F)
-        dist2 = ((moves[..., None, :] - self.offsets) ** 2).sum(dim=-1)  # (..., M, K)
-        weights = th.softmax(-dist2 / (2 * self.bandwidth**2), dim=-1)
-        return (weights[..., None] * features).sum(dim=-2).flatten(-2)
-
-    def _per_agent(self, state: th.Tensor, joint_action: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Each agent's observation (..., M, obs) and move (..., M, 2) from the joint state and the joint action."""
-        m = self.num_agents
-        moves = decode_moves_t(joint_action.view(*joint_action.shape[:-1], m, -1), self.action_encoding)
-        return state.view(*state.shape[:-1], m, -1), moves
-
-    def reached_points(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
-        """With ``reach``: for each agent, the points its move's end covers, counted and summed over their features,
-        (..., M * (1 + F)), from the joint state (..., M * obs) and the joint action (..., M * act)."""
-        obs, moves = self._per_agent(state, joint_action)
-        offsets = obs[..., self.reach_offsets]  # (..., M, K, 2)
-        features = obs[..., self.reach_features]  # (..., M, K, F)
-        gap = th.linalg.vector_norm(offsets - self.reach_scale * moves[..., None, :], dim=-1)  # (..., M, K)
-        covered = th.sigmoid((self.reach_radius - gap) / self.reach_softness)[..., None]
-        return th.cat((covered.sum(dim=-2), (covered * features).sum(dim=-2)), dim=-1).flatten(-2)
-
-    def reach_gain(self, obs: th.Tensor, moves: th.Tensor, fairness: float) -> th.Tensor:
-        """With ``reach`` naming its ``weight`` and ``covered`` columns: what one agent's move gains this slot among the
-        points it lists, by the known coverage model rather than a learned value. ``obs`` (..., obs) is the agent's own
-        observation, ``moves`` (..., 2) its move in units of the longest; the gain (...) is the mean over the K points
-        of ``sigma((radius - |offset_k - reach d|) / softness) (1 - covered_k) (1 + fairness w_k)``: each point the
-        move's end covers and no other agent does saves its local energy (the 1) and moves f^e by its weight w_k."""
-        if not self.reach or self.reach_weight is None or self.reach_covered is None:
-            raise ValueError("reach_gain needs critic_reach with its weight and covered columns")
-        offsets = obs[..., self.reach_offsets]  # (..., K, 2)
-        features = obs[..., self.reach_features]  # (..., K, F)
-        gap = th.linalg.vector_norm(offsets - self.reach_scale * moves[..., None, :], dim=-1)  # (..., K)
-        covered = th.sigmoid((self.reach_radius - gap) / self.reach_softness)
-        value = (1.0 - features[..., self.reach_covered]) * (1.0 + fairness * features[..., self.reach_weight])
-        return (covered * value).mean(dim=-1)
-
     def _side(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
-        extra = [self.reached(state, joint_action)] if self.probes else []
-        if self.reach:
-            extra.append(self.reached_points(state, joint_action))
-        if not extra:
+        if self.action_features is None:
             return joint_action
-        return th.cat([joint_action, *(p.expand(*joint_action.shape[:-1], -1) for p in extra)], dim=-1)
+        extra = self.action_features(state, joint_action)
+        return th.cat((joint_action, extra.to(joint_action.dtype)), dim=-1)
 
     def _state_input(self, state: th.Tensor) -> th.Tensor:
         if self.shared:
-            return th.cat((state, self.agent_ids[:, None, :].expand(-1, state.shape[1], -1)), dim=-1)
+            ids = self.agent_ids[:, None, :].expand(-1, state.shape[1], -1)
+            return th.cat((state, ids.to(state.dtype)), dim=-1)
         return state
-
-    def _advantage(self, i: int, side: th.Tensor) -> th.Tensor:
-        """With ``split``: critic ``i``'s ``A_m`` on ``side`` (M, B, side_dim) -> (M, B, 1)."""
-        if self.shared:
-            side = th.cat((side, self.agent_ids[:, None, :].expand(-1, side.shape[1], -1)), dim=-1)
-        return self.a_networks[i](side)
-
-    def _q(self, i: int, state: th.Tensor, side: th.Tensor) -> th.Tensor:
-        x = self._state_input(state)
-        if self.split:
-            return self.q_networks[i](x) + self._advantage(i, side)
-        return self.q_networks[i](x, side)
 
     def forward(self, state: th.Tensor, joint_action: th.Tensor) -> tuple[th.Tensor, ...]:
         """``state`` (M, B, state_dim), ``joint_action`` (M, B, joint_action_dim) -> n_critics x (M, B, 1).
 
-        The input of each Q_m is ``[s, a]`` (plus the one-hot id of m when shared); with ``split``, ``s`` goes to
-        ``V_m`` and ``a`` with what the moves reach to ``A_m``.
-        """
-        side = self._side(state, joint_action)
-        return tuple(self._q(i, state, side) for i in range(len(self.q_networks)))
+        The input of each Q_m is ``[s, a]`` (plus the one-hot id of m when shared, and the action features)."""
+        x, side = self._state_input(state), self._side(state, joint_action)
+        return tuple(q(x, side) for q in self.q_networks)
 
     def q1_forward(self, state: th.Tensor, joint_action: th.Tensor) -> th.Tensor:
         """The first critic only (for the actor update), (M, B, 1)."""
-        return self._q(0, state, self._side(state, joint_action))
-
-    def q1_candidates(self, state: th.Tensor, joint_actions: th.Tensor) -> th.Tensor:
-        """The first critic on each of ``K`` joint actions per state: ``state`` (M, B, state_dim), ``joint_actions``
-        (M, B, K, joint_action_dim) -> (M, B, K); the state's share of the first layer is computed once."""
-        side = self._side(state[:, :, None], joint_actions)
-        if self.split:
-            m, b, k = side.shape[:3]
-            advantage = self._advantage(0, side.reshape(m, b * k, -1)).view(m, b, k)
-            return self.q_networks[0](self._state_input(state)) + advantage
-        first: BatchedMLP = self.q_networks[0]  # type: ignore[assignment]  # ModuleList items are Modules
-        return first.forward_sides(self._state_input(state), side)[..., 0]
+        return self.q_networks[0](self._state_input(state), self._side(state, joint_action))
 
 
 __all__ = ["BatchedMLP", "MultiAgentActor", "MultiAgentCritic", "SetEncoder"]

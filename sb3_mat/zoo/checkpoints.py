@@ -29,8 +29,8 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 
-from sb3_mat.files import atomic_path
-from sb3_mat.zoo import read_yaml, write_status, write_yaml
+from sb3_mat.common.files import atomic_path
+from sb3_mat.zoo.runs import read_yaml, write_status, write_yaml
 
 CHECKPOINTS = "checkpoints"
 LATEST = "latest.yml"

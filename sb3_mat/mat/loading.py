@@ -23,9 +23,31 @@ import torch as th
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import FloatSchedule
 
-from sb3_mat.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
-from sb3_mat.mat import MAT
+from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.mat.mat import MAT
 from sb3_mat.policies.mat_policy import MATPolicy
+
+# The policy classes a checkpoint may name (its plain ``policy_name`` entry), by name: nothing is imported or
+# unpickled from the file. An application registers its own (:func:`register_policy`).
+POLICIES: dict[str, type[MATPolicy]] = {}
+
+
+def policy_name(cls: type) -> str:
+    """The name a checkpoint records for a policy class."""
+    return f"{cls.__module__}.{cls.__qualname__}"
+
+
+def register_policy(cls: type[MATPolicy]) -> type[MATPolicy]:
+    """Let :func:`load_mat` rebuild checkpoints of the policy class ``cls`` (a :class:`MATPolicy` subclass), and let
+    ``MAT("<its class name>", env)`` name it, as SB3's ``"MlpPolicy"``."""
+    if not (isinstance(cls, type) and issubclass(cls, MATPolicy)):
+        raise ValueError(f"register_policy({cls!r}) is invalid: allowed a MATPolicy subclass")
+    POLICIES[policy_name(cls)] = cls
+    MAT.policy_aliases.setdefault(cls.__name__, cls)
+    return cls
+
+
+register_policy(MATPolicy)
 
 
 class UnsafeCheckpoint(ValueError):
@@ -47,8 +69,28 @@ def _schedule(key: str) -> Callable[[dict[str, Any], Any], Any]:
 
 
 # How each pickled entry of a MAT zip is rebuilt without its pickle.
+def _policy_class(data: dict[str, Any], env: Any) -> type[MATPolicy]:
+    name = data.get("policy_name", _legacy_policy_name(data))
+    if name not in POLICIES:
+        raise UnsafeCheckpoint(
+            f"its policy_name {str(name)[:80]!r} is not a registered policy: allowed {sorted(POLICIES)} (import the "
+            "module that defines it first, as sb3_mat.uav.policy, which calls sb3_mat.mat.loading.register_policy)"
+        )
+    return POLICIES[name]
+
+
+def _legacy_policy_name(data: dict[str, Any]) -> str:
+    """The policy a checkpoint saved before ``policy_name`` was recorded (sb3_mat < 0.9) names by its pickle's module:
+    the UAV policy when its kwargs hold the UAV's keys, else MATPolicy (then the only policy class)."""
+    uav = {"waypoint_reach", "critic_reach", "action_encoding", "waypoint_relative"}
+    kwargs = data.get("policy_kwargs")
+    if isinstance(kwargs, dict) and uav & set(kwargs):
+        return "sb3_mat.uav.policy.UavPolicy"
+    return policy_name(MATPolicy)
+
+
 REBUILT: dict[str, Callable[[dict[str, Any], Any], Any]] = {
-    "policy_class": lambda data, env: MATPolicy,
+    "policy_class": _policy_class,
     "observation_space": lambda data, env: env.observation_space,
     "action_space": lambda data, env: env.action_space,
     "replay_buffer_class": lambda data, env: (
@@ -115,4 +157,4 @@ def _load(path: str | Path, env: Any, device: str, trusted: bool) -> MAT:
     return MAT.load(path, env=env, device=device, custom_objects=custom)
 
 
-__all__ = ["REBUILT", "CorruptCheckpoint", "UnsafeCheckpoint", "load_mat", "read_data"]
+__all__ = ["POLICIES", "REBUILT", "CorruptCheckpoint", "UnsafeCheckpoint", "load_mat", "read_data", "register_policy"]

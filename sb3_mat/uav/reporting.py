@@ -8,9 +8,10 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mat.common.evaluation import mean_ci
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.rendering import draw_scene
-from sb3_mat.evaluation import EpisodeMetrics, mean_ci
+from sb3_mat.uav.episodes import EpisodeMetrics
 
 # What the paper reports at t = T = 20 (docs/MODEL.md, read off its Figs 8-9).
 PAPER_RESULTS: dict[int, dict[str, dict[str, str]]] = {

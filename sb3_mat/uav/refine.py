@@ -1,7 +1,7 @@
 """A learned policy refined at flight time by the known coverage model, each UAV deciding for itself.
 
 Each UAV takes its policy's move and ``candidates`` moves drawn around it, scores them by what the coverage model says
-they gain this slot among the UEs it sees (:func:`sb3_mat.envs.uav_mec_v0.coverage_gain`), and flies the best: the
+they gain this slot among the UEs it sees (:func:`sb3_mat.envs.views.coverage_gain`), and flies the best: the
 policy proposes and the model picks, a one-step model-predictive refinement of a learned policy. By default a UAV
 reads nothing beyond its own observation row. With ``coordination="common"`` the UAVs decide in index order, each
 from all rows, the state as common knowledge; no message is sent. docs/experiments.md measures both ("The known
@@ -18,7 +18,8 @@ import numpy as np
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.geometry import action_moves
 from sb3_mat.envs.system_model import horizontal_distance, inside_area
-from sb3_mat.envs.uav_mec_v0 import NEAREST_FEATURES, coverage_gain, token_columns
+from sb3_mat.envs.uav_mec_v0 import NEAREST_FEATURES
+from sb3_mat.envs.views import coverage_gain, token_columns
 
 COORDINATIONS = ("none", "common")  # CoverageRefined's coordination: each UAV on its own row, or in order on all
 

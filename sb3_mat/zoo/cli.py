@@ -12,7 +12,9 @@ from typing import Annotated, Any, TypeVar
 import numpy as np
 import typer
 
-from sb3_mat.presets import DEFAULT_PRESET, PRESETS
+from sb3_mat.uav.presets import DEFAULT_PRESET, presets
+
+PRESETS = presets()
 
 PRESET_HELP = f"hyperparameters: one of {sorted(PRESETS)} (default {DEFAULT_PRESET!r})"
 
@@ -126,8 +128,8 @@ def train(
     ] = None,
 ) -> None:
     """Train MAT with a preset and write the run in rl-zoo3's layout."""
-    from sb3_mat.training import resume as resume_run
-    from sb3_mat.training import train as train_run
+    from sb3_mat.zoo.training import resume as resume_run
+    from sb3_mat.zoo.training import train as train_run
 
     _interrupt_on_sigterm()
     if resume is not None:
@@ -270,13 +272,13 @@ def evaluate(
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
     on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
     for each)."""
-    from sb3_mat.experiments import evaluate_folder
+    from sb3_mat.uav.experiments import evaluate_folder
 
     if algo != "mat":
         raise CliError(f"--algo {algo!r} is not supported: allowed 'mat'")
     _num_uavs_env(env, 1)
-    from sb3_mat.experiments import BASELINE_NAMES
-    from sb3_mat.refine import COORDINATIONS
+    from sb3_mat.uav.experiments import BASELINE_NAMES
+    from sb3_mat.uav.refine import COORDINATIONS
 
     chosen = tuple(baseline) if baseline else BASELINE_NAMES
     if unknown := sorted(set(chosen) - set(BASELINE_NAMES)):
@@ -292,8 +294,8 @@ def evaluate(
     if refine_coordination is not None and refine_coordination not in COORDINATIONS:
         raise CliError(f"--refine-coordination {refine_coordination!r} is invalid: allowed {', '.join(COORDINATIONS)}")
     if heldout:
-        from sb3_mat.heldout import HELDOUT_BASELINES, evaluate_heldout
-        from sb3_mat.zoo import get_model_path
+        from sb3_mat.uav.heldout import HELDOUT_BASELINES, evaluate_heldout
+        from sb3_mat.zoo.runs import get_model_path
 
         runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
         planners = tuple(baseline) if baseline else HELDOUT_BASELINES
@@ -335,8 +337,8 @@ def _report(
     ``curve_folders`` hold runs shipped without a model: their training curves and records join the report
     (where they have a run of the scenario)."""
     from sb3_mat.envs.registration import env_id
-    from sb3_mat.experiments import evaluate_groups, write_report
-    from sb3_mat.zoo import ALGO, get_latest_run_id
+    from sb3_mat.uav.experiments import evaluate_groups, write_report
+    from sb3_mat.zoo.runs import ALGO, get_latest_run_id
 
     folders = [("MAT", folder)] if isinstance(folder, Path) else folder
     summaries = []
@@ -380,7 +382,7 @@ def reproduce(
     load_best: Annotated[bool, typer.Option(help="report best_model.zip instead of the final models")] = False,
 ) -> None:
     """The paper for M=3 and M=4: train over seeds, evaluate against the baselines, write figures and a report."""
-    from sb3_mat.training import train as train_run
+    from sb3_mat.zoo.training import train as train_run
 
     if preset not in PRESETS:
         raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
@@ -454,7 +456,7 @@ class _Kind:
     def latest(self, m: int, uav_counts: list[int]) -> tuple[str, int]:
         """The scenario id of this kind's runs that fly M = ``m``, and its latest run number (0: none)."""
         from sb3_mat.envs.registration import env_id
-        from sb3_mat.zoo import ALGO, get_latest_run_id
+        from sb3_mat.zoo.runs import ALGO, get_latest_run_id
 
         name = env_id(m, random_layout=self.random_layout)
         latest = get_latest_run_id(self.folder / ALGO, name)
@@ -467,7 +469,7 @@ class _Kind:
 
 def _sees_ues(run: Path) -> bool:
     """Whether a run's view holds UE tokens (``obs_nearest_ues``), what a refinement at flight time reads."""
-    from sb3_mat.zoo import load_env_config, run_env_name
+    from sb3_mat.zoo.runs import load_env_config, run_env_name
 
     return bool(load_env_config(run, run_env_name(run)).obs_nearest_ues)
 
@@ -488,9 +490,9 @@ def _heldout_report(
     random-layout scenarios (``UavMec-M<M>-random-v0``). ``any_m`` holds such folders whose runs fly any number of UAVs
     (the shipped ``anym/``): where one has no run of a scenario's M, its runs of another M of ``uav_counts`` fly it.
     One run is also drawn on several layouts: the first of ``any_m``'s, else the first of ``anywhere``'s."""
-    from sb3_mat.heldout import evaluate_heldout, refined_suffixes
-    from sb3_mat.refine import DEFAULTS as REFINE  # the report flies the runs that see UEs refined at flight time
-    from sb3_mat.zoo import ALGO
+    from sb3_mat.uav.heldout import evaluate_heldout, refined_suffixes
+    from sb3_mat.uav.refine import DEFAULTS as REFINE  # the report flies the runs that see UEs refined at flight time
+    from sb3_mat.zoo.runs import ALGO
 
     # twice: each UAV from its own observation (the defaults), and in order from all of them, every UE scored (the
     # state as common knowledge)
@@ -605,7 +607,7 @@ def sweep(
     cpus_per_trial: Annotated[float, typer.Option(help="CPUs Ray gives each trial")] = 1.0,
 ) -> None:
     """Seeds x variants, or an Optuna search, on Ray Tune: one table and one figure over training seeds."""
-    from sb3_mat.sweep import parse_assignments, parse_search, run_sweep
+    from sb3_mat.zoo.sweep import parse_assignments, parse_search, run_sweep
 
     if preset not in PRESETS:
         raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
@@ -631,7 +633,7 @@ def sweep(
 
 
 def main() -> None:
-    """Entry point of ``python -m sb3_mat.cli``."""
+    """Entry point of ``python -m sb3_mat.zoo.cli``."""
     app()
 
 

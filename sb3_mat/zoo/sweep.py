@@ -1,7 +1,7 @@
 """Seed sweeps and hyperparameter search on Ray Tune (``sb3-mat sweep``; the ``sb3_mat[sweep]`` extra).
 
-A trial is one training run of :func:`sb3_mat.training.train`, written in rl-zoo3's layout under
-``<folder>/<variant>/mat/<env>_<N>``, and scored at the end on the paper's figures (:func:`sb3_mat.experiments.
+A trial is one training run of :func:`sb3_mat.zoo.training.train`, written in rl-zoo3's layout under
+``<folder>/<variant>/mat/<env>_<N>``, and scored at the end on the paper's figures (:func:`sb3_mat.uav.experiments.
 score_run`). Trials are either a grid, every (variant x seed) where a variant is a set of overrides of the preset,
 or an Optuna search (Ray Tune's ``OptunaSearch``) over MAT's hyperparameters, one seed each, optionally stopped
 early by ASHA on the validation return, which each trial reports after every evaluation. Ray runs locally (an
@@ -96,8 +96,8 @@ def _trial(config: dict[str, Any]) -> None:
     import torch as th
     from ray import tune
 
-    from sb3_mat.experiments import score_run
-    from sb3_mat.training import train
+    from sb3_mat.uav.experiments import score_run
+    from sb3_mat.zoo.training import train
 
     th.set_num_threads(1)
     job = config["job"]
@@ -111,7 +111,7 @@ def _trial(config: dict[str, Any]) -> None:
         Path(job["folder"]) / config["variant"],
         eval_every=job["eval_every"],
         eval_episodes=job["eval_episodes"],
-        overrides=overrides,
+        hyperparams=overrides,
         checkpoint_every=0,
         after_eval=ReportToTune() if job["eval_every"] > 0 else None,
     )
@@ -157,7 +157,7 @@ def run_sweep(
         from ray import tune
     except ImportError as err:  # pragma: no cover - the extra is installed in the dev set-up
         raise ImportError("sb3-mat sweep needs Ray Tune: pip install 'sb3_mat[sweep]'") from err
-    from sb3_mat.presets import get_preset
+    from sb3_mat.uav.presets import get_preset
 
     get_preset(preset_name)  # a clear error for an unknown name, before Ray starts
     if not seeds:
@@ -218,7 +218,7 @@ def run_sweep(
 
 def summarize(rows: Sequence[Mapping[str, Any]], searched: Sequence[str] = ()) -> list[dict[str, Any]]:
     """Per variant (per searched configuration in a search), the mean and the 95% interval over its seeds."""
-    from sb3_mat.evaluation import seed_interval
+    from sb3_mat.common.evaluation import seed_interval
 
     groups: dict[str, list[Mapping[str, Any]]] = {}
     for row in rows:
@@ -245,7 +245,7 @@ def write_summary(
     rows: Sequence[Mapping[str, Any]], folder: Path, env_id: str, searched: Sequence[str] = ()
 ) -> dict[str, Any]:
     """The summary table, JSON and figure of a sweep's trial rows."""
-    from sb3_mat.reporting import _figure
+    from sb3_mat.uav.reporting import _figure
 
     summary = summarize(rows, searched)
     lines = [

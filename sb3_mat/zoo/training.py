@@ -9,8 +9,17 @@ from typing import Any
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from sb3_mat.callbacks import PaperMetricsCallback
-from sb3_mat.checkpoints import (
+from sb3_mat.envs import make_vec_env
+from sb3_mat.envs.config import MecConfig
+from sb3_mat.envs.registration import scenario_config
+from sb3_mat.mat import MAT
+from sb3_mat.mat.loading import load_mat
+from sb3_mat.uav.callbacks import PaperMetricsCallback
+from sb3_mat.uav.demonstrations import learn_from_demonstrations
+from sb3_mat.uav.episodes import HELDOUT_SEED_FLOOR, VALIDATION_SEED_OFFSET
+from sb3_mat.uav.imitation import MATfD
+from sb3_mat.uav.presets import DEFAULT_PRESET, get_preset, total_timesteps
+from sb3_mat.zoo.checkpoints import (
     CHECKPOINTS,
     RunCheckpointCallback,
     latest_checkpoint,
@@ -18,15 +27,7 @@ from sb3_mat.checkpoints import (
     remove_checkpoints,
     restore_run_files,
 )
-from sb3_mat.envs import make_vec_env
-from sb3_mat.envs.config import MecConfig
-from sb3_mat.envs.registration import scenario_config
-from sb3_mat.evaluation import HELDOUT_SEED_FLOOR, VALIDATION_SEED_OFFSET
-from sb3_mat.imitation import MATfD, learn_from_demonstrations
-from sb3_mat.loading import load_mat
-from sb3_mat.mat import MAT
-from sb3_mat.presets import DEFAULT_PRESET, get_preset, total_timesteps
-from sb3_mat.zoo import (
+from sb3_mat.zoo.runs import (
     load_env_config,
     new_run_folder,
     read_status,
@@ -57,7 +58,8 @@ def train(
     progress_bar: bool = False,
     verbose: int = 0,
     threads: int | None = None,
-    overrides: dict[str, Any] | None = None,
+    hyperparams: dict[str, Any] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
     args: dict[str, Any] | None = None,
     checkpoint_every: int = 100,
     after_eval: BaseCallback | None = None,
@@ -65,8 +67,8 @@ def train(
 ) -> Path:
     """Train MAT and write the run folder; returns it.
 
-    :param env_id: the scenario (``UavMec-M<M>-v0``).
-    :param preset_name: ``"demo"``, ``"robust"``, ``"fast"`` or ``"paper"`` (:mod:`sb3_mat.presets`).
+    :param env_id: the scenario id (``UavMec-M<M>-v0``, ``UavMec-M<M>-random-v0``), the run folder's name.
+    :param preset_name: a preset of :mod:`sb3_mat.uav.presets` (``sb3-mat presets`` lists them).
     :param episodes: training episodes over all env copies (the paper: 3000).
     :param seed: seed of the model, the noise and the envs.
     :param folder: the logs folder; the run goes to ``<folder>/mat/<env_id>_<N>``, N new.
@@ -75,10 +77,13 @@ def train(
     :param progress_bar: show SB3's progress bar.
     :param verbose: SB3 verbosity.
     :param threads: torch threads (None: torch's default).
-    :param overrides: MAT keyword arguments that replace the preset's.
+    :param hyperparams: MAT keyword arguments that replace the preset's (``policy_kwargs``, ``replay_buffer_kwargs`` and
+        ``env_kwargs`` update the preset's key by key), as rl-zoo3's ``--hyperparams``.
+    :param env_kwargs: :class:`MecConfig` fields of the scenario on top of the id's (``num_ues=80``, ...), as
+        rl-zoo3's ``--env-kwargs``.
     :param args: the command's arguments, saved in ``args.yml``.
     :param checkpoint_every: write a checkpoint with the replay buffer every this many episodes of each env copy
-        of the RL phase (0: never), for :func:`resume` (:mod:`sb3_mat.checkpoints`); removed once the run finishes.
+        of the RL phase (0: never), for :func:`resume` (:mod:`sb3_mat.zoo.checkpoints`); removed once the run finishes.
     :param announce: called, once the arguments are checked, with what the preset will cost (``Preset.cost``).
     :param after_eval: a callback to run after each validation (SB3's ``EvalCallback(callback_after_eval=...)``;
         its ``parent`` is the EvalCallback), e.g. to report to a hyperparameter search.
@@ -92,11 +97,11 @@ def train(
             f"--seed {seed} is invalid: allowed 0 <= seed < {HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET} "
             f"(reset seeds from {HELDOUT_SEED_FLOOR} on are the held-out layouts, never trained on)"
         )
-    spec = get_preset(preset_name).with_overrides(overrides)
-    env_kwargs, num_envs, demonstrations = dict(spec.env_kwargs), spec.num_envs, spec.demonstrations
-    config = scenario_config(env_id, **env_kwargs)
+    spec = get_preset(preset_name).with_overrides(hyperparams)
+    num_envs, demonstrations = spec.num_envs, spec.demonstrations
+    config = spec.scenario(scenario_config(env_id, **(env_kwargs or {})))
     try:
-        hyperparams = spec.mat_kwargs(config)
+        mat_kwargs = spec.mat_kwargs(config)
     except ValueError as err:
         raise ValueError(f"{err} ({env_id})") from None
     if announce is not None:
@@ -106,11 +111,11 @@ def train(
 
     run = new_run_folder(folder, env_id)
     env = make_vec_env(num_envs, seed=seed, monitor_file=str(run / "0"), config=config)
-    model = spec.algorithm("MlpPolicy", env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyperparams)
+    model = spec.algorithm(spec.policy, env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **mat_kwargs)
     n_timesteps = total_timesteps(episodes, config.num_uavs, config.num_slots)
-    recorded = {**hyperparams, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
-    if env_kwargs:
-        recorded["env_kwargs"] = env_kwargs
+    recorded = {**mat_kwargs, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
+    if spec.env_kwargs:
+        recorded["env_kwargs"] = dict(spec.env_kwargs)
     if demonstrations is not None:
         recorded["demonstrations"] = demonstrations
     write_yaml(run / env_id / "config.yml", recorded)
@@ -138,7 +143,7 @@ def resume(run: str | Path, progress_bar: bool = False, verbose: int = 0, thread
 
     The model (with its optimizers and counters), the replay buffer with its priorities, torch's and numpy's
     random states, the evaluations record, the best model and the monitor CSV are restored to the checkpoint;
-    the envs are reseeded (:mod:`sb3_mat.checkpoints` says why the result is not bit-identical). A finished run,
+    the envs are reseeded (:mod:`sb3_mat.zoo.checkpoints` says why the result is not bit-identical). A finished run,
     or one without a checkpoint, is a one-line error."""
     run = Path(run)
     if not run.is_dir():

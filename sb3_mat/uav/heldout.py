@@ -1,7 +1,7 @@
 """Runs on UE layouts they never saw: per-layout and mean figures, against planners built for each layout.
 
 Each run's policy flies one episode on each held-out layout of the random-layout scenario
-(:data:`~sb3_mat.evaluation.HELDOUT_LAYOUT_SEEDS`: 20 layouts training never uses), in its own view of the scenario
+(:data:`~sb3_mat.uav.episodes.HELDOUT_LAYOUT_SEEDS`: 20 layouts training never uses), in its own view of the scenario
 (its ``env_config.yml`` with ``ue_layout="random"``); GREEDY (and ROLLOUT, if asked: 30-55 s a layout) is planned
 for each layout, and RANDOM flies the same episodes for the energy ratio.
 """
@@ -17,14 +17,15 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from sb3_mat.baselines import make_baseline
+from sb3_mat.common.evaluation import mean_ci
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import env_id
-from sb3_mat.evaluation import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics, mean_ci, run_layouts
-from sb3_mat.experiments import CheckpointMismatch, load_model, paper_view, physics, pooled
-from sb3_mat.refine import CoverageRefined
-from sb3_mat.reporting import plot_trajectories
-from sb3_mat.zoo import load_env_config, run_env_name
+from sb3_mat.uav.baselines import make_baseline
+from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS, EpisodeMetrics, run_layouts
+from sb3_mat.uav.experiments import CheckpointMismatch, load_model, paper_view, physics, pooled
+from sb3_mat.uav.refine import CoverageRefined
+from sb3_mat.uav.reporting import plot_trajectories
+from sb3_mat.zoo.runs import load_env_config, run_env_name
 
 HELDOUT_BASELINES = ("GREEDY", "RANDOM")  # ROLLOUT on request: it plans for 30-55 s a layout
 
@@ -120,7 +121,7 @@ def evaluate_heldout(
     number of UAVs M (a shared actor whose observation does not depend on M, ``obs_others="probes"``). ``labels``
     name the runs' kinds in the tables ("<label> (<run>)"; default "MAT <folder>/<run>"). ``across`` (an index into
     ``runs``) also draws that run on the first four layouts side by side, ``heldout_<env>_across.png``. ``refine``
-    (keyword arguments of :class:`sb3_mat.refine.CoverageRefined`, or a list of them, as :func:`fly_heldout` takes
+    (keyword arguments of :class:`sb3_mat.uav.refine.CoverageRefined`, or a list of them, as :func:`fly_heldout` takes
     it) also flies each run whose view holds UE tokens refined at flight time (an error if none does)."""
     if not 1 <= layouts <= len(HELDOUT_LAYOUT_SEEDS):
         raise ValueError(f"--heldout {layouts} is invalid: allowed 1..{len(HELDOUT_LAYOUT_SEEDS)} layouts")

@@ -6,8 +6,9 @@ transitions ``(s_t, a_t, r_t, s_{t+1}, done)``: the state is all ``M`` observati
 action all ``M`` actions, and the reward one entry per agent.
 
 Samples come per agent, with a leading agent dimension ``M``: agent ``m``'s batch is drawn
-from its own priorities (the paper's buffer ``B_m``); the uniform buffer draws one batch
-of joint transitions and gives it to every agent.
+from its own priorities (the paper's buffer ``B_m``), or with ``joint=True`` one batch from
+priorities shared by all agents; the uniform buffer draws one batch of joint transitions and
+gives it to every agent.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecNormalize
 
-from sb3_mat.agents import AgentLayout
+from sb3_mat.common.agents import AgentLayout
 
 
 class MultiAgentReplayBufferSamples(NamedTuple):
@@ -35,7 +36,7 @@ class MultiAgentReplayBufferSamples(NamedTuple):
     next_observations: th.Tensor  # (M, B, D): s_{t+1}
     dones: th.Tensor  # (M, B, 1): 1 where nothing is bootstrapped past this transition
     rewards: th.Tensor  # (M, B, 1): agent m's own reward r_{m,t}
-    discounts: th.Tensor | None = None  # SB3's n-step field; always None here (1-step returns)
+    discounts: th.Tensor | None = None  # SB3's n-step field; always None here (one-step returns)
     weights: th.Tensor | None = None  # (M, B, 1): importance weights, None when uniform
     indices: np.ndarray | None = None  # (M, B): flat buffer slots, for priority updates
 
@@ -52,10 +53,7 @@ class MultiAgentReplayBuffer(ReplayBuffer):
     :param handle_timeout_termination: bootstrap past ``TimeLimit.truncated`` transitions.
     :param num_agents: M.
     :param reward_scale: rewards are stored multiplied by this (the critic learns the scaled return).
-    :param n_steps: > 1: samples carry n-step returns ``sum_j gamma^j r_{t+j}`` up to the first end within ``n``
-        steps, the observation after it, and its bootstrap discount ``gamma^k`` in ``discounts`` (as SB3's
-        ``NStepReplayBuffer``, per env copy); 1: one-step transitions.
-    :param gamma: the discount of the n-step returns and of ``normalize_reward``'s returns (MAT passes its own).
+    :param gamma: the discount of ``normalize_reward``'s returns (MAT passes its own).
     :param normalize_reward: divide each sampled reward by a running standard deviation of its agent's discounted
         return, as SB3's ``VecNormalize(norm_reward=True)`` does for a single agent (the multi-agent buffer cannot take
         a ``VecNormalize``): the stored rewards stay as they came, times ``reward_scale``, and every sample uses the
@@ -76,7 +74,6 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         handle_timeout_termination: bool = True,
         num_agents: int = 1,
         reward_scale: float = 1.0,
-        n_steps: int = 1,
         gamma: float = 0.99,
         normalize_reward: bool = False,
     ) -> None:
@@ -84,11 +81,9 @@ class MultiAgentReplayBuffer(ReplayBuffer):
             raise ValueError(f"normalize_reward={normalize_reward!r} is invalid: allowed True or False")
         if not (np.isfinite(reward_scale) and reward_scale > 0):
             raise ValueError(f"reward_scale={reward_scale!r} is invalid: allowed a finite number > 0")
-        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
-            raise ValueError(f"n_steps={n_steps!r} is invalid: allowed an integer >= 1 (1: one-step returns)")
         if not (np.isfinite(gamma) and 0 <= gamma <= 1):
             raise ValueError(f"gamma={gamma!r} is invalid: allowed a number in [0, 1]")
-        self.n_steps, self.gamma = int(n_steps), float(gamma)
+        self.gamma = float(gamma)
         if optimize_memory_usage:
             raise ValueError("optimize_memory_usage=True is not supported by MultiAgentReplayBuffer: allowed False")
         if (
@@ -125,6 +120,11 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         # normalize_reward: each copy's and agent's running discounted return, and their statistics per agent
         self.running_returns = np.zeros((self.num_copies, num_agents))
         self.return_rms = RunningMeanStd(shape=(num_agents,))
+
+    @property
+    def shared_sample(self) -> bool:
+        """Whether every agent's batch is the same sample (then the samples' agent dimension is a broadcast)."""
+        return True
 
     @property
     def num_slots(self) -> int:
@@ -188,14 +188,18 @@ class MultiAgentReplayBuffer(ReplayBuffer):
             state["return_rms"] = np.stack([rms.mean, rms.var, np.full(self.num_agents, rms.count)])
         return state
 
-    def load_state_dict(self, state: Any) -> None:
-        """Restore :meth:`state_dict`'s arrays; a buffer of another shape is a one-line ``ValueError``."""
+    def check_layout(self, state: Any) -> None:
+        """A one-line ``ValueError`` unless :meth:`state_dict`'s ``state`` has this buffer's shape."""
         names = ("num_agents", "num_copies", "agent_obs_dim", "agent_action_dim", "buffer_size")
         saved = dict(zip(names, np.asarray(state["layout"]).tolist(), strict=True))
         own = {name: getattr(self, name) for name in names}
         if saved != own:
             diff = ", ".join(f"{k} {saved[k]} (this buffer: {own[k]})" for k in names if saved[k] != own[k])
             raise ValueError(f"the replay buffer does not fit this model: it has {diff}")
+
+    def load_state_dict(self, state: Any) -> None:
+        """Restore :meth:`state_dict`'s arrays; a buffer of another shape is a one-line ``ValueError``."""
+        self.check_layout(state)
         if float(state["reward_scale"]) != self.reward_scale:
             raise ValueError(
                 f"the replay buffer's rewards are scaled by {float(state['reward_scale'])!r}: this model's reward_scale "
@@ -232,46 +236,20 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         obs = self.observations.reshape(-1, self.observations.shape[-1])
         next_obs = self.next_observations.reshape(-1, self.next_observations.shape[-1])
         actions = self.actions.reshape(-1, self.actions.shape[-1])
-        discounts = None
-        if self.n_steps == 1:
-            rewards = self.rewards.reshape(-1, m)[slots, np.arange(m)[:, None]]  # agent m's own reward
-            dones = (self.dones.reshape(-1) * (1 - self.timeouts.reshape(-1)))[slots]
-            last = slots
-        else:
-            rewards, dones, last, discounts = self._n_step(slots)
+        rewards = self.rewards.reshape(-1, m)[slots, np.arange(m)[:, None]]  # agent m's own reward
+        dones = (self.dones.reshape(-1) * (1 - self.timeouts.reshape(-1)))[slots]
         if self.normalize_reward:
             rewards = (rewards / self.reward_std()[:, None]).astype(np.float32)
         # Fancy indexing already made fresh arrays: no second copy.
         return MultiAgentReplayBufferSamples(
             observations=self.to_torch(obs[slots], copy=False),
             actions=self.to_torch(actions[slots], copy=False),
-            next_observations=self.to_torch(next_obs[last], copy=False),
+            next_observations=self.to_torch(next_obs[slots], copy=False),
             dones=self.to_torch(dones[..., None], copy=False),
             rewards=self.to_torch(rewards[..., None], copy=False),
-            discounts=None if discounts is None else self.to_torch(discounts[..., None], copy=False),
             weights=None if weights is None else self.to_torch(weights[..., None], copy=False),
             indices=np.array(slots),
         )
-
-    def _n_step(self, slots: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """n-step returns from the flat ``slots`` (M, B): the returns (M, B), the final dones (M, B), the flat slots
-        whose next observation to bootstrap from (M, B), and the bootstrap discounts (M, B). As SB3's
-        ``NStepReplayBuffer``: a sequence stops at the first end (a true end or a time limit) or at the newest row."""
-        k, m, n = self.num_copies, self.num_agents, self.n_steps
-        rows, copies = np.divmod(slots, k)
-        newest = (self.pos - 1) % self.buffer_size
-        seq = (rows[..., None] + np.arange(n)) % self.buffer_size  # (M, B, n)
-        ends = np.logical_or(self.dones[seq, copies[..., None]], self.timeouts[seq, copies[..., None]])
-        ends |= seq == newest  # nothing after the newest row is of this episode
-        stop = np.where(ends.any(axis=-1), ends.argmax(axis=-1), n - 1)  # (M, B): the last step taken
-        taken = np.arange(n) <= stop[..., None]
-        agent = np.arange(m)[:, None, None]
-        rewards = self.rewards[seq, copies[..., None], agent]  # agent m's own rewards along its sequences
-        returns = (rewards * self.gamma ** np.arange(n, dtype=np.float32) * taken).sum(axis=-1)
-        last_rows = seq[np.arange(m)[:, None], np.arange(slots.shape[1]), stop]
-        done = self.dones[last_rows, copies] * (1 - self.timeouts[last_rows, copies])
-        discounts = (self.gamma ** (stop + 1)).astype(np.float32)
-        return returns.astype(np.float32), done.astype(np.float32), last_rows * k + copies, discounts
 
 
 class SumTrees:
@@ -318,7 +296,7 @@ class SumTrees:
 
 
 class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
-    """Prioritized replay (Schaul et al., 2016) with one sum tree per agent (the paper's ``B_m``).
+    """Prioritized replay (Schaul et al., 2016) with one sum tree per agent (the paper's ``B_m``), or one for all.
 
     Priority ``p = (|delta_m| + epsilon)^alpha``; a new transition gets the agent's current
     maximum priority; agent ``m`` samples with ``P = p / sum p`` (stratified, one draw per
@@ -326,10 +304,15 @@ class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
     maximum over the batch (so the constant ``K`` cancels), and ``beta`` may be annealed
     linearly to 1 over ``beta_anneal_steps`` samples (off by default, as in the paper).
 
+    With ``joint=True`` one tree holds joint priorities ``p = (max_m |delta_m| + epsilon)^alpha`` (a transition any
+    agent's critic finds surprising is replayed for all), and one batch with its weights serves every agent: the
+    agents' batches are one sample (:attr:`shared_sample`), so MAT computes the target actions once for all of them.
+
     :param alpha: the priority exponent (the paper's beta = 0.6).
     :param beta: the importance exponent (the paper's mu = 0.4).
     :param epsilon: added to |delta| so that no priority is 0 (the paper's 0.001).
     :param beta_anneal_steps: anneal beta to 1 over this many ``sample`` calls; 0 keeps it fixed.
+    :param joint: one sum tree of joint priorities for all agents (True), or one per agent (False: the paper's).
     See :class:`MultiAgentReplayBuffer` for the other parameters.
     """
 
@@ -340,6 +323,7 @@ class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
         beta: float = 0.4,
         epsilon: float = 1e-3,
         beta_anneal_steps: int = 0,
+        joint: bool = False,
         **kwargs: Any,
     ) -> None:
         for name, value, lo in (("alpha", alpha, 0.0), ("beta", beta, 0.0), ("epsilon", epsilon, 0.0)):
@@ -349,14 +333,22 @@ class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
             raise ValueError("epsilon=0 is invalid: allowed a finite number > 0")
         if beta_anneal_steps < 0:
             raise ValueError(f"beta_anneal_steps={beta_anneal_steps!r} is invalid: allowed an integer >= 0")
+        if not isinstance(joint, (bool, np.bool_)):
+            raise ValueError(f"joint={joint!r} is invalid: allowed True or False")
         super().__init__(*args, **kwargs)
+        self.joint = bool(joint)
         self.alpha = alpha
         self.beta0 = beta
         self.epsilon = epsilon
         self.beta_anneal_steps = beta_anneal_steps
         self.num_samples = 0
-        self.trees = SumTrees(self.num_agents, self.buffer_size * self.num_copies)
-        self.max_priority = np.ones(self.num_agents)
+        trees = 1 if self.joint else self.num_agents
+        self.trees = SumTrees(trees, self.buffer_size * self.num_copies)
+        self.max_priority = np.ones(trees)
+
+    @property
+    def shared_sample(self) -> bool:
+        return self.joint
 
     @property
     def beta(self) -> float:
@@ -368,21 +360,24 @@ class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
 
     def _on_add(self, row: int) -> None:
         slots = row * self.num_copies + np.arange(self.num_copies)
-        leaf = np.broadcast_to(slots, (self.num_agents, self.num_copies))
+        leaf = np.broadcast_to(slots, (len(self.max_priority), self.num_copies))
         self.trees.update(leaf, np.broadcast_to(self.max_priority[:, None], leaf.shape))
 
     def sample(self, batch_size: int, env: VecNormalize | None = None) -> MultiAgentReplayBufferSamples:  # type: ignore[override]
-        """One batch per agent, each drawn from that agent's priorities."""
+        """One batch per agent, each drawn from that agent's priorities (``joint``: one batch for all of them)."""
         total = self.trees.total()[:, None]
         segment = total / batch_size
-        mass = (np.arange(batch_size) + np.random.random((self.num_agents, batch_size))) * segment
+        mass = (np.arange(batch_size) + np.random.random((len(total), batch_size))) * segment
         mass = np.minimum(mass, np.nextafter(total, 0))
         slots = np.minimum(self.trees.find(mass), self.num_slots - 1)
         probs = self.trees.leaves(slots) / total  # P_{m,k}
         weights = (self.num_slots * probs) ** -self.beta
         weights /= weights.max(axis=1, keepdims=True)
         self.num_samples += 1
-        return self._get_samples(slots, env=env, weights=weights.astype(np.float32))
+        shape = (self.num_agents, batch_size)  # a joint batch serves every agent
+        return self._get_samples(
+            np.broadcast_to(slots, shape), env=env, weights=np.broadcast_to(weights, shape).astype(np.float32)
+        )
 
     def state_dict(self) -> dict[str, np.ndarray]:
         state = super().state_dict()
@@ -392,16 +387,27 @@ class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
         return state
 
     def load_state_dict(self, state: Any) -> None:
+        self.check_layout(state)
         if "trees" not in state:
             raise ValueError("the replay buffer holds no priorities (a uniform buffer): this model's buffer is prioritized")
+        if np.shape(state["trees"]) != self.trees.tree.shape:
+            kinds = {True: "joint priorities", False: "priorities per agent"}
+            raise ValueError(
+                f"the replay buffer holds {kinds[len(state['trees']) == 1 < self.num_agents]}: this model's buffer has "
+                f"{kinds[self.joint]} (replay_buffer_kwargs joint={self.joint})"
+            )
         super().load_state_dict(state)
         self.trees.tree[...] = state["trees"]
         self.max_priority = np.array(state["max_priority"], dtype=np.float64)
         self.num_samples = int(state["num_samples"])
 
     def update_priorities(self, slots: np.ndarray, td_errors: np.ndarray) -> None:
-        """Set the priorities of ``slots`` (M, B) from their TD errors ``delta`` (M, B)."""
-        priorities = (np.abs(td_errors) + self.epsilon) ** self.alpha
+        """Set the priorities of ``slots`` (M, B) from their TD errors ``delta`` (M, B); ``joint``: of each transition
+        from the largest of its agents' errors."""
+        errors = np.abs(td_errors)
+        if self.joint:
+            slots, errors = slots[:1], errors.max(axis=0, keepdims=True)
+        priorities = (errors + self.epsilon) ** self.alpha
         self.trees.update(slots, priorities)
         self.max_priority = np.maximum(self.max_priority, priorities.max(axis=1))
 

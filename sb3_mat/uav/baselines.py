@@ -15,7 +15,7 @@ import numpy as np
 from scipy import special
 from tqdm.auto import tqdm
 
-from sb3_mat.agents import AgentLayout
+from sb3_mat.common.agents import AgentLayout
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 

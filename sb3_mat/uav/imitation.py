@@ -9,21 +9,24 @@ path ``learn`` stores its own steps by, with the demonstrator's action flown (or
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.policies import BasePolicy
 from tqdm.auto import tqdm
 
-from sb3_mat.buffers import MultiAgentReplayBufferSamples
+from sb3_mat.common.buffers import MultiAgentReplayBufferSamples
 from sb3_mat.envs.geometry import decode_moves_t, polar_move_error
-from sb3_mat.mat import MAT
+from sb3_mat.mat.mat import MAT
+from sb3_mat.uav.policy import UavPolicy, WaypointActor
 
 DEMO_LOSSES = ("polar", "action", "move")
 
 
 class MATfD(MAT):
-    """:class:`~sb3_mat.mat.MAT` with demonstrations (module docstring). Every argument of MAT, and:
+    """:class:`~sb3_mat.mat.MAT` with demonstrations (module docstring), for uav_mec_v0: its ``"MlpPolicy"`` is
+    :class:`~sb3_mat.uav.policy.UavPolicy`. Every argument of MAT, and:
 
     :param demo_coef: weight of the behaviour-cloning term in the actor loss (0: none, MAT's own loss).
     :param demo_batch_size: demonstration samples per agent per update (None: ``batch_size``).
@@ -33,6 +36,10 @@ class MATfD(MAT):
         actors, whose moves are linear in the point they output, so this loss has no seam and no stall); the
         demonstrator's actions are read in the actors' ``action_encoding``.
     """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {**MAT.policy_aliases, "MlpPolicy": UavPolicy}
+
+    policy: UavPolicy  # type: ignore[assignment]
 
     def __init__(
         self,
@@ -55,9 +62,9 @@ class MATfD(MAT):
         if self.demo_batch_size is not None and (isinstance(self.demo_batch_size, bool) or self.demo_batch_size < 1):
             raise ValueError(f"demo_batch_size={self.demo_batch_size!r} is invalid: allowed None or an integer >= 1")
         super()._setup_model()
-        if self.demo_loss == "polar" and self.actor.action_encoding != "polar":
+        if self.demo_loss == "polar" and self.policy.action_encoding != "polar":
             raise ValueError(
-                f"demo_loss='polar' is invalid for actors of action_encoding={self.actor.action_encoding!r}: the polar "
+                f"demo_loss='polar' is invalid for actors of action_encoding={self.policy.action_encoding!r}: the polar "
                 "loss compares headings; allowed 'move' or 'action'"
             )
         self.demo_observations: th.Tensor | None = None  # (M, D, obs_dim): o_m of each demonstrated step
@@ -77,7 +84,7 @@ class MATfD(MAT):
             return super().actor_loss(data)
         demo = self.cloning_loss()
         self._demo_losses.append(demo.detach().mean())
-        q, pre_squash = self._actor_q(data)
+        q, pre_squash = self.actor_q(data)
         loss = -q.mean(dim=(1, 2)) / q.detach().abs().mean(dim=(1, 2)).clamp_min(1e-6) + self.demo_coef * demo
         if self.action_reg > 0:
             loss = loss + self.action_reg * (pre_squash**2).mean(dim=(1, 2))
@@ -90,12 +97,18 @@ class MATfD(MAT):
         idx = th.randint(0, size, (self.demo_batch_size or self.batch_size,), device=self.device)
         target = self.demo_actions[:, idx]
         if self.demo_loss == "move":
-            error = self.actor.moves(self.demo_observations[:, idx]) - decode_moves_t(target, self.actor.action_encoding)
+            error = self._moves(self.demo_observations[:, idx]) - decode_moves_t(target, self.policy.action_encoding)
             return (error * error).sum(dim=-1).mean(dim=1)
         predicted = self.actor(self.demo_observations[:, idx])
         if self.demo_loss == "polar":
             return polar_move_error(predicted, target).mean(dim=1)
         return ((predicted - target) ** 2).sum(dim=-1).mean(dim=1)
+
+    def _moves(self, obs: th.Tensor) -> th.Tensor:
+        """The actors' moves (M, B, 2) in units of d^max: a waypoint actor's own, else its actions decoded."""
+        if isinstance(self.actor, WaypointActor):
+            return self.actor.moves(obs)
+        return decode_moves_t(self.actor(obs), self.policy.action_encoding)
 
     def add_demonstrations(
         self, policy: Any, episodes: int, noise: float = 0.0, seed: int | None = None, executor: Any = None
@@ -103,7 +116,7 @@ class MATfD(MAT):
         """Fly ``policy`` for ``episodes`` episodes of every env copy and keep what it did.
 
         Each step the demonstrator's action ``a`` (its ``predict`` on the VecEnv's per-agent observations, as a
-        baseline of :mod:`sb3_mat.baselines` takes them) is flown with ``N(0, noise)`` added and clipped (DART,
+        baseline of :mod:`sb3_mat.uav.baselines` takes them) is flown with ``N(0, noise)`` added and clipped (DART,
         Laskey et al. 2017: the demonstrator is seen recovering from the states its imitator will drift into).
         With an ``executor`` (``self`` for DAgger, Ross et al. 2011) the executor's action is flown instead and the
         demonstrator only labels the states visited. The flown transitions go to the replay buffer through SB3's

@@ -10,11 +10,11 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from sb3_mat.baselines import BASELINES, PlannerPerLayout, make_baseline
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import layout_of
-from sb3_mat.evaluation import VALIDATION_SEED_OFFSET, run_episodes
-from sb3_mat.imitation.mat_fd import MATfD
+from sb3_mat.uav.baselines import BASELINES, PlannerPerLayout, make_baseline
+from sb3_mat.uav.episodes import VALIDATION_SEED_OFFSET, run_episodes
+from sb3_mat.uav.imitation import MATfD
 
 DEMONSTRATION_KEYS = (
     "planner", "clean_episodes", "noisy_episodes", "noise", "pretrain_steps",
@@ -33,9 +33,9 @@ def learn_from_demonstrations(
 ) -> dict[str, Any]:
     """Fill ``model`` with a planner's demonstrations and pretrain it (the ``demonstrations`` of a preset).
 
-    ``spec`` holds ``planner`` (a baseline name of :mod:`sb3_mat.baselines`; optional ``planner_kwargs``
+    ``spec`` holds ``planner`` (a baseline name of :mod:`sb3_mat.uav.baselines`; optional ``planner_kwargs``
     for its constructor; on a random-layout scenario, GREEDY or ROLLOUT planned for each episode's layout,
-    :class:`~sb3_mat.baselines.PlannerPerLayout`), ``clean_episodes`` and ``noisy_episodes`` (per env copy, flown
+    :class:`~sb3_mat.uav.baselines.PlannerPerLayout`), ``clean_episodes`` and ``noisy_episodes`` (per env copy, flown
     by the planner without and with ``noise``), ``pretrain_steps`` (at the actors' ``pretrain_learning_rate``; 0:
     none, the demonstrations only fill the replay), and ``dagger_rounds`` rounds of ``dagger_episodes`` episodes
     flown by the model (with ``noise``) and labelled by the planner, each followed by ``dagger_steps`` more

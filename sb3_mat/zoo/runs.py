@@ -24,8 +24,8 @@ from typing import Any
 
 import yaml
 
+from sb3_mat.common.files import atomic_path
 from sb3_mat.envs.config import MecConfig
-from sb3_mat.files import atomic_path
 
 ALGO = "mat"
 

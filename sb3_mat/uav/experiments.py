@@ -11,15 +11,17 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from sb3_mat.baselines import make_baseline
+from sb3_mat.common.evaluation import seed_interval
 from sb3_mat.envs import make_vec_env
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.registration import env_id, layout_of, scenario_config
-from sb3_mat.evaluation import EpisodeMetrics, run_episodes, seed_interval
-from sb3_mat.loading import CorruptCheckpoint, UnsafeCheckpoint, load_mat
 from sb3_mat.mat import MAT
-from sb3_mat.reporting import paper_level_line, plot_metrics, plot_training_curves, plot_trajectories, summary_table
-from sb3_mat.zoo import ALGO, get_model_path, load_env_config, read_yaml, run_env_name
+from sb3_mat.mat.loading import CorruptCheckpoint, UnsafeCheckpoint, load_mat
+from sb3_mat.uav import policy as _registers_uav_policy  # noqa: F401  (load_mat rebuilds its checkpoints)
+from sb3_mat.uav.baselines import make_baseline
+from sb3_mat.uav.episodes import EpisodeMetrics, run_episodes
+from sb3_mat.uav.reporting import paper_level_line, plot_metrics, plot_training_curves, plot_trajectories, summary_table
+from sb3_mat.zoo.runs import ALGO, get_model_path, load_env_config, read_yaml, run_env_name
 
 BASELINE_NAMES = ("ROLLOUT", "GREEDY", "CIRCLE", "RANDOM")
 
@@ -30,7 +32,7 @@ class CheckpointMismatch(ValueError):
 
 def load_model(model_path: Path, config: MecConfig, trusted: bool = False, trained: MecConfig | None = None) -> MAT:
     """Load a MAT checkpoint for a scenario, checking that they fit. Nothing is unpickled from the file unless
-    ``trusted`` (:func:`sb3_mat.loading.load_mat`). ``trained``: the scenario the checkpoint was trained on, when its
+    ``trusted`` (:func:`sb3_mat.mat.loading.load_mat`). ``trained``: the scenario the checkpoint was trained on, when its
     number of UAVs differs from ``config``'s: its shared actor then flies ``config``'s UAVs (:meth:`MAT.with_agents`)."""
     env = make_vec_env(1, seed=0, config=trained or config)
     try:
@@ -118,14 +120,21 @@ def demonstration_episodes(run: Path) -> int | None:
 VIEW_FIELDS = (
     "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "coverage_rings",
     "coverage_directions", "action_encoding", "reward_credit", "fairness_exponent", "obs_others", "random_starts",
-    "obs_nearest_ues", "reward_horizon", "reward_energy_exponent", "fairness_schedule",
+    "obs_nearest_ues", "reward_horizon", "reward_energy_exponent", "fairness_schedule", "saving_exponent",
 )  # fmt: skip
 
 
 # The reward fields at the paper's eq. 26: a run's episodes flown with these are its own, scored on the paper's reward.
 PAPER_REWARD = {
     name: MecConfig.__dataclass_fields__[name].default
-    for name in ("fairness_exponent", "reward_credit", "reward_horizon", "reward_energy_exponent", "fairness_schedule")
+    for name in (
+        "fairness_exponent",
+        "reward_credit",
+        "reward_horizon",
+        "reward_energy_exponent",
+        "fairness_schedule",
+        "saving_exponent",
+    )
 }
 
 
