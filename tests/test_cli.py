@@ -421,3 +421,51 @@ def test_run_appends_the_held_out_layouts_to_the_report(trained, tmp_path):
     assert report.startswith("# report\n") and "## Layouts never seen: UavMec-M2-random-v0" in report
     assert "| MAT, RL only (UavMec-M2-v0_1) |" in report and "| MAT, RL only (UavMec-M2-v0_2) |" in report
     assert "| GREEDY |" in report and (tmp_path / "heldout" / "heldout_UavMec-M2-random-v0_layout0.png").is_file()
+
+
+def test_train_takes_rl_zoo3_env_kwargs_and_hyperparams(tmp_path):
+    """A scenario no id names, trained from the shell: the run records its physics and the overrides."""
+    from sb3_mat.zoo.cli import parse_kwargs
+
+    assert parse_kwargs(["num_ues:80", "gamma:0.9", "share_actor:true", "net_arch:{pi: [8]}"], "--x") == {
+        "num_ues": 80, "gamma": 0.9, "share_actor": True, "net_arch": {"pi": [8]},
+    }  # fmt: skip
+    folder = tmp_path / "logs"
+    result = runner.invoke(app, [
+        "train", "--num-uavs", "2", "--episodes", "2", "--folder", str(folder), "--eval-every", "0", "--no-progress",
+        "--env-kwargs", "num_ues:12", "--env-kwargs", "side_length:60", "-params", "learning_starts:20",
+        "--hyperparams", "policy_kwargs:{net_arch: [8]}",
+    ])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    run = folder / "mat" / "UavMec-M2-v0_1"
+    env_config = dict(read_yaml(run / "UavMec-M2-v0" / "env_config.yml"))
+    assert (env_config["num_ues"], env_config["side_length"]) == (12, 60.0)
+    # K derived for this scenario: round(12 pi 40^2 / 60^2) = 17, capped at N = 12
+    assert env_config["obs_nearest_ues"] == 12
+    config = dict(read_yaml(run / "UavMec-M2-v0" / "config.yml"))
+    assert config["learning_starts"] == 20 and config["policy_kwargs"]["net_arch"] == [8]
+    assert config["policy_kwargs"]["share_actor"]  # the preset's other policy keys are kept
+    assert read_yaml(run / "UavMec-M2-v0" / "args.yml")["env_kwargs"] == {"num_ues": 12, "side_length": 60}
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--env-kwargs", "num_ues"], "--env-kwargs 'num_ues' is invalid: allowed KEY:VALUE"),
+        (["-params", "foo:1"], "hyperparams ['foo'] are unknown"),
+        (["--env-kwargs", "nums:1"], "unknown MecConfig field(s) ['nums']"),
+        (["--env-kwargs", "num_ues:0"], "MecConfig.num_ues=0 is invalid"),
+    ],
+)
+def test_train_refuses_bad_kwargs_in_one_line(tmp_path, args, message):
+    result = runner.invoke(app, ["train", "--episodes", "1", "--folder", str(tmp_path), *args])
+    assert result.exit_code == 2 and message in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "mat").exists()  # nothing written
+
+
+def test_presets_lists_them_and_what_a_scenario_gives_mat():
+    result = runner.invoke(app, ["presets", "--num-uavs", "5", "--env-kwargs", "num_ues:80", "--env-kwargs", "side_length:150"])
+    assert result.exit_code == 0, result.output
+    assert result.output.startswith("mat (default): RL alone")
+    # 80 pi (20 + 20)^2 / 150^2 = 17.87 -> 18 tokens; reach 20 / 150
+    assert "UavMec-M5-v0 (M=5, N=80, L=150 m) gives mat: obs_nearest_ues=18 UE tokens, waypoint_reach=0.1333" in result.output

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import warnings
 from collections import deque
 from typing import Any, ClassVar, TypeVar
 
@@ -23,6 +24,14 @@ from sb3_mat.policies.mat_policy import MATPolicy, MultiAgentActor, MultiAgentCr
 
 SelfMAT = TypeVar("SelfMAT", bound="MAT")
 PRECISIONS = ("fp32", "bf16")
+
+
+def native_bf16() -> bool:
+    """Whether this CPU multiplies bfloat16 matrices natively (oneDNN's check: avx512_bf16, or AMX)."""
+    try:
+        return bool(th.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return False
 # the replay buffer's arguments that MAT fills in itself, not replay_buffer_kwargs
 _BUFFER_ARGUMENTS = {"self", "args", "kwargs", "buffer_size", "observation_space", "action_space", "device", "n_envs",
                      "num_agents", "gamma"}  # fmt: skip
@@ -225,6 +234,12 @@ class MAT(SavingMixin, DDPG):
             raise ValueError(f"parameter_noise={self.parameter_noise!r} is invalid: allowed True or False")
         if self.precision not in PRECISIONS:
             raise ValueError(f"precision={self.precision!r} is invalid: allowed one of {PRECISIONS}")
+        if self.precision == "bf16" and self.device.type == "cpu" and not native_bf16():
+            warnings.warn(
+                "precision='bf16' on a CPU without native bfloat16 (avx512_bf16 or AMX): its matrix products run about "
+                "15x slower than fp32 there (measured on an AMD EPYC without avx512); precision='fp32' is faster",
+                stacklevel=3,
+            )
 
     def _setup_model(self) -> None:
         self._check_settings()

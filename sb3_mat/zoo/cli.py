@@ -126,8 +126,18 @@ def train(
         Path | None,
         typer.Option(help="continue this interrupted or killed run folder from its last checkpoint (other options: ignored)"),
     ] = None,
+    env_kwargs: Annotated[
+        list[str] | None,
+        typer.Option(help="a MecConfig field of the scenario, KEY:VALUE (repeat), e.g. --env-kwargs num_ues:80"),
+    ] = None,
+    hyperparams: Annotated[
+        list[str] | None,
+        typer.Option("--hyperparams", "-params", help="override a preset's setting, KEY:VALUE (repeat), e.g. -params batch_size:256"),
+    ] = None,
 ) -> None:
-    """Train MAT with a preset and write the run in rl-zoo3's layout."""
+    """Train MAT with a preset (default: mat, RL alone) and write the run in rl-zoo3's layout.
+
+    Any scenario: --num-uavs 5 --env-kwargs num_ues:80 --env-kwargs side_length:150."""
     from sb3_mat.zoo.training import resume as resume_run
     from sb3_mat.zoo.training import train as train_run
 
@@ -138,12 +148,15 @@ def train(
     if preset not in PRESETS:
         raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
     name = _num_uavs_env(env, num_uavs)
+    scenario, overrides = parse_kwargs(env_kwargs or [], "--env-kwargs"), parse_kwargs(hyperparams or [], "--hyperparams")
     args = {
         "episodes": episodes,
         "preset": preset,
         "folder": str(folder),
         "eval_every": eval_every,
         "eval_episodes": eval_episodes,
+        "env_kwargs": scenario,
+        "hyperparams": overrides,
     }
     run = train_run(
         name,
@@ -159,8 +172,49 @@ def train(
         args=args,
         checkpoint_every=checkpoint_every,
         announce=lambda text: typer.echo(text, err=True),
+        hyperparams=overrides,
+        env_kwargs=scenario,
     )
     typer.echo(f"wrote {run}")
+
+
+@app.command("presets")
+@one_line_errors
+def list_presets(
+    num_uavs: Annotated[int, typer.Option(help="M of the scenario whose derived settings to show")] = 3,
+    env: Annotated[str | None, typer.Option(help="scenario id instead of --num-uavs")] = None,
+    env_kwargs: Annotated[list[str] | None, typer.Option(help="a MecConfig field, KEY:VALUE (repeat)")] = None,
+) -> None:
+    """List the presets, and what a scenario gives them (the only settings that differ between scenarios)."""
+    from sb3_mat.envs.registration import scenario_config
+    from sb3_mat.uav.presets import derived
+
+    for name, spec in PRESETS.items():
+        typer.echo(f"{name}{' (default)' if name == DEFAULT_PRESET else ''}: {spec.help}")
+    name = _num_uavs_env(env, num_uavs)
+    config = scenario_config(name, **parse_kwargs(env_kwargs or [], "--env-kwargs"))
+    given = derived(config)
+    typer.echo(
+        f"{name} (M={config.num_uavs}, N={config.num_ues}, L={config.side_length:g} m) gives mat: "
+        f"obs_nearest_ues={given['obs_nearest_ues']} UE tokens, waypoint_reach={given['waypoint_reach']:.4g} (d^max / L)"
+    )
+
+
+def parse_kwargs(items: list[str], what: str) -> dict[str, Any]:
+    """rl-zoo3's ``KEY:VALUE`` pairs, each value read as YAML (``80``, ``0.9``, ``true``, ``{pi: [64, 64]}``): nothing
+    is evaluated as code. A bad pair is a one-line error naming it."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition(":")
+        if not sep or not key.strip() or not value.strip():
+            raise CliError(f"{what} {item!r} is invalid: allowed KEY:VALUE, e.g. num_ues:80")
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise CliError(f"{what} {item!r} is invalid: its value is not YAML (a number, true/false, [..] or {{..}})") from None
+    return out
 
 
 def _interrupt_on_sigterm() -> None:
@@ -584,7 +638,7 @@ def pretrained(
 @one_line_errors
 def sweep(
     env: Annotated[str, typer.Option(help="scenario id")] = "UavMec-M3-v0",
-    preset: Annotated[str, typer.Option(help=f"hyperparameters: one of {sorted(PRESETS)}")] = "rl",
+    preset: Annotated[str, typer.Option(help=PRESET_HELP)] = DEFAULT_PRESET,
     seeds: Annotated[list[int] | None, typer.Option(help="training seeds (repeat the option; default 0, 1, 2)")] = None,
     episodes: Annotated[int, typer.Option(help="training episodes per trial")] = 2000,
     variant: Annotated[

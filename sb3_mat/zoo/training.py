@@ -18,7 +18,7 @@ from sb3_mat.uav.callbacks import PaperMetricsCallback
 from sb3_mat.uav.demonstrations import learn_from_demonstrations
 from sb3_mat.uav.episodes import HELDOUT_SEED_FLOOR, VALIDATION_SEED_OFFSET
 from sb3_mat.uav.imitation import MATfD
-from sb3_mat.uav.presets import DEFAULT_PRESET, get_preset, total_timesteps
+from sb3_mat.uav.presets import DEFAULT_PRESET, PRESET_FIELDS, get_preset, total_timesteps
 from sb3_mat.zoo.checkpoints import (
     CHECKPOINTS,
     RunCheckpointCallback,
@@ -97,6 +97,7 @@ def train(
             f"--seed {seed} is invalid: allowed 0 <= seed < {HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET} "
             f"(reset seeds from {HELDOUT_SEED_FLOOR} on are the held-out layouts, never trained on)"
         )
+    _check_hyperparams(hyperparams or {})
     spec = get_preset(preset_name).with_overrides(hyperparams)
     num_envs, demonstrations = spec.num_envs, spec.demonstrations
     config = spec.scenario(scenario_config(env_id, **(env_kwargs or {})))
@@ -215,6 +216,18 @@ def _learn(
 def _checkpoint_of(run: Path) -> int | None:
     pointer = run / CHECKPOINTS / "latest.yml"
     return int(read_yaml(pointer)["timesteps"]) if pointer.is_file() else None
+
+
+def _check_hyperparams(hyperparams: dict[str, Any]) -> None:
+    """A one-line error for an override that is neither a MAT keyword nor a preset field."""
+    import inspect
+
+    allowed = set(PRESET_FIELDS)
+    for cls in (MAT, MATfD):
+        allowed |= {p for p in inspect.signature(cls.__init__).parameters if not p.startswith("_")} - {"self", "policy", "env", "args", "kwargs"}
+    unknown = sorted(set(hyperparams) - allowed)
+    if unknown:
+        raise ValueError(f"hyperparams {unknown} are unknown: allowed MAT's keywords and {list(PRESET_FIELDS)}: {sorted(allowed)}")
 
 
 def _callbacks(
