@@ -464,7 +464,8 @@ def test_train_refuses_bad_kwargs_in_one_line(tmp_path, args, message):
 
 
 def test_presets_lists_them_and_what_a_scenario_gives_mat():
-    result = runner.invoke(app, ["presets", "--num-uavs", "5", "--env-kwargs", "num_ues:80", "--env-kwargs", "side_length:150"])
+    scenario = ["--num-uavs", "5", "--env-kwargs", "num_ues:80", "--env-kwargs", "side_length:150"]
+    result = runner.invoke(app, ["presets", *scenario])
     assert result.exit_code == 0, result.output
     assert result.output.startswith("mat (default): RL alone")
     # 80 pi (20 + 20)^2 / 150^2 = 17.87 -> 18 tokens; reach 20 / 150

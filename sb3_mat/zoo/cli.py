@@ -132,7 +132,7 @@ def train(
     ] = None,
     hyperparams: Annotated[
         list[str] | None,
-        typer.Option("--hyperparams", "-params", help="override a preset's setting, KEY:VALUE (repeat), e.g. -params batch_size:256"),
+        typer.Option("--hyperparams", "-params", help="a preset setting to override, KEY:VALUE (repeat): -params gamma:0.9"),
     ] = None,
 ) -> None:
     """Train MAT with a preset (default: mat, RL alone) and write the run in rl-zoo3's layout.
@@ -213,7 +213,7 @@ def parse_kwargs(items: list[str], what: str) -> dict[str, Any]:
         try:
             out[key.strip()] = yaml.safe_load(value)
         except yaml.YAMLError:
-            raise CliError(f"{what} {item!r} is invalid: its value is not YAML (a number, true/false, [..] or {{..}})") from None
+            raise CliError(f"{what} {item!r} is invalid: its value is not YAML (a number, true, [..], {{..}})") from None
     return out
 
 

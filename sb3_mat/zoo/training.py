@@ -224,10 +224,11 @@ def _check_hyperparams(hyperparams: dict[str, Any]) -> None:
 
     allowed = set(PRESET_FIELDS)
     for cls in (MAT, MATfD):
-        allowed |= {p for p in inspect.signature(cls.__init__).parameters if not p.startswith("_")} - {"self", "policy", "env", "args", "kwargs"}
+        names = {p for p in inspect.signature(cls.__init__).parameters if not p.startswith("_")}
+        allowed |= names - {"self", "policy", "env", "args", "kwargs"}
     unknown = sorted(set(hyperparams) - allowed)
     if unknown:
-        raise ValueError(f"hyperparams {unknown} are unknown: allowed MAT's keywords and {list(PRESET_FIELDS)}: {sorted(allowed)}")
+        raise ValueError(f"hyperparams {unknown} are unknown: allowed MAT's keywords and the preset fields: {sorted(allowed)}")
 
 
 def _callbacks(
