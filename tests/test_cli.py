@@ -413,10 +413,10 @@ def test_evaluate_on_held_out_layouts_per_layout_against_greedy_planned_for_each
 
 
 def test_run_appends_the_held_out_layouts_to_the_report(trained, tmp_path):
-    from sb3_mat.zoo.cli import _heldout_report
+    from sb3_mat.zoo.report import heldout_report
 
     (tmp_path / "report.md").write_text("# report\n")
-    _heldout_report([("MAT, RL only", trained)], tmp_path, 2, 2, True, False, [2])
+    heldout_report([("MAT, RL only", trained)], tmp_path, 2, 2, True, False, [2])
     report = (tmp_path / "report.md").read_text()
     assert report.startswith("# report\n") and "## Layouts never seen: UavMec-M2-random-v0" in report
     assert "| MAT, RL only (UavMec-M2-v0_1) |" in report and "| MAT, RL only (UavMec-M2-v0_2) |" in report

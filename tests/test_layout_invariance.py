@@ -94,11 +94,11 @@ def test_a_random_layout_run_flies_held_out_layouts_of_another_n(anywhere, tmp_p
 
 
 def test_run_reports_random_layout_runs_and_draws_one_on_several_layouts(anywhere, tmp_path):
-    from sb3_mat.zoo.cli import _heldout_report
+    from sb3_mat.zoo.report import heldout_report
 
     root, _ = anywhere
     (tmp_path / "report.md").write_text("# report\n")
-    _heldout_report([], tmp_path, 1, 2, True, False, [2], [("MAT, RL on random layouts", root)])
+    heldout_report([], tmp_path, 1, 2, True, False, [2], [("MAT, RL on random layouts", root)])
     report = (tmp_path / "report.md").read_text()
     assert "| MAT, RL on random layouts (UavMec-M2-random-v0_1) |" in report and "| GREEDY |" in report
     assert "heldout/heldout_UavMec-M2-random-v0_across.png" in report
@@ -106,7 +106,7 @@ def test_run_reports_random_layout_runs_and_draws_one_on_several_layouts(anywher
     assert (tmp_path / "heldout" / "heldout_UavMec-M2-random-v0_across.png").is_file()
     # with runs that fly any M too, those are drawn (the anym/ checkpoints, not the any/ ones)
     (tmp_path / "report.md").write_text("# report\n")
-    _heldout_report([], tmp_path, 1, 2, True, False, [2], [("from GREEDY", root)], [("RL, any M", root)])
+    heldout_report([], tmp_path, 1, 2, True, False, [2], [("from GREEDY", root)], [("RL, any M", root)])
     report = (tmp_path / "report.md").read_text()
     assert "| from GREEDY (UavMec-M2-random-v0_1) |" in report and "| RL, any M (UavMec-M2-random-v0_1) |" in report
     assert "several layouts: RL, any M (UavMec-M2-random-v0_1)]" in report

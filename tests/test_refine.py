@@ -325,7 +325,7 @@ def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_the
     from pathlib import Path
 
     from sb3_mat.uav.heldout import evaluate_heldout
-    from sb3_mat.zoo.cli import _heldout_report
+    from sb3_mat.zoo.report import heldout_report
     from sb3_mat.zoo.training import train
 
     seeing = train("UavMec-M3-random-v0", "mat-any", episodes=2, folder=tmp_path / "seeing", eval_every=0,
@@ -335,7 +335,7 @@ def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_the
     blind = train("UavMec-M3-random-v0", "mat-any", episodes=2, folder=tmp_path / "blind", eval_every=0, threads=1,
                   checkpoint_every=0, hyperparams=no_tokens)  # fmt: skip
     (tmp_path / "report.md").write_text("# report\n")
-    _heldout_report([], tmp_path, 1, 1, False, False, [3], [("RL", tmp_path / "seeing"), ("blind", tmp_path / "blind")])
+    heldout_report([], tmp_path, 1, 1, False, False, [3], [("RL", tmp_path / "seeing"), ("blind", tmp_path / "blind")])
     report = (tmp_path / "report.md").read_text()
     assert f"| RL ({seeing.name}), refined #1 |" in report and f"| RL ({seeing.name}), refined #2 |" in report
     assert f"| blind ({blind.name}) |" in report and f"| blind ({blind.name}), refined" not in report

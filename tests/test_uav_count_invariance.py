@@ -161,14 +161,14 @@ def test_num_uavs_needs_heldout_on_the_command_line(tmp_path):
 
 
 def test_run_flies_any_m_runs_on_the_scenarios_they_were_not_trained_for(tmp_path):
-    from sb3_mat.zoo.cli import _heldout_report
+    from sb3_mat.zoo.report import heldout_report
     from sb3_mat.zoo.training import train
 
     root = tmp_path / "anym"
     train("UavMec-M2-random-v0", "mat-any", episodes=8, folder=root, eval_every=1, eval_episodes=1, threads=1,
           checkpoint_every=0, hyperparams={"learning_starts": 20})  # fmt: skip
     (tmp_path / "report.md").write_text("# report\n")
-    _heldout_report([], tmp_path, 1, 1, True, False, [2, 3], any_m=[("MAT, any M", root)])
+    heldout_report([], tmp_path, 1, 1, True, False, [2, 3], any_m=[("MAT, any M", root)])
     report = (tmp_path / "report.md").read_text()
     assert "## Layouts never seen: UavMec-M2-random-v0" in report and "| MAT, any M (UavMec-M2-random-v0_1) |" in report
     # the M = 3 section: the same run, flying 3 UAVs

@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 import csv
-import functools
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any
 
 import numpy as np
 import typer
 
 from sb3_mat.uav.presets import DEFAULT_PRESET, presets
+from sb3_mat.zoo.errors import CliError, one_line_errors
+from sb3_mat.zoo.report import heldout_report, report_folders
 
 PRESETS = presets()
 
@@ -20,31 +19,10 @@ PRESET_HELP = f"hyperparameters: one of {sorted(PRESETS)} (default {DEFAULT_PRES
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="MAT for multi-UAV mobile edge computing.")
 
-F = TypeVar("F", bound=Callable[..., Any])
-
 
 @app.callback()
 def _group() -> None:
     """MAT for multi-UAV mobile edge computing: train, evaluate, reproduce the paper."""
-
-
-class CliError(Exception):
-    """An error reported to the user as one line, without a traceback."""
-
-
-def one_line_errors(fn: F) -> F:
-    """Turn the errors a user can cause (bad values, missing files) into one clear line and exit code 2."""
-
-    @functools.wraps(fn)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return fn(*args, **kwargs)
-        except (CliError, ValueError, FileNotFoundError, KeyError, FloatingPointError) as err:
-            message = err.args[0] if err.args else str(err)
-            typer.secho(f"error: {message}", err=True, fg=typer.colors.RED)
-            raise typer.Exit(2) from None
-
-    return wrapper  # type: ignore[return-value]
 
 
 @app.command()
@@ -370,55 +348,6 @@ def evaluate(
     typer.echo(f"wrote {out / ('results_' + env + '.json')} and figures in {out}")
 
 
-def _latest_ids(latest: int, seeds: int) -> list[int]:
-    """The ids of the latest ``seeds`` runs when the newest is ``latest`` (none when it is 0)."""
-    return list(range(max(1, latest - seeds + 1), latest + 1))
-
-
-def _report(
-    folder: Path | list[tuple[str, Path]],
-    out: Path,
-    seeds: int,
-    episodes: int,
-    seed: int,
-    uav_counts: list[int],
-    command: str,
-    load_best: bool = False,
-    trusted: bool = False,
-    curve_folders: list[tuple[str, Path]] | None = None,
-) -> None:
-    """Evaluate the latest ``seeds`` runs of each scenario: of one folder (labelled MAT) or of labelled folders.
-    ``curve_folders`` hold runs shipped without a model: their training curves and records join the report
-    (where they have a run of the scenario)."""
-    from sb3_mat.envs.registration import env_id
-    from sb3_mat.uav.experiments import evaluate_groups, write_report
-    from sb3_mat.zoo.runs import ALGO, get_latest_run_id
-
-    folders = [("MAT", folder)] if isinstance(folder, Path) else folder
-    summaries = []
-    for m in uav_counts:
-        name = env_id(m)
-        groups = []
-        for label, path in folders:
-            latest = get_latest_run_id(path / ALGO, name)
-            if latest == 0:
-                raise CliError(f"no run of mat on {name} under {path / ALGO}: train one with 'sb3-mat train --num-uavs {m}'")
-            groups.append((label, path, _latest_ids(latest, seeds)))
-        curves_only = []
-        for label, path in curve_folders or []:
-            latest = get_latest_run_id(path / ALGO, name)
-            if latest:
-                curves_only.append((label, path, _latest_ids(latest, seeds)))
-        summary = evaluate_groups(
-            groups, name, out, episodes, seed, load_best=load_best, trusted=trusted, curves_only=curves_only
-        )
-        count = ", ".join(f"{label}: {len(ids)}" for label, _, ids in groups)
-        typer.echo(f"\n{name} (training seeds {count}; {episodes} episodes each)\n{summary['table']}")
-        summaries.append(summary)
-    path = write_report(summaries, out, command)
-    typer.echo(f"\nwrote {path} and the figures beside it")
-
-
 @app.command()
 @one_line_errors
 def reproduce(
@@ -451,7 +380,7 @@ def reproduce(
                 typer.echo(f"wrote {run}")
     command = f"sb3-mat reproduce --seeds {seeds} --episodes {episodes} --preset {preset} --folder {folder} --out {out}"
     command += " --load-best" if load_best else ""
-    _report(folder, out, seeds, eval_episodes, 0, counts, command, load_best=load_best)
+    report_folders(folder, out, seeds, eval_episodes, 0, counts, command, load_best=load_best)
 
 
 @app.command()
@@ -490,121 +419,13 @@ def run(
     command = f"sb3-mat run --folder {folder} --out {out}" + (" --load-best" if load_best else "")
     command += f" --rl-folder {rl_folder}" if rl_folder is not None else ""
     paper = [("MAT, paper preset", folder / "paper")] if (folder / "paper").is_dir() else []
-    _report(folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted, curve_folders=paper)
+    report_folders(
+        folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted, curve_folders=paper
+    )
     if heldout:
         anywhere = [("MAT on random layouts, from GREEDY", folder / "any")] if (folder / "any").is_dir() else []
         any_m = [("MAT on random layouts, RL only, any M", folder / "anym")] if (folder / "anym").is_dir() else []
-        _heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4], anywhere, any_m)
-
-
-@dataclass(frozen=True)
-class _Kind:
-    """One kind of run in the held-out report: its label, its logs folder, whether it trained on random layouts, and
-    whether its runs fly any number of UAVs (then a scenario's M it has no run of is flown by its runs of another M)."""
-
-    label: str
-    folder: Path
-    random_layout: bool = False
-    any_m: bool = False
-
-    def latest(self, m: int, uav_counts: list[int]) -> tuple[str, int]:
-        """The scenario id of this kind's runs that fly M = ``m``, and its latest run number (0: none)."""
-        from sb3_mat.envs.registration import env_id
-        from sb3_mat.zoo.runs import ALGO, get_latest_run_id
-
-        name = env_id(m, random_layout=self.random_layout)
-        latest = get_latest_run_id(self.folder / ALGO, name)
-        for trained in [k for k in uav_counts if k != m] if self.any_m and not latest else []:
-            name = env_id(trained, random_layout=True)
-            if latest := get_latest_run_id(self.folder / ALGO, name):
-                break
-        return name, latest
-
-
-def _sees_ues(run: Path) -> bool:
-    """Whether a run's view holds UE tokens (``obs_nearest_ues``), what a refinement at flight time reads."""
-    from sb3_mat.zoo.runs import load_env_config, run_env_name
-
-    return bool(load_env_config(run, run_env_name(run)).obs_nearest_ues)
-
-
-def _heldout_report(
-    folders: Path | list[tuple[str, Path]],
-    out: Path,
-    seeds: int,
-    layouts: int,
-    load_best: bool,
-    trusted: bool,
-    uav_counts: list[int],
-    anywhere: list[tuple[str, Path]] | None = None,
-    any_m: list[tuple[str, Path]] | None = None,
-) -> None:
-    """The latest ``seeds`` runs of each folder and scenario on ``layouts`` held-out UE layouts, against GREEDY
-    planned per layout: printed, and appended to the report. ``anywhere`` holds folders of runs trained on the
-    random-layout scenarios (``UavMec-M<M>-random-v0``). ``any_m`` holds such folders whose runs fly any number of UAVs
-    (the shipped ``anym/``): where one has no run of a scenario's M, its runs of another M of ``uav_counts`` fly it.
-    One run is also drawn on several layouts: the first of ``any_m``'s, else the first of ``anywhere``'s."""
-    from sb3_mat.uav.heldout import evaluate_heldout, refined_suffixes
-    from sb3_mat.uav.refine import DEFAULTS as REFINE  # the report flies the runs that see UEs refined at flight time
-    from sb3_mat.zoo.runs import ALGO
-
-    # twice: each UAV from its own observation (the defaults), and in order from all of them, every UE scored (the
-    # state as common knowledge)
-    refinements = [dict(REFINE), {**REFINE, "coordination": "common", "tokens": "all"}]
-
-    kinds = [_Kind("MAT", folders)] if isinstance(folders, Path) else [_Kind(*k) for k in folders]
-    kinds += [_Kind(label, path, random_layout=True) for label, path in anywhere or []]
-    kinds += [_Kind(label, path, random_layout=True, any_m=True) for label, path in any_m or []]
-    sections = []
-    for m in uav_counts:
-        runs: list[Path] = []
-        labels: list[str] = []
-        first: dict[_Kind, int] = {}  # each random-layout kind with runs: the index of its first one
-        for kind in kinds:
-            name, latest = kind.latest(m, uav_counts)
-            ids = _latest_ids(latest, seeds)
-            if kind.random_layout and ids:
-                first[kind] = len(runs)
-            runs += [kind.folder / ALGO / f"{name}_{i}" for i in ids]
-            labels += [kind.label] * len(ids)
-        candidates = sorted(first, key=lambda kind: not kind.any_m)  # the any-M kinds first, else in order
-        across = first[candidates[0]] if candidates else None
-        refined = any(_sees_ues(run) for run in runs)
-        summary = evaluate_heldout(
-            runs,
-            out / "heldout",
-            layouts,
-            ("GREEDY",),
-            load_best,
-            trusted,
-            figures=1,
-            labels=labels,
-            across=across,
-            num_uavs=m,
-            refine=refinements if refined else None,
-        )
-        typer.echo(f"\n{summary['table']}")
-        figure = f"heldout/heldout_{summary['env']}_layout0.png"
-        section = f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n"
-        if refined:
-            section += "\n"
-            for suffix, knobs in zip(refined_suffixes(len(refinements)), refinements, strict=True):
-                shown = ", ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v!r}" for k, v in knobs.items())
-                row = suffix.lstrip(", ")
-                section += f"Rows \"{row}\": the run's moves refined at flight time, `CoverageRefined({shown})`.\n"
-            section += (
-                "With `coordination='none'` each UAV decides from its own observation; with `'common'` the UAVs decide "
-                "in index order, each from all UAVs' observations (the state as common knowledge, no message), and "
-                "`tokens='all'` scores every UE, not only those the policy sees.\n"
-            )
-        section += f"\n![trajectories]({figure})\n"
-        if across is not None:
-            drawn = f"{labels[across]} ({runs[across].name})"
-            section += f"\n![one policy on several layouts: {drawn}](heldout/heldout_{summary['env']}_across.png)\n"
-        sections.append(section)
-    with open(out / "report.md", "a") as f:
-        f.write("\n" + "\n".join(sections))
-    typer.echo(f"\nappended the held-out layouts to {out / 'report.md'}")
+        heldout_report(folders, out, seeds, heldout, load_best, trusted, [3, 4], anywhere, any_m)
 
 
 @app.command()
