@@ -433,7 +433,7 @@ def test_train_takes_rl_zoo3_env_kwargs_and_hyperparams(tmp_path):
     folder = tmp_path / "logs"
     result = runner.invoke(app, [
         "train", "--num-uavs", "2", "--episodes", "2", "--folder", str(folder), "--eval-every", "0", "--no-progress",
-        "--env-kwargs", "num_ues:12", "--env-kwargs", "side_length:60", "-params", "learning_starts:20",
+        "--env-kwargs", "num_ues:12", "--env-kwargs", "side_length:60", "-params", "learning_starts:5",
         "--hyperparams", "policy_kwargs:{net_arch: [8]}",
     ])  # fmt: skip
     assert result.exit_code == 0, result.output
@@ -443,7 +443,7 @@ def test_train_takes_rl_zoo3_env_kwargs_and_hyperparams(tmp_path):
     # K derived for this scenario: round(12 pi 40^2 / 60^2) = 17, capped at N = 12
     assert env_config["obs_nearest_ues"] == 12
     config = dict(read_yaml(run / "UavMec-M2-v0" / "config.yml"))
-    assert config["learning_starts"] == 20 and config["policy_kwargs"]["net_arch"] == [8]
+    assert config["learning_starts"] == 5 and config["policy_kwargs"]["net_arch"] == [8]
     assert config["policy_kwargs"]["share_actor"]  # the preset's other policy keys are kept
     assert read_yaml(run / "UavMec-M2-v0" / "args.yml")["env_kwargs"] == {"num_ues": 12, "side_length": 60}
 

@@ -199,3 +199,17 @@ def test_runs_without_a_model_join_the_report_as_training_curves(runs, tmp_path)
     report = write_report([summary], tmp_path / "out", "test").read_text()
     assert "MAT, paper preset (UavMec-M2-v0_1): its training curve is in the figure below" in report
     assert "f^e at T 0.600, f^u 0.950, return per agent 202" in report
+
+
+def test_a_short_run_still_trains(tmp_path):
+    """mat waits 2000 timesteps before learning; a 4-episode run (4 x 20 x 2 = 160 timesteps) waits a tenth of
+    itself instead, and takes gradient steps."""
+    from sb3_mat.zoo.runs import read_yaml
+
+    said = []
+    run = train("UavMec-M2-v0", "mat", 4, 0, tmp_path, eval_every=0, checkpoint_every=0, announce=said.append,
+                hyperparams={"num_envs": 1, "policy_kwargs": {"net_arch": [8]}})  # fmt: skip
+    assert read_yaml(run / "UavMec-M2-v0" / "config.yml")["learning_starts"] == 16
+    assert "learning_starts 2000 -> 16: a tenth of this run's 160 timesteps" in said
+    model = MAT.load(run / "UavMec-M2-v0.zip")
+    assert model._n_updates > 0

@@ -301,9 +301,9 @@ def evaluate(
         ),
     ] = None,
 ) -> None:
-    """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same layout (or, with --heldout,
-    on UE layouts training never saw, per layout and on average, against GREEDY (and --baseline ROLLOUT) planned
-    for each)."""
+    """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same episodes.
+
+    With --heldout, on UE layouts training never saw, against GREEDY (and --baseline ROLLOUT) planned for each."""
     from sb3_mat.uav.experiments import evaluate_folder
 
     if algo != "mat":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -110,10 +111,15 @@ def train(
     if threads is not None:
         th.set_num_threads(threads)
 
+    n_timesteps = total_timesteps(episodes, config.num_uavs, config.num_slots)
+    starts = mat_kwargs.get("learning_starts", 100)
+    if starts > n_timesteps // SHORT_RUN:  # a short run still trains: random actions for a tenth of it at most
+        mat_kwargs["learning_starts"] = n_timesteps // SHORT_RUN
+        if announce is not None:
+            announce(f"learning_starts {starts} -> {n_timesteps // SHORT_RUN}: a tenth of this run's {n_timesteps} timesteps")
     run = new_run_folder(folder, env_id)
     env = make_vec_env(num_envs, seed=seed, monitor_file=str(run / "0"), config=config)
     model = spec.algorithm(spec.policy, env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **mat_kwargs)
-    n_timesteps = total_timesteps(episodes, config.num_uavs, config.num_slots)
     recorded = {**mat_kwargs, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
     if spec.env_kwargs:
         recorded["env_kwargs"] = dict(spec.env_kwargs)
@@ -211,11 +217,16 @@ def _learn(
     if status == "finished":
         remove_checkpoints(run)
     write_status(run, env_id, status, model.num_timesteps, n_timesteps, checkpoint=_checkpoint_of(run))
+    if model._n_updates == 0:
+        warnings.warn(f"{run} took no gradient step: its model is untrained (stopped before learning_starts?)", stacklevel=2)
 
 
 def _checkpoint_of(run: Path) -> int | None:
     pointer = run / CHECKPOINTS / "latest.yml"
     return int(read_yaml(pointer)["timesteps"]) if pointer.is_file() else None
+
+
+SHORT_RUN = 10  # learning_starts is at most 1 / SHORT_RUN of a run's timesteps
 
 
 def _check_hyperparams(hyperparams: dict[str, Any]) -> None:
