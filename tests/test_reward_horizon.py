@@ -125,3 +125,26 @@ def test_runs_are_scored_on_the_papers_reward_whatever_they_learnt():
     learnt = MecConfig(fairness_exponent=3.0, reward_horizon="episode", reward_energy_exponent=4.0)
     assert learnt.replace(**PAPER_REWARD) == MecConfig()
     assert MecConfig(reward_credit="difference").replace(**PAPER_REWARD) == MecConfig()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_saving_exponent_rewards_the_share_of_local_energy_saved(backend):
+    """``J_t = f^u_t (f^e_t)^k sigma_t^j``, sigma_t = 1 - (UE energy so far) / (the energy of computing every task so
+    far locally, k_n f_l^(v-1) F_n summed): the gains sum to J_T, by hand from the slots' info."""
+    k, j = 4.0, 5.0
+    env = uav_mec_v0.parallel_env(backend=backend, num_uavs=3, reward_horizon="episode", fairness_exponent=k,
+                                  saving_exponent=j)  # fmt: skip
+    env.reset(seed=3)
+    c = env.config
+    energy, local, before = 0.0, 0.0, 0.0
+    for rewards, infos in _fly(env, c.num_slots, seed=2):
+        info = infos["uav_0"]
+        energy += info["energy"]
+        local += c.energy_coeff * c.ue_cpu_hz ** (c.energy_exponent - 1) * float(np.sum(info["task_cycles"]))
+        objective = info["fairness_load"] * info["fairness_ue"] ** k * max(0.0, 1 - energy / local) ** j
+        for agent in env.possible_agents:
+            assert rewards[agent] == pytest.approx(objective - before - infos[agent]["penalty"], rel=1e-9, abs=1e-12)
+        before = objective
+    assert 0 < 1 - energy / local < 1 and before > 0  # random flight saves some energy, not all
+    with pytest.raises(ValueError, match=r"MecConfig.saving_exponent=5.0 is invalid: allowed 0 unless reward_horizon"):
+        MecConfig(saving_exponent=5.0)
