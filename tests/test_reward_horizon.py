@@ -129,8 +129,9 @@ def test_runs_are_scored_on_the_papers_reward_whatever_they_learnt():
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_saving_exponent_rewards_the_share_of_local_energy_saved(backend):
-    """``J_t = f^u_t (f^e_t)^k sigma_t^j``, sigma_t = 1 - (UE energy so far) / (the energy of computing every task so
-    far locally, k_n f_l^(v-1) F_n summed): the gains sum to J_T, by hand from the slots' info."""
+    """``J_t = (N T / E_ref) f^u_t (f^e_t)^k sigma_t^j``, sigma_t = 1 - (UE energy so far) / (the energy of computing
+    every task so far locally, k_n f_l^(v-1) F_n summed), E_ref a mean task's local energy (12 kbit x 1900 cycles/bit
+    by hand): the gains sum to J_T, by hand from the slots' info."""
     k, j = 4.0, 5.0
     env = uav_mec_v0.parallel_env(backend=backend, num_uavs=3, reward_horizon="episode", fairness_exponent=k,
                                   saving_exponent=j)  # fmt: skip
@@ -141,7 +142,8 @@ def test_saving_exponent_rewards_the_share_of_local_energy_saved(backend):
         info = infos["uav_0"]
         energy += info["energy"]
         local += c.energy_coeff * c.ue_cpu_hz ** (c.energy_exponent - 1) * float(np.sum(info["task_cycles"]))
-        objective = info["fairness_load"] * info["fairness_ue"] ** k * max(0.0, 1 - energy / local) ** j
+        scale = c.num_ues * c.num_slots / (c.energy_coeff * c.ue_cpu_hz ** (c.energy_exponent - 1) * 12e3 * 1900)
+        objective = scale * info["fairness_load"] * info["fairness_ue"] ** k * max(0.0, 1 - energy / local) ** j
         for agent in env.possible_agents:
             assert rewards[agent] == pytest.approx(objective - before - infos[agent]["penalty"], rel=1e-9, abs=1e-12)
         before = objective

@@ -144,9 +144,9 @@ class MecConfig:
         from 0: the exponent linear between knots, ``fairness_exponent`` from ``e_n`` on (a curriculum of phases).
         A training distribution, like ``random_starts``: validation and evaluation score with ``fairness_exponent``
         (:meth:`as_evaluated`).
-    :param saving_exponent: j > 0 (with ``reward_horizon="episode"``): the episode objective is ``J_t = f^u_t (f^e_t)^k
-        sigma_t^j``, ``sigma_t`` the share of the UEs' local energy over slots 1..t that offloading saved, in place of
-        the mean UE energy; 0: off (docs/MODEL.md).
+    :param saving_exponent: j > 0 (with ``reward_horizon="episode"``): the episode objective is ``J_t = (N T / E_ref)
+        f^u_t (f^e_t)^k sigma_t^j``, ``sigma_t`` the share of the UEs' local energy over slots 1..t that offloading
+        saved, in place of the mean UE energy; 0: off (docs/MODEL.md).
     """
 
     num_uavs: int = 4

@@ -368,7 +368,10 @@ class raw_env(ParallelEnv):
             assert cycles is not None
             self._local_sum += c.energy_coeff * c.ue_cpu_hz ** (c.energy_exponent - 1.0) * float(cycles.sum())
             saved = max(0.0, 1.0 - self._energy_sum / self._local_sum)  # sigma_t
-            objective = fairness_load * fairness_ue**self.fairness_exponent * saved**c.saving_exponent
+            # in the paper's reward units (1 / E_ref per UE-slot, over the episode's N T), so that the refused-move
+            # penalty p_m keeps about the weight it has beside eq. 26 and the 1 / E^j objectives
+            scale = c.num_ues * c.num_slots / c.local_task_energy
+            objective = scale * fairness_load * fairness_ue**self.fairness_exponent * saved**c.saving_exponent
         else:
             objective = sm.episode_objective(
                 fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, self.fairness_exponent, *self._energy_weight
