@@ -470,3 +470,29 @@ def test_presets_lists_them_and_what_a_scenario_gives_mat():
     assert result.output.startswith("mat (default): RL alone")
     # 80 pi (20 + 20)^2 / 150^2 = 17.87 -> 18 tokens; reach 20 / 150
     assert "UavMec-M5-v0 (M=5, N=80, L=150 m) gives mat: obs_nearest_ues=18 UE tokens, waypoint_reach=0.1333" in result.output
+
+
+def test_a_new_scenario_trains_and_evaluates_against_baselines_planned_for_it(tmp_path):
+    """train -> evaluate on a scenario no id names (N = 12 UEs on 60 m): the baselines fly the run's own scenario."""
+    folder, out = tmp_path / "logs", tmp_path / "eval"
+    trained = runner.invoke(app, [
+        "train", "--num-uavs", "2", "--episodes", "2", "--folder", str(folder), "--eval-every", "0", "--no-progress",
+        "--env-kwargs", "num_ues:12", "--env-kwargs", "side_length:60", "-params", "policy_kwargs:{net_arch: [8]}",
+    ])  # fmt: skip
+    assert trained.exit_code == 0, trained.output
+    result = runner.invoke(app, ["evaluate", "--folder", str(folder), "--env", "UavMec-M2-v0", "--episodes", "1",
+                                 "--out", str(out), "--baseline", "GREEDY", "--baseline", "RANDOM"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    summary = json.loads(next(out.glob("*.json")).read_text())
+    text = json.dumps(summary)
+    assert "modified: num_ues, side_length" in text and "GREEDY" in text
+    assert summary["config"]["num_ues"] == 12 and summary["config"]["side_length"] == 60  # the baselines' scenario
+    rows = {row["policy"]: row for row in summary["results"]}
+    assert "MAT (UavMec-M2-v0_1, modified: num_ues, side_length)" in rows and set(rows) >= {"GREEDY", "RANDOM"}
+    from sb3_mat.envs import MecConfig
+    from sb3_mat.uav.baselines import make_baseline
+    from sb3_mat.uav.episodes import run_episodes
+
+    own = MecConfig(num_uavs=2, num_ues=12, side_length=60.0)  # RANDOM flown apart on the run's scenario, same seed
+    random = run_episodes(make_baseline("RANDOM", own, np.zeros((0, 2)), seed=0), own, 1, seed=0, name="RANDOM")
+    assert rows["RANDOM"]["total_energy_j"] == pytest.approx(float(random.total_energy.mean()), rel=1e-9)
