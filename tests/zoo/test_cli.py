@@ -178,7 +178,7 @@ def run_script(name, *args):
     import sys
     from pathlib import Path
 
-    script = Path(__file__).resolve().parents[1] / "scripts" / name
+    script = Path(__file__).resolve().parents[2] / "scripts" / name
     argv, sys.argv = sys.argv, [str(script), *map(str, args)]
     try:
         runpy.run_path(str(script), run_name="__main__")

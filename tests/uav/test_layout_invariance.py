@@ -117,7 +117,7 @@ def test_path_stats_by_hand():
     from pathlib import Path
     from types import SimpleNamespace
 
-    spec = importlib.util.spec_from_file_location("path_stats", Path(__file__).parents[1] / "scripts" / "path_stats.py")
+    spec = importlib.util.spec_from_file_location("path_stats", Path(__file__).parents[2] / "scripts" / "path_stats.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     # one UAV flying east 10 m, back west 10 m, east again, then north 10 m: 3 turns, 2 of them reversals;

@@ -367,8 +367,8 @@ def test_the_refine_flight_script_tables_runs_against_greedy_on_the_tuning_layou
     from sb3_mat.zoo.runs import load_env_config, run_env_name
 
     assert not set(TUNING_LAYOUT_SEEDS) & set(HELDOUT_LAYOUT_SEEDS)
-    run = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
-    script = Path(__file__).parents[1] / "scripts/refine_flight.py"
+    run = Path(__file__).parents[2] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
+    script = Path(__file__).parents[2] / "scripts/refine_flight.py"
     figure = tmp_path / "frontier.png"
     argv = [str(script), str(run), "--tuning", "--layouts", "1", "--candidates", "8", "--fairness", "2", "3",
             "--coordination", "none", "common", "--plot", str(figure)]  # fmt: skip
@@ -400,7 +400,7 @@ def test_runs_of_one_name_in_two_folders_are_both_flown(tmp_path):
     from sb3_mat.uav.episodes import TUNING_LAYOUT_SEEDS
     from sb3_mat.uav.heldout import fly_heldout
 
-    shipped = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat"
+    shipped = Path(__file__).parents[2] / "sb3_mat/pretrained/anym/mat"
     runs = []
     for folder, source in (("s0", "UavMec-M3-random-v0_1"), ("s1", "UavMec-M3-random-v0_2")):
         runs.append(tmp_path / folder / "mat" / "UavMec-M3-random-v0_1")
@@ -421,7 +421,7 @@ def test_several_refinements_fly_as_each_alone(tmp_path):
     from sb3_mat.uav.episodes import TUNING_LAYOUT_SEEDS
     from sb3_mat.uav.heldout import fly_heldout, is_refined, refined_suffixes
 
-    run = Path(__file__).parents[1] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
+    run = Path(__file__).parents[2] / "sb3_mat/pretrained/anym/mat/UavMec-M3-random-v0_1"
     seeds = TUNING_LAYOUT_SEEDS[:2]
     knobs = [{"candidates": 8, "fairness": 2.0}, {"candidates": 8, "fairness": 4.0, "seed": 3}]
     both, _ = fly_heldout([run], seeds, (), refine=knobs)

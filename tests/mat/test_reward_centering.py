@@ -7,7 +7,7 @@ import torch as th
 
 from sb3_mat import MAT
 from sb3_mat.mat.loading import load_mat
-from tests.test_mat import fill, uav_model
+from tests.mat.test_mat import fill, uav_model
 
 
 def constant_target_critics(model, c):

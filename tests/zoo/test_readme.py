@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+README = Path(__file__).resolve().parents[2] / "README.md"
 BUDGETS = {"total_timesteps(episodes=2000, num_uavs=3)": "total_timesteps(episodes=2, num_uavs=3)",
            "model.learn(30_000 * 3)": "model.learn(300)", "episodes=10": "episodes=1"}  # fmt: skip
 
