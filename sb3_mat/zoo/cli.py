@@ -98,8 +98,9 @@ def train(
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
     verbose: Annotated[int, typer.Option(help="SB3 verbosity: 0, 1 or 2")] = 0,
     checkpoint_every: Annotated[
-        int, typer.Option(help="checkpoint with the replay buffer every this many episodes of each env copy (0: never)")
-    ] = 100,
+        int | None,
+        typer.Option(help="checkpoint every this many episodes of each env copy (0: never; default: a tenth of the run)"),
+    ] = None,
     resume: Annotated[
         Path | None,
         typer.Option(help="continue this interrupted or killed run folder from its last checkpoint (other options: ignored)"),
@@ -153,7 +154,22 @@ def train(
         hyperparams=overrides,
         env_kwargs=scenario,
     )
-    typer.echo(f"wrote {run}")
+    _say_how_it_ended(run)
+
+
+def _say_how_it_ended(run: Path) -> None:
+    """``wrote <run>``, and for a run that did not finish, how far it got and how to continue it."""
+    from sb3_mat.zoo.runs import read_status
+
+    status = read_status(run)
+    if status.get("status") == "finished":
+        typer.echo(f"wrote {run}")
+        return
+    done = f"{status.get('status')} at {status.get('timesteps')} of {status.get('n_timesteps')} timesteps"
+    if status.get("checkpoint") is not None:
+        typer.echo(f"wrote {run} ({done}); continue it with: sb3-mat train --resume {run}")
+    else:
+        typer.echo(f"wrote {run} ({done}, before its first checkpoint: it cannot be resumed)")
 
 
 @app.command("presets")

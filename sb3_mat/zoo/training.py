@@ -62,7 +62,7 @@ def train(
     hyperparams: dict[str, Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     args: dict[str, Any] | None = None,
-    checkpoint_every: int = 100,
+    checkpoint_every: int | None = None,
     after_eval: BaseCallback | None = None,
     announce: Callable[[str], None] | None = None,
 ) -> Path:
@@ -84,14 +84,15 @@ def train(
         rl-zoo3's ``--env-kwargs``.
     :param args: the command's arguments, saved in ``args.yml``.
     :param checkpoint_every: write a checkpoint with the replay buffer every this many episodes of each env copy
-        of the RL phase (0: never), for :func:`resume` (:mod:`sb3_mat.zoo.checkpoints`); removed once the run finishes.
+        of the RL phase (0: never; None: a tenth of the run, so that a run can be resumed from its first tenth on),
+        for :func:`resume` (:mod:`sb3_mat.zoo.checkpoints`); removed once the run finishes.
     :param announce: called, once the arguments are checked, with what the preset will cost (``Preset.cost``).
     :param after_eval: a callback to run after each validation (SB3's ``EvalCallback(callback_after_eval=...)``;
         its ``parent`` is the EvalCallback), e.g. to report to a hyperparameter search.
     """
     if episodes < 1:
         raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
-    _check_every(eval_every, eval_episodes, checkpoint_every)
+    _check_every(eval_every, eval_episodes, 0 if checkpoint_every is None else checkpoint_every)
     _check_threads(threads)
     if not 0 <= seed < HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET:
         raise ValueError(
@@ -101,6 +102,8 @@ def train(
     _check_hyperparams(hyperparams or {})
     spec = get_preset(preset_name).with_overrides(hyperparams)
     num_envs, demonstrations = spec.num_envs, spec.demonstrations
+    if checkpoint_every is None:  # a tenth of the run, in episodes of each env copy
+        checkpoint_every = max(1, -(-episodes // (10 * num_envs)))
     config = spec.scenario(scenario_config(env_id, **(env_kwargs or {})))
     try:
         mat_kwargs = spec.mat_kwargs(config)

@@ -496,3 +496,25 @@ def test_a_new_scenario_trains_and_evaluates_against_baselines_planned_for_it(tm
     own = MecConfig(num_uavs=2, num_ues=12, side_length=60.0)  # RANDOM flown apart on the run's scenario, same seed
     random = run_episodes(make_baseline("RANDOM", own, np.zeros((0, 2)), seed=0), own, 1, seed=0, name="RANDOM")
     assert rows["RANDOM"]["total_energy_j"] == pytest.approx(float(random.total_energy.mean()), rel=1e-9)
+
+
+def test_an_interrupted_run_says_how_to_continue_and_checkpoints_from_its_first_tenth(tmp_path, monkeypatch):
+    from sb3_mat.zoo.checkpoints import RunCheckpointCallback
+
+    save = RunCheckpointCallback.save
+
+    def save_then_interrupt(self):  # Ctrl-C right after the first checkpoint
+        save(self)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(RunCheckpointCallback, "save", save_then_interrupt)
+    folder = tmp_path / "logs"
+    result = runner.invoke(app, [
+        "train", "--num-uavs", "2", "--episodes", "20", "--folder", str(folder), "--eval-every", "0", "--no-progress",
+        "-params", "num_envs:1", "-params", "policy_kwargs:{net_arch: [8]}",
+    ])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    run = folder / "mat" / "UavMec-M2-v0_1"
+    # the default interval is a tenth of the run: 20 episodes of one copy -> every 2 episodes (2 x 20 x 2 timesteps)
+    assert read_yaml(run / "UavMec-M2-v0" / "args.yml")["checkpoint_every"] == 2
+    assert f"interrupted at 80 of 800 timesteps); continue it with: sb3-mat train --resume {run}" in result.output
