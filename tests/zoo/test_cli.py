@@ -518,3 +518,21 @@ def test_an_interrupted_run_says_how_to_continue_and_checkpoints_from_its_first_
     # the default interval is a tenth of the run: 20 episodes of one copy -> every 2 episodes (2 x 20 x 2 timesteps)
     assert read_yaml(run / "UavMec-M2-v0" / "args.yml")["checkpoint_every"] == 2
     assert f"interrupted at 80 of 800 timesteps); continue it with: sb3-mat train --resume {run}" in result.output
+
+
+def test_every_data_file_of_the_package_is_package_data():
+    """A wheel (not only an editable install) holds the files the package reads, such as uav/presets.yml."""
+    import fnmatch
+
+    import tomllib
+
+    from sb3_mat import pretrained_path
+
+    package = pretrained_path().parent
+    with open(package.parent / "pyproject.toml", "rb") as f:
+        patterns = tomllib.load(f)["tool"]["setuptools"]["package-data"]["sb3_mat"]
+    data = [p.relative_to(package).as_posix() for p in package.rglob("*")
+            if p.is_file() and p.suffix not in (".py", ".pyc") and "pretrained" not in p.parts]  # fmt: skip
+    assert "uav/presets.yml" in data
+    missed = [f for f in data if not any(fnmatch.fnmatch(f, pattern) for pattern in patterns)]
+    assert not missed, missed
