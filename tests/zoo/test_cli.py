@@ -531,8 +531,9 @@ def test_every_data_file_of_the_package_is_package_data():
     package = pretrained_path().parent
     with open(package.parent / "pyproject.toml", "rb") as f:
         patterns = tomllib.load(f)["tool"]["setuptools"]["package-data"]["sb3_mat"]
+    skipped = {"pretrained", "__pycache__"}
     data = [p.relative_to(package).as_posix() for p in package.rglob("*")
-            if p.is_file() and p.suffix not in (".py", ".pyc") and not {"pretrained", "__pycache__"} & set(p.parts)]  # fmt: skip
+            if p.is_file() and p.suffix not in (".py", ".pyc") and not skipped & set(p.parts)]  # fmt: skip
     assert "uav/presets.yml" in data
     missed = [f for f in data if not any(fnmatch.fnmatch(f, pattern) for pattern in patterns)]
     assert not missed, missed
