@@ -7,17 +7,25 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from stable_baselines3 import DDPG
 from stable_baselines3.common.noise import ActionNoise, VectorizedActionNoise
 
 from sb3_mat.common.noise import DecayingNormalNoise, ParameterNoise
 
 
-class ExplorationMixin:
+class ExplorationMixin(DDPG):
     """The exploration half of MAT's rollouts; it reads MAT's ``noise_*``, ``parameter_noise``, ``policy``,
-    ``agent_layout`` and SB3's rollout state."""
+    ``agent_layout`` and SB3's rollout state (as :class:`~sb3_mat.mat.saving.SavingMixin`, a DDPG mixin)."""
 
-    action_noise: Any
+    noise_sigma: float
+    noise_decay: float
+    noise_decay_unit: str
+    noise_min_sigma: float
+    parameter_noise: bool
+    agent_layout: Any
+    policy: Any
     _copy_episodes: int
+    _team_returns: Any
 
     def _setup_noise(self) -> None:
         """The default exploration noise (unless ``action_noise`` was given) and the parameter noise."""

@@ -260,7 +260,7 @@ class MultiAgentCritic(nn.Module):
         self.shared = shared
         self.action_features = action_features
         in_dim = state_dim + (num_agents if shared else 0)
-        side_dim = joint_action_dim + (0 if action_features is None else int(action_features.out_dim))
+        side_dim = joint_action_dim + (0 if action_features is None else int(action_features.out_dim))  # type: ignore[arg-type]  # a module attribute
         groups = 1 if shared else num_agents
         self.q_networks = nn.ModuleList(
             BatchedMLP(groups, in_dim, net_arch, 1, activation_fn, side_dim=side_dim, layer_norm=layer_norm)

@@ -38,7 +38,8 @@ class WaypointActor(MultiAgentActor):
     """
 
     def __init__(self, *args: Any, reach: float, action_encoding: str, relative: bool, **kwargs: Any) -> None:
-        super().__init__(*args, out_dim=2, **kwargs)
+        kwargs["out_dim"] = 2  # the point to fly to
+        super().__init__(*args, **kwargs)
         self.mlp.squash = False
         self.reach, self.action_encoding, self.relative = float(reach), action_encoding, bool(relative)
 
