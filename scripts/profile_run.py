@@ -22,7 +22,7 @@ import torch as th
 # phase -> the functions (file part, name) whose cumulative time it is; later phases are taken out of earlier ones
 PHASES = {
     "env stepping": [("vec_env", "step_wait"), ("vec_monitor", "step_wait")],
-    "acting (actors, noise)": [("mat.py", "_sample_action")],
+    "acting (actors, noise)": [("exploration.py", "_sample_action")],
     "replay sampling": [("buffers.py", "sample")],
     "TD targets": [("mat.py", "_td_target")],
     "critic step (less targets)": [("mat.py", "_critic_step")],
