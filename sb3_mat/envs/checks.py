@@ -78,3 +78,21 @@ def ue_positions(value: Any, num_ues: int, side_length: float) -> np.ndarray:
 
 
 __all__ = ["diagnose_actions", "stack_actions", "ue_positions", "unknown_options"]
+
+
+class InfeasibleTaskError(RuntimeError):
+    """A UE's task cannot finish within ``T^max`` by any option (possible only with a non-default config)."""
+
+
+def infeasible_task(
+    c: Any, energy: np.ndarray, time_local: np.ndarray, time_tr: np.ndarray, distance: np.ndarray
+) -> InfeasibleTaskError:
+    """The error for the first UE whose every option has infinite energy: its local time and its nearest UAV's."""
+    n = int(np.flatnonzero(~np.isfinite(energy))[0])
+    m = int(distance[n].argmin())
+    return InfeasibleTaskError(
+        f"UE {n}'s task cannot finish within T^max={c.slot_duration} s (slot_duration): local time "
+        f"{time_local[n]:.4g} s at ue_cpu_hz={c.ue_cpu_hz:g}, nearest UAV {m} at {distance[n, m]:.4g} m "
+        f"(coverage_radius={c.coverage_radius}) with transmission time {time_tr[n, m]:.4g} s"
+    )
+

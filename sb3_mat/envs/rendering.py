@@ -58,3 +58,34 @@ def draw_scene(
         ax.plot(path[-1, 0], path[-1, 1], "^", color=color, ms=8, zorder=4, label=f"UAV {m}")
         ax.add_patch(Circle(tuple(path[-1]), config.coverage_radius, fill=False, ls="--", color=color, alpha=0.7))
     ax.legend(loc="upper right", fontsize=7, framealpha=0.6)
+
+
+def render_frame(env: Any) -> np.ndarray | None:
+    """``uav_mec_v0``'s ``render()``: the scene on the env's own figure, as an RGB array (``render_mode="rgb_array"``)
+    or in a window (``"human"``); None without a render mode (with a warning)."""
+    import gymnasium
+
+    if env.render_mode is None:
+        gymnasium.logger.warn("uav_mec_v0: render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+        return None
+    if env._fig is None:
+        if env.render_mode == "rgb_array":
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
+            env._fig = Figure(figsize=(5, 5), dpi=100)
+            FigureCanvasAgg(env._fig)
+        else:
+            import matplotlib.pyplot as plt
+
+            env._fig = plt.figure(figsize=(5, 5))
+    env._fig.clear()
+    ax = env._fig.add_subplot(1, 1, 1)
+    draw_scene(ax, env.config, env.ue_positions, env.served, np.array(env.trajectory), env.t, colorbar=True)
+    if env.render_mode == "rgb_array":
+        env._fig.canvas.draw()
+        return np.asarray(env._fig.canvas.buffer_rgba())[..., :3].copy()
+    import matplotlib.pyplot as plt
+
+    plt.pause(1.0 / env.metadata["render_fps"])
+    return None

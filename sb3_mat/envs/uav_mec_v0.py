@@ -99,8 +99,9 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
-from sb3_mat.envs import checks
+from sb3_mat.envs import checks, observation
 from sb3_mat.envs import system_model as sm
+from sb3_mat.envs.checks import InfeasibleTaskError
 from sb3_mat.envs.config import MecConfig
 
 BACKENDS = ("numba", "numpy")
@@ -109,10 +110,6 @@ COVERAGE_DIRECTIONS = MecConfig.coverage_directions  # the default probes per ri
 NEAREST_FEATURES = 5  # per token of obs_nearest_ues: offset (2), S_n / T, f^e weight, covered by another UAV
 _DRAW_BLOCK = 64
 RESET_OPTIONS = ("ue_positions",)  # the keys reset(options=...) takes
-
-
-class InfeasibleTaskError(RuntimeError):
-    """A UE's task cannot finish within ``T^max`` by any option (possible only with a non-default config)."""
 
 
 class raw_env(ParallelEnv):
@@ -482,43 +479,10 @@ class raw_env(ParallelEnv):
         return obs
 
     def _nearest_ues(self) -> np.ndarray:
-        """The ``obs_nearest_ues`` block (M, 5 K): for each UAV its K nearest UEs, nearest first, each as its offset
-        ``/ L``, ``S_n / T``, its f^e weight ``w_n`` and whether another UAV is within R^max of it (1 or 0)."""
-        c = self.config
-        offsets = self.ue_positions[None, :, :] - self.positions[:, None, :]  # (M, N, 2)
-        distance = np.hypot(offsets[..., 0], offsets[..., 1])
-        covered = distance <= c.coverage_radius  # (M, N)
-        by_others = (covered.sum(axis=0)[None, :] - covered) > 0  # another UAV covers n
-        order = np.argsort(distance, axis=1, kind="stable")[:, : c.obs_nearest_ues]  # (M, K)
-        weights = sm.jain_gradient_weights(self.served)
-        rows = np.arange(c.num_uavs)[:, None]
-        tokens = np.concatenate(
-            (
-                offsets[rows, order] / c.side_length,
-                (self.served[order] / c.num_slots)[..., None],
-                weights[order][..., None],
-                by_others[rows, order][..., None],
-            ),
-            axis=-1,
-        )  # (M, K, 5)
-        return tokens.reshape(c.num_uavs, -1)
+        return observation.nearest_ue_tokens(self.config, self.positions, self.ue_positions, self.served)
 
     def _coverage(self) -> np.ndarray:
-        """The ``obs_coverage`` block (M, 2 P + 2 (M - 1)): the probe sums, then the other UAVs' relative positions;
-        with ``obs_others="probes"`` then each probe's crowding by the other UAVs and the own load's f^u weight."""
-        c = self.config
-        m = c.num_uavs
-        points = sm.coverage_points(self.positions, c.max_flight, c.coverage_rings, c.coverage_directions)  # (M, P, 2)
-        probes = sm.coverage_features(
-            self.positions, self.ue_positions, self.served, c.coverage_radius, c.side_length, c.max_flight,
-            points=points,
-        )  # fmt: skip
-        others = (self.positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, M, 2): j seen from m
-        parts = [probes, others[self._offdiag].reshape(m, -1)]
-        if c.obs_others == "probes":  # the same probe points
-            parts.append(sm.crowding(self.positions, c.coverage_radius, c.max_flight, points=points))
-            parts.append(sm.jain_gradient_weights(self.load)[:, None])
-        return np.concatenate(parts, axis=1)
+        return observation.coverage_block(self.config, self.positions, self.ue_positions, self.served, self.load)
 
     def _stack_actions(self, actions: dict[str, Any]) -> np.ndarray:
         """The live agents' actions as one float32/float64 array (M, 2); a clear error for anything else."""
@@ -544,44 +508,14 @@ class raw_env(ParallelEnv):
         self._raise_infeasible(energy, time_local, time_tr, distance)
 
     def _raise_infeasible(self, energy: np.ndarray, time_local: np.ndarray, time_tr: np.ndarray, distance: np.ndarray) -> None:
-        c = self.config
-        n = int(np.flatnonzero(~np.isfinite(energy))[0])
-        m = int(distance[n].argmin())
-        raise InfeasibleTaskError(
-            f"UE {n}'s task cannot finish within T^max={c.slot_duration} s (slot_duration): local time "
-            f"{time_local[n]:.4g} s at ue_cpu_hz={c.ue_cpu_hz:g}, nearest UAV {m} at {distance[n, m]:.4g} m "
-            f"(coverage_radius={c.coverage_radius}) with transmission time {time_tr[n, m]:.4g} s"
-        )
+        raise checks.infeasible_task(self.config, energy, time_local, time_tr, distance)
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
         """Draw the area, the UEs coloured by times served, and each UAV's trajectory and coverage."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("uav_mec_v0: render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
-            return None
-        from sb3_mat.envs.rendering import draw_scene
+        from sb3_mat.envs.rendering import render_frame
 
-        if self._fig is None:
-            if self.render_mode == "rgb_array":
-                from matplotlib.backends.backend_agg import FigureCanvasAgg
-                from matplotlib.figure import Figure
-
-                self._fig = Figure(figsize=(5, 5), dpi=100)
-                FigureCanvasAgg(self._fig)
-            else:
-                import matplotlib.pyplot as plt
-
-                self._fig = plt.figure(figsize=(5, 5))
-        self._fig.clear()
-        ax = self._fig.add_subplot(1, 1, 1)
-        draw_scene(ax, self.config, self.ue_positions, self.served, np.array(self.trajectory), self.t, colorbar=True)
-        if self.render_mode == "rgb_array":
-            self._fig.canvas.draw()
-            return np.asarray(self._fig.canvas.buffer_rgba())[..., :3].copy()
-        import matplotlib.pyplot as plt
-
-        plt.pause(1.0 / self.metadata["render_fps"])
-        return None
+        return render_frame(self)
 
     def close(self) -> None:
         if self._fig is not None and self.render_mode == "human":

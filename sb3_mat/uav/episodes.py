@@ -4,6 +4,7 @@ layouts that training never sees."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -132,6 +133,45 @@ __all__ = [
     "VALIDATION_SEED_OFFSET",
     "EpisodeMetrics",
     "layout_for_seed",
+    "random_rollout",
     "run_episodes",
     "run_layouts",
 ]
+
+
+def random_rollout(num_uavs: int, num_ues: int, seed: int, out: Path) -> tuple[dict[str, Any], float]:
+    """One episode under uniform random actions: ``out/rollout.png`` (the rendered last slot) and ``out/metrics.csv``
+    (per slot: f^e, f^u, UE energy, UEs offloaded, mean reward, refused moves); returns the last row and the total
+    UE energy (J)."""
+    import csv
+
+    import matplotlib.pyplot as plt
+
+    env = uav_mec_v0.parallel_env(render_mode="rgb_array", num_uavs=num_uavs, num_ues=num_ues)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    rows = []
+    while env.agents:
+        actions = {agent: rng.uniform(-1, 1, 2).astype(np.float32) for agent in env.agents}
+        _, rewards, _, _, infos = env.step(actions)
+        info = infos[env.possible_agents[0]]
+        rows.append(
+            {
+                "slot": env.t,
+                "fairness_ue": info["fairness_ue"],
+                "fairness_load": info["fairness_load"],
+                "energy_j": info["energy"],
+                "offloaded": int((info["offload"] > 0).sum()),
+                "mean_reward": float(np.mean(list(rewards.values()))),
+                "penalties": sum(i["penalty"] > 0 for i in infos.values()),
+            }
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    image = env.render()
+    assert image is not None
+    plt.imsave(out / "rollout.png", image)
+    with open(out / "metrics.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    return rows[-1], float(sum(r["energy_j"] for r in rows))

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 import typer
 
 from sb3_mat.uav.presets import DEFAULT_PRESET, presets
-from sb3_mat.zoo.errors import CliError, one_line_errors
+from sb3_mat.zoo.errors import CliError, interrupt_on_sigterm, one_line_errors
 from sb3_mat.zoo.report import heldout_report, report_folders
 
 PRESETS = presets()
@@ -34,41 +32,12 @@ def rollout(
     out: Annotated[Path, typer.Option(help="folder for rollout.png and metrics.csv")] = Path("results/rollout"),
 ) -> None:
     """Fly one episode under the random policy; write a rendered PNG and the per-step metrics."""
-    from sb3_mat.envs import uav_mec_v0
+    from sb3_mat.uav.episodes import random_rollout
 
-    env = uav_mec_v0.parallel_env(render_mode="rgb_array", num_uavs=num_uavs, num_ues=num_ues)
-    env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    rows = []
-    while env.agents:
-        actions = {agent: rng.uniform(-1, 1, 2).astype(np.float32) for agent in env.agents}
-        _, rewards, _, _, infos = env.step(actions)
-        info = infos[env.possible_agents[0]]
-        rows.append(
-            {
-                "slot": env.t,
-                "fairness_ue": info["fairness_ue"],
-                "fairness_load": info["fairness_load"],
-                "energy_j": info["energy"],
-                "offloaded": int((info["offload"] > 0).sum()),
-                "mean_reward": float(np.mean(list(rewards.values()))),
-                "penalties": sum(i["penalty"] > 0 for i in infos.values()),
-            }
-        )
-    out.mkdir(parents=True, exist_ok=True)
-    import matplotlib.pyplot as plt
-
-    image = env.render()
-    assert image is not None
-    plt.imsave(out / "rollout.png", image)
-    with open(out / "metrics.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    last = rows[-1]
+    last, energy = random_rollout(num_uavs, num_ues, seed, out)
     typer.echo(
         f"random policy, M={num_uavs}, N={num_ues}, seed={seed}: f^e={last['fairness_ue']:.3f} "
-        f"f^u={last['fairness_load']:.3f} total UE energy={sum(r['energy_j'] for r in rows):.4f} J"
+        f"f^u={last['fairness_load']:.3f} total UE energy={energy:.4f} J"
     )
     typer.echo(f"wrote {out / 'rollout.png'} and {out / 'metrics.csv'}")
 
@@ -120,7 +89,7 @@ def train(
     from sb3_mat.zoo.training import resume as resume_run
     from sb3_mat.zoo.training import train as train_run
 
-    _interrupt_on_sigterm()
+    interrupt_on_sigterm()
     if resume is not None:
         typer.echo(f"resumed and wrote {resume_run(resume, progress_bar=progress, verbose=verbose, threads=threads)}")
         return
@@ -195,33 +164,10 @@ def list_presets(
 
 
 def parse_kwargs(items: list[str], what: str) -> dict[str, Any]:
-    """rl-zoo3's ``KEY:VALUE`` pairs, each value read as YAML (``80``, ``0.9``, ``true``, ``{pi: [64, 64]}``): nothing
-    is evaluated as code. A bad pair is a one-line error naming it."""
-    import yaml
+    """rl-zoo3's ``KEY:VALUE`` pairs, each value read as YAML (:func:`sb3_mat.zoo.sweep.parse_assignments`)."""
+    from sb3_mat.zoo.sweep import parse_assignments
 
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition(":")
-        if not sep or not key.strip() or not value.strip():
-            raise CliError(f"{what} {item!r} is invalid: allowed KEY:VALUE, e.g. num_ues:80")
-        try:
-            out[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError:
-            raise CliError(f"{what} {item!r} is invalid: its value is not YAML (a number, true, [..], {{..}})") from None
-    return out
-
-
-def _interrupt_on_sigterm() -> None:
-    """A scheduler's (or ``kill``'s) SIGTERM stops training as Ctrl-C does: the run keeps what it learnt, and its
-    ``status.yml`` says ``interrupted`` (SIGINT alone would not reach a job started in the background, which ignores it)."""
-    import signal
-
-    def interrupt(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, interrupt)
-    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    return parse_assignments(items, what, sep=":")
 
 
 @app.command()
@@ -320,48 +266,10 @@ def evaluate(
     """Evaluate MAT checkpoints against ROLLOUT, GREEDY, CIRCLE and RANDOM on the same episodes.
 
     With --heldout, on UE layouts training never saw, against GREEDY (and --baseline ROLLOUT) planned for each."""
-    from sb3_mat.uav.experiments import evaluate_folder
+    from sb3_mat.zoo.report import evaluate_runs
 
-    if algo != "mat":
-        raise CliError(f"--algo {algo!r} is not supported: allowed 'mat'")
     _num_uavs_env(env, 1)
-    from sb3_mat.uav.experiments import BASELINE_NAMES
-    from sb3_mat.uav.refine import COORDINATIONS
-
-    chosen = tuple(baseline) if baseline else BASELINE_NAMES
-    if unknown := sorted(set(chosen) - set(BASELINE_NAMES)):
-        raise CliError(f"--baseline {unknown} is unknown: allowed {list(BASELINE_NAMES)}")
-    if num_ues is not None and not heldout:
-        raise CliError(f"--num-ues {num_ues} is invalid without --heldout: allowed only with --heldout N")
-    if num_uavs is not None and not heldout:
-        raise CliError(f"--num-uavs {num_uavs} is invalid without --heldout: allowed only with --heldout N")
-    if refine and not heldout:
-        raise CliError(f"--refine {refine} is invalid without --heldout: allowed only with --heldout N")
-    if refine_tokens is not None and refine_tokens != "all" and not (refine_tokens.isdigit() and int(refine_tokens) > 0):
-        raise CliError(f"--refine-tokens {refine_tokens!r} is invalid: allowed 'all' or an integer >= 1")
-    if refine_coordination is not None and refine_coordination not in COORDINATIONS:
-        raise CliError(f"--refine-coordination {refine_coordination!r} is invalid: allowed {', '.join(COORDINATIONS)}")
-    if heldout:
-        from sb3_mat.uav.heldout import HELDOUT_BASELINES, evaluate_heldout
-        from sb3_mat.zoo.runs import get_model_path
-
-        runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
-        planners = tuple(baseline) if baseline else HELDOUT_BASELINES
-        knobs = {"sigma": refine_sigma, "fairness": refine_fairness, "softness": refine_softness, "overlap": refine_overlap,
-                 "coordination": refine_coordination, "wide": refine_wide,
-                 "tokens": refine_tokens if refine_tokens in (None, "all") else int(refine_tokens)}  # fmt: skip
-        refined = {"candidates": refine, **{k: v for k, v in knobs.items() if v is not None}} if refine else None
-        summary = evaluate_heldout(
-            runs, out, heldout, planners, load_best, trusted, num_ues=num_ues, num_uavs=num_uavs, refine=refined
-        )
-        typer.echo(summary["table"])
-        typer.echo(f"wrote {out / ('heldout_' + summary['env'] + '.json')} and figures in {out}")
-        return
-    summary = evaluate_folder(
-        folder, env, out, episodes, seed, exp_id or [0], load_best=load_best, trusted=trusted, baselines=chosen
-    )
-    typer.echo(summary["table"])
-    typer.echo(f"wrote {out / ('results_' + env + '.json')} and figures in {out}")
+    evaluate_runs(**{k: v for k, v in locals().items() if k != "evaluate_runs"})
 
 
 @app.command()

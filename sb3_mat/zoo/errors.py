@@ -1,4 +1,5 @@
-"""The command line's errors: one line for what a user can get wrong, never a traceback."""
+"""The command line's errors and stops: one line for what a user can get wrong, never a traceback, and SIGTERM
+stopping a run as Ctrl-C does."""
 
 from __future__ import annotations
 
@@ -29,3 +30,15 @@ def one_line_errors(fn: F) -> F:
 
     return wrapper  # type: ignore[return-value]
 
+
+def interrupt_on_sigterm() -> None:
+    """A scheduler's (or ``kill``'s) SIGTERM stops training as Ctrl-C does: the run keeps what it learnt, and its
+    ``status.yml`` says ``interrupted`` (SIGINT alone would not reach a job started in the background, which ignores it)."""
+    import signal
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)

@@ -168,3 +168,54 @@ def heldout_report(
     with open(out / "report.md", "a") as f:
         f.write("\n" + "\n".join(sections))
     typer.echo(f"\nappended the held-out layouts to {out / 'report.md'}")
+
+
+def evaluate_runs(
+    folder: Path, algo: str, env: str, exp_id: list[int] | None, load_best: bool, episodes: int, seed: int, out: Path,
+    baseline: list[str] | None, trusted: bool, heldout: int, num_ues: int | None, num_uavs: int | None, refine: int,
+    refine_sigma: float | None, refine_fairness: float | None, refine_softness: float | None,
+    refine_overlap: float | None, refine_wide: int | None, refine_tokens: str | None, refine_coordination: str | None,
+) -> None:
+    """``sb3-mat evaluate``: its options checked (one-line errors), then the runs flown against the baselines, or
+    with ``heldout`` on held-out layouts (refined at flight time with ``refine``)."""
+    from sb3_mat.uav.experiments import evaluate_folder
+
+    if algo != "mat":
+        raise CliError(f"--algo {algo!r} is not supported: allowed 'mat'")
+    from sb3_mat.uav.experiments import BASELINE_NAMES
+    from sb3_mat.uav.refine import COORDINATIONS
+
+    chosen = tuple(baseline) if baseline else BASELINE_NAMES
+    if unknown := sorted(set(chosen) - set(BASELINE_NAMES)):
+        raise CliError(f"--baseline {unknown} is unknown: allowed {list(BASELINE_NAMES)}")
+    if num_ues is not None and not heldout:
+        raise CliError(f"--num-ues {num_ues} is invalid without --heldout: allowed only with --heldout N")
+    if num_uavs is not None and not heldout:
+        raise CliError(f"--num-uavs {num_uavs} is invalid without --heldout: allowed only with --heldout N")
+    if refine and not heldout:
+        raise CliError(f"--refine {refine} is invalid without --heldout: allowed only with --heldout N")
+    if refine_tokens is not None and refine_tokens != "all" and not (refine_tokens.isdigit() and int(refine_tokens) > 0):
+        raise CliError(f"--refine-tokens {refine_tokens!r} is invalid: allowed 'all' or an integer >= 1")
+    if refine_coordination is not None and refine_coordination not in COORDINATIONS:
+        raise CliError(f"--refine-coordination {refine_coordination!r} is invalid: allowed {', '.join(COORDINATIONS)}")
+    if heldout:
+        from sb3_mat.uav.heldout import HELDOUT_BASELINES, evaluate_heldout
+        from sb3_mat.zoo.runs import get_model_path
+
+        runs = [get_model_path(folder, env, i, load_best=load_best)[0] for i in exp_id or [0]]
+        planners = tuple(baseline) if baseline else HELDOUT_BASELINES
+        knobs = {"sigma": refine_sigma, "fairness": refine_fairness, "softness": refine_softness, "overlap": refine_overlap,
+                 "coordination": refine_coordination, "wide": refine_wide,
+                 "tokens": refine_tokens if refine_tokens in (None, "all") else int(refine_tokens)}  # fmt: skip
+        refined = {"candidates": refine, **{k: v for k, v in knobs.items() if v is not None}} if refine else None
+        summary = evaluate_heldout(
+            runs, out, heldout, planners, load_best, trusted, num_ues=num_ues, num_uavs=num_uavs, refine=refined
+        )
+        typer.echo(summary["table"])
+        typer.echo(f"wrote {out / ('heldout_' + summary['env'] + '.json')} and figures in {out}")
+        return
+    summary = evaluate_folder(
+        folder, env, out, episodes, seed, exp_id or [0], load_best=load_best, trusted=trusted, baselines=chosen
+    )
+    typer.echo(summary["table"])
+    typer.echo(f"wrote {out / ('results_' + env + '.json')} and figures in {out}")

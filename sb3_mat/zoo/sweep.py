@@ -25,17 +25,21 @@ SEARCH_KINDS = ("loguniform", "uniform", "int", "choice")
 METRICS = ("fairness_ue", "fairness_load", "energy_ratio")
 
 
-def parse_assignments(items: Sequence[str], what: str) -> dict[str, Any]:
-    """``["key=value", ...]`` with YAML values (``n_steps=3``, ``gamma=0.9``) as a mapping; a one-line error naming
-    the bad item."""
+def parse_assignments(items: Sequence[str], what: str, sep: str = "=") -> dict[str, Any]:
+    """``["key=value", ...]`` (``sep``: ``"="``, or rl-zoo3's ``":"``) with YAML values (``gamma=0.9``,
+    ``net_arch={pi: [64]}``; nothing is evaluated as code) as a mapping; a one-line error naming the bad item."""
     import yaml
 
+    example = f"gamma{sep}0.9"
     out: dict[str, Any] = {}
     for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ValueError(f"{what} {item!r} is invalid: allowed KEY=VALUE, e.g. n_steps=3")
-        out[key.strip()] = yaml.safe_load(value)
+        key, found, value = item.partition(sep)
+        if not found or not key.strip() or not value.strip():
+            raise ValueError(f"{what} {item!r} is invalid: allowed KEY{sep}VALUE, e.g. {example}")
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ValueError(f"{what} {item!r} is invalid: its value is not YAML (a number, true, [..], {{..}})") from None
     return out
 
 
