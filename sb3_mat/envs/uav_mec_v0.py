@@ -187,6 +187,10 @@ class raw_env(ParallelEnv):
         self._energy_sum, self._objective = 0.0, 0.0  # the UEs' energy so far and J_t (reward_horizon="episode")
         self._local_sum = 0.0  # their local energy so far (saving_exponent)
         self._energy_weight = (c.reward_energy_exponent, c.local_task_energy)  # j and E_ref of the reward
+        # saving_exponent: a cycle's local energy k f_l^(v-1), and J's scale, the paper's reward units (1 / E_ref per
+        # UE-slot over the episode's N T), so that the refused-move penalty keeps about its weight beside eq. 26
+        self._joule_per_cycle = c.energy_coeff * c.ue_cpu_hz ** (c.energy_exponent - 1.0)
+        self._saving_scale = c.num_ues * c.num_slots / c.local_task_energy
         self.episodes_begun = 0  # resets so far: the step of c.fairness_schedule
         self.fairness_exponent = c.fairness_exponent  # the reward's fairness exponent this episode
         self.trajectory: list[np.ndarray] = [self.positions.copy()]
@@ -363,12 +367,9 @@ class raw_env(ParallelEnv):
         self._energy_sum += total_energy
         if c.saving_exponent > 0:
             assert cycles is not None
-            self._local_sum += c.energy_coeff * c.ue_cpu_hz ** (c.energy_exponent - 1.0) * float(cycles.sum())
+            self._local_sum += self._joule_per_cycle * float(cycles.sum())
             saved = max(0.0, 1.0 - self._energy_sum / self._local_sum)  # sigma_t
-            # in the paper's reward units (1 / E_ref per UE-slot, over the episode's N T), so that the refused-move
-            # penalty p_m keeps about the weight it has beside eq. 26 and the 1 / E^j objectives
-            scale = c.num_ues * c.num_slots / c.local_task_energy
-            objective = scale * fairness_load * fairness_ue**self.fairness_exponent * saved**c.saving_exponent
+            objective = self._saving_scale * fairness_load * fairness_ue**self.fairness_exponent * saved**c.saving_exponent
         else:
             objective = sm.episode_objective(
                 fairness_load, fairness_ue, self._energy_sum, c.num_ues, self.t, self.fairness_exponent, *self._energy_weight
