@@ -95,4 +95,3 @@ def infeasible_task(
         f"{time_local[n]:.4g} s at ue_cpu_hz={c.ue_cpu_hz:g}, nearest UAV {m} at {distance[n, m]:.4g} m "
         f"(coverage_radius={c.coverage_radius}) with transmission time {time_tr[n, m]:.4g} s"
     )
-

@@ -33,6 +33,8 @@ def native_bf16() -> bool:
         return bool(th.ops.mkldnn._is_mkldnn_bf16_supported())
     except (AttributeError, RuntimeError):
         return False
+
+
 # the replay buffer's arguments that MAT fills in itself, not replay_buffer_kwargs
 _BUFFER_ARGUMENTS = {"self", "args", "kwargs", "buffer_size", "observation_space", "action_space", "device", "n_envs",
                      "num_agents", "gamma"}  # fmt: skip

@@ -404,6 +404,9 @@ def sweep(
     ),
     address: Annotated[str | None, typer.Option(help="an existing Ray cluster (default: a local instance)")] = None,
     cpus_per_trial: Annotated[float, typer.Option(help="CPUs Ray gives each trial")] = 1.0,
+    env_kwargs: Annotated[
+        list[str] | None, typer.Option(help="a MecConfig field of the scenario, KEY:VALUE (repeat), as train's")
+    ] = None,
 ) -> None:
     """Seeds x variants, or an Optuna search, on Ray Tune: one table and one figure over training seeds."""
     from sb3_mat.zoo.sweep import parse_assignments, parse_search, run_sweep
@@ -424,6 +427,7 @@ def sweep(
             env, preset, seeds or [0, 1, 2], episodes, folder, variants=variants or None, search=parse_search(search or []),
             num_samples=num_samples, asha=asha, eval_every=eval_every, eval_episodes=eval_episodes,
             score_episodes=score_episodes, address=address, cpus_per_trial=cpus_per_trial,
+            env_kwargs=parse_kwargs(env_kwargs or [], "--env-kwargs"),
         )  # fmt: skip
     except ImportError as err:
         raise CliError(str(err)) from None

@@ -154,7 +154,7 @@ def heldout_report(
             for suffix, knobs in zip(refined_suffixes(len(refinements)), refinements, strict=True):
                 shown = ", ".join(f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v!r}" for k, v in knobs.items())
                 row = suffix.lstrip(", ")
-                section += f"Rows \"{row}\": the run's moves refined at flight time, `CoverageRefined({shown})`.\n"
+                section += f'Rows "{row}": the run\'s moves refined at flight time, `CoverageRefined({shown})`.\n'
             section += (
                 "With `coordination='none'` each UAV decides from its own observation; with `'common'` the UAVs decide "
                 "in index order, each from all UAVs' observations (the state as common knowledge, no message), and "
@@ -171,10 +171,27 @@ def heldout_report(
 
 
 def evaluate_runs(
-    folder: Path, algo: str, env: str, exp_id: list[int] | None, load_best: bool, episodes: int, seed: int, out: Path,
-    baseline: list[str] | None, trusted: bool, heldout: int, num_ues: int | None, num_uavs: int | None, refine: int,
-    refine_sigma: float | None, refine_fairness: float | None, refine_softness: float | None,
-    refine_overlap: float | None, refine_wide: int | None, refine_tokens: str | None, refine_coordination: str | None,
+    folder: Path,
+    algo: str,
+    env: str,
+    exp_id: list[int] | None,
+    load_best: bool,
+    episodes: int,
+    seed: int,
+    out: Path,
+    baseline: list[str] | None,
+    trusted: bool,
+    heldout: int,
+    num_ues: int | None,
+    num_uavs: int | None,
+    refine: int,
+    refine_sigma: float | None,
+    refine_fairness: float | None,
+    refine_softness: float | None,
+    refine_overlap: float | None,
+    refine_wide: int | None,
+    refine_tokens: str | None,
+    refine_coordination: str | None,
 ) -> None:
     """``sb3-mat evaluate``: its options checked (one-line errors), then the runs flown against the baselines, or
     with ``heldout`` on held-out layouts (refined at flight time with ``refine``)."""

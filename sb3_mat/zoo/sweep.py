@@ -116,6 +116,7 @@ def _trial(config: dict[str, Any]) -> None:
         eval_every=job["eval_every"],
         eval_episodes=job["eval_episodes"],
         hyperparams=overrides,
+        env_kwargs=job["env_kwargs"],
         checkpoint_every=0,
         after_eval=ReportToTune() if job["eval_every"] > 0 else None,
     )
@@ -146,6 +147,7 @@ def run_sweep(
     score_episodes: int = 20,
     address: str | None = None,
     cpus_per_trial: float = 1.0,
+    env_kwargs: Mapping[str, Any] | None = None,
     verbose: int = 0,
 ) -> dict[str, Any]:
     """Run a sweep on Ray Tune; returns the summary (also written to ``<folder>/sweep_<env>.json``, ``.md``, ``.png``).
@@ -155,15 +157,19 @@ def run_sweep(
         trials, each with the first seed and the first variant.
     :param asha: stop unpromising trials early (ASHA on the validation return; needs ``eval_every > 0``).
     :param address: an existing Ray cluster (``ray://host:10001`` or ``auto``); None starts a local instance.
+    :param env_kwargs: :class:`MecConfig` fields of the scenario on top of the id's (``layout_seed=1``, ...), as
+        ``sb3-mat train --env-kwargs``: tune on scenarios that a results table does not report.
     """
     try:
         import ray
         from ray import tune
     except ImportError as err:  # pragma: no cover - the extra is installed in the dev set-up
         raise ImportError("sb3-mat sweep needs Ray Tune: pip install 'sb3_mat[sweep]'") from err
+    from sb3_mat.envs.registration import scenario_config
     from sb3_mat.uav.presets import get_preset
 
     get_preset(preset_name)  # a clear error for an unknown name, before Ray starts
+    scenario_config(env_id, **(env_kwargs or {}))  # and for an unknown id or a bad scenario field
     if not seeds:
         raise ValueError("--seeds is empty: allowed one or more training seeds")
     if asha and eval_every < 1:
@@ -175,7 +181,7 @@ def run_sweep(
     job: dict[str, Any] = {
         "env_id": env_id, "preset": preset_name, "episodes": episodes, "folder": str(folder), "variants": variants,
         "eval_every": eval_every, "eval_episodes": eval_episodes, "score_episodes": score_episodes,
-        "searched": searched,
+        "searched": searched, "env_kwargs": dict(env_kwargs or {}),
     }  # fmt: skip
     scheduler = None
     if asha:

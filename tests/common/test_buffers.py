@@ -102,6 +102,23 @@ def test_beta_annealing():
     assert buffer.beta == 1.0
 
 
+def test_importance_weights_follow_the_annealed_beta():
+    """w = (K P)^-beta / max over the batch, with P from priorities (|delta| + eps)^alpha set by hand and beta
+    annealed from 0.4 to 1 over 10 samples: beta 0.4 at the first sample, 0.4 + 0.6 * 5 / 10 = 0.7 at the sixth."""
+    buffer = make(size=16, copies=1, beta_anneal_steps=10)
+    add_steps(buffer, 4, copies=1)
+    deltas = np.array([[3.0, 0.0, 0.5, 0.1], [1.0, 2.0, 0.0, 0.3]])
+    buffer.update_priorities(np.tile(np.arange(4), (2, 1)), deltas)
+    p = (np.abs(deltas) + 1e-3) ** 0.6
+    probs = p / p.sum(axis=1, keepdims=True)  # K = 4 slots, slot k = row k (one env copy)
+    for beta, skip in ((0.4, 0), (0.7, 4)):
+        for _ in range(skip):
+            buffer.sample(8)
+        data = buffer.sample(64)
+        raw = (4 * probs[np.arange(2)[:, None], data.indices]) ** -beta
+        np.testing.assert_allclose(data.weights.numpy()[..., 0], raw / raw.max(axis=1, keepdims=True), rtol=1e-5)
+
+
 def test_timeouts_and_dones():
     buffer = make(MultiAgentReplayBuffer)
     add_steps(buffer, 3, done_at=2)
@@ -117,5 +134,3 @@ def test_bad_buffer_settings(kw, match):
         make(**kw)
     with pytest.raises(ValueError, match="multiple of num_agents"):
         PrioritizedMultiAgentReplayBuffer(8, OBS, ACT, n_envs=3, num_agents=2)
-
-

@@ -101,6 +101,21 @@ def test_tie_goes_to_lowest_index():
     assert z.tolist() == [0, 1] and e.tolist() == [1.0, 2.0]
 
 
+def test_equidistant_uavs_tie_to_the_lower_index(backend):
+    """A UE exactly between two UAVs (the same E^Tr to the last bit) offloads to the lower-indexed one, in both
+    backends; a third UAV serves the UE under it, so the tie is not the only UE's decision."""
+    env = fixed_task_env(backend, num_uavs=3, num_ues=2, uav_starts=[(40.0, 50.0), (60.0, 50.0), (50.0, 10.0)])
+    env.reset(seed=0, options={"ue_positions": np.array([[50.0, 50.0], [50.0, 10.0]])})
+    stay = np.array([0.0, STAY], np.float32)
+    for order in (("uav_0", "uav_1", "uav_2"), ("uav_2", "uav_1", "uav_0")):  # the dict's order does not matter
+        _, _, _, _, infos = env.step({a: stay for a in order})
+        assert infos["uav_0"]["offload"].tolist() == [1, 3]
+        # E^Tr at 10 m from each of the two, both below E^C: the UE pays the same whoever serves it
+        e_tie = P * D / (B * math.log2(1 + RHO * P / (H**2 + 10.0**2)))
+        assert e_tie < E_LOCAL
+        assert infos["uav_0"]["energy"] == pytest.approx(e_tie + P * D / (B * math.log2(1 + RHO * P / H**2)), rel=1e-9)
+
+
 @pytest.mark.parametrize(
     ("x", "expected"),
     [(np.zeros(5), 0.0), (np.full(5, 3.0), 1.0), (np.array([0, 0, 1.0, 0, 0]), 1 / 5), (np.array([1.0, 3.0]), 16 / 20)],

@@ -127,6 +127,37 @@ def test_td_target_by_hand(n_critics):
     np.testing.assert_allclose(y.numpy()[:, 19], r[:, 19], rtol=1e-6)  # nothing bootstrapped past slot T
 
 
+@pytest.mark.parametrize("n_critics", [1, 2])
+def test_critic_loss_weights_each_error_by_its_importance_weight(n_critics):
+    """Eq. 30: the critics' gradient is that of sum_c sum_m (1/B) sum_b w_{m,b} (y_{m,b} - Q_{c,m}(s_b, a_b))^2, with
+    y from constant target critics (r + gamma (1 - d) c, by hand) and non-uniform weights that differ per agent."""
+    model = uav_model(num_uavs=2, policy_kwargs={"net_arch": [16], "n_critics": n_critics}, gamma=0.9)
+    fill(model, 12)
+    with th.no_grad():
+        for q in model.critic_target.q_networks:
+            for w in q.weights:
+                w.zero_()
+            for bias in q.biases:
+                bias.zero_()
+            q.biases[-1].fill_(2.0)
+    slots = np.array([[0, 3, 5, 7, 11, 2], [1, 1, 4, 6, 9, 10]])
+    weights = th.tensor([[1.0, 0.2, 0.5, 0.05, 0.9, 0.3], [0.1, 1.0, 0.7, 0.4, 0.25, 0.6]])[..., None]
+    data = model.replay_buffer._get_samples(slots)._replace(weights=weights)
+    model.critic.optimizer.step = lambda *args, **kwargs: None  # keep the weights: compare the gradients
+    model._critic_step(data, {"critic_loss": [], "q_mean": []})
+    applied = [p.grad.clone() for p in model.critic.parameters()]
+    model.critic.optimizer.zero_grad()
+    r, d = data.rewards[..., 0], data.dones[..., 0]
+    y = r + 0.9 * (1 - d) * 2.0
+    loss = th.zeros(())
+    for q in model.critic(data.observations, data.actions):
+        for m in range(2):
+            loss = loss + sum(weights[m, b, 0] * (y[m, b] - q[m, b, 0]) ** 2 for b in range(6)) / 6
+    loss.backward()
+    for got, expected in zip(applied, (p.grad for p in model.critic.parameters()), strict=True):
+        th.testing.assert_close(got, expected, rtol=1e-5, atol=1e-7)
+
+
 def test_soft_update_arithmetic():
     model = uav_model(num_uavs=2, tau=0.25, prioritized=False)
     fill(model, 5)

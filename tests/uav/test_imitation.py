@@ -80,6 +80,34 @@ def test_demo_coef_keeps_the_actor_near_the_demonstrations():
     assert model.cloning_loss().shape == (SMALL["num_uavs"],)
 
 
+def test_demo_coef_adds_its_multiple_of_the_cloning_gradient():
+    """With the critics made constant (zero weights, output 2), -Q / mean|Q| has no gradient, so the actors' gradient
+    is demo_coef times that of the cloning loss sum_m |pi_m(o) - a*_m|^2 (demo_loss="action", one demonstrated
+    observation per agent, whatever batch of it is drawn): 2 * demo_coef * (pi_m(o) - a*_m) through the actor."""
+    model = small_model(demo_coef=2.5, demo_loss="action")
+    model.add_demonstrations(Constant([0.3, 0.6]), episodes=1, seed=0)
+    with th.no_grad():
+        for q in model.critic.q_networks:
+            for w in q.weights:
+                w.zero_()
+            for bias in q.biases:
+                bias.zero_()
+            q.biases[-1].fill_(2.0)
+    obs = model.demo_observations[:, :1].expand(-1, 40, -1).contiguous()  # one observation per agent, repeated
+    target = th.tensor([[0.3, 0.6], [-0.5, 0.1]])  # (M, 2): a different label per agent
+    model.demo_observations, model.demo_actions = obs, target[:, None, :].expand(-1, 40, -1).contiguous()
+    data = model.replay_buffer.sample(16)
+    model.actor.optimizer.zero_grad()
+    model.actor_loss(data).sum().backward()
+    applied = [p.grad.clone() for p in model.actor.parameters()]
+    model.actor.optimizer.zero_grad()
+    predicted = model.actor(obs[:, :1])[:, 0]  # (M, 2)
+    (2.5 * ((predicted - target) ** 2).sum()).backward()
+    assert any(g.abs().max() > 1e-4 for g in applied)
+    for got, expected in zip(applied, (p.grad for p in model.actor.parameters()), strict=True):
+        th.testing.assert_close(got, expected, rtol=1e-4, atol=1e-7)
+
+
 def test_demonstration_errors():
     model = small_model()
     with pytest.raises(ValueError, match="pretrain needs demonstrations"):

@@ -345,7 +345,7 @@ def test_the_report_flies_the_runs_that_see_ues_refined_and_a_refine_without_the
         ("#1", "coordination='none', wide=0, tokens=None"),
         ("#2", "coordination='common', wide=0, tokens='all'"),
     ):
-        assert f"Rows \"refined {row}\": the run's moves refined at flight time, `CoverageRefined({knobs}, {rest})`" in report
+        assert f'Rows "refined {row}": the run\'s moves refined at flight time, `CoverageRefined({knobs}, {rest})`' in report
     with pytest.raises(ValueError, match=r"refine needs runs whose view holds UE tokens \(obs_nearest_ues\)"):
         evaluate_heldout([blind], tmp_path / "out", 1, ("GREEDY",), False, figures=0, refine={"candidates": 4})
     # the run drawn on several layouts is runs[across] as trained, though the results interleave the refined rows

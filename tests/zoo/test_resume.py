@@ -68,6 +68,61 @@ def test_resume_finishes_the_run_where_it_left_off(killed_run):
         resume(killed_run)
 
 
+def test_resume_restores_the_learner_of_the_checkpoint(tmp_path, monkeypatch):
+    """What the killed learner held when it wrote its last checkpoint (captured from the live model, not from the
+    files) is what the resumed one starts with: the buffer's contents and priorities, the optimizers' moments and
+    counters, and torch's and numpy's random states."""
+    import copy
+
+    import torch as th
+
+    from sb3_mat.zoo import training
+
+    original, held = RunCheckpointCallback.save, {}
+
+    def save_then_die(self):
+        folder = original(self)
+        if self.num_timesteps >= 4 * 20 * 2:
+            buffer = self.model.replay_buffer
+            held.update(
+                obs=buffer.observations.copy(), rewards=buffer.rewards.copy(), pos=buffer.pos, trees=buffer.trees.tree.copy(),
+                actor=copy.deepcopy(self.model.actor.optimizer.state_dict()),
+                critic=copy.deepcopy(self.model.critic.optimizer.state_dict()),
+                torch_rng=th.get_rng_state().clone(), numpy_rng=np.random.get_state()[1].copy(),
+            )  # fmt: skip
+            raise Killed
+        return folder
+
+    monkeypatch.setattr(RunCheckpointCallback, "save", save_then_die)
+    with pytest.raises(Killed):
+        train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=1, eval_episodes=1, checkpoint_every=2, hyperparams=TINY)
+    monkeypatch.setattr(RunCheckpointCallback, "save", original)
+    th.manual_seed(12345)  # whatever ran since, the resumed run must not keep it
+    np.random.seed(12345)
+    started = {}
+
+    def capture(model, *args, **kwargs):
+        started.update(model=model, torch_rng=th.get_rng_state().clone(), numpy_rng=np.random.get_state()[1].copy())
+
+    monkeypatch.setattr(training, "_learn", capture)
+    resume(tmp_path / "mat" / f"{ENV}_1")
+    model = started["model"]
+    buffer = model.replay_buffer
+    assert buffer.pos == held["pos"] == 80
+    np.testing.assert_array_equal(buffer.observations, held["obs"])
+    np.testing.assert_array_equal(buffer.rewards, held["rewards"])
+    np.testing.assert_array_equal(buffer.trees.tree, held["trees"])
+    assert not np.allclose(held["trees"][:, -buffer.trees.tree.shape[1] // 2 :][:, :80], 1.0)  # priorities were learnt
+    for name in ("actor", "critic"):
+        got, expected = getattr(model, name).optimizer.state_dict()["state"], held[name]["state"]
+        assert got.keys() == expected.keys() and got
+        for key in expected:
+            for moment in ("step", "exp_avg", "exp_avg_sq"):
+                th.testing.assert_close(got[key][moment], expected[key][moment], rtol=0, atol=0)
+    assert th.equal(started["torch_rng"], held["torch_rng"])
+    np.testing.assert_array_equal(started["numpy_rng"], held["numpy_rng"])
+
+
 def test_resume_needs_a_checkpoint(tmp_path, monkeypatch):
     def interrupt(self, *args, **kwargs):
         raise KeyboardInterrupt
