@@ -42,12 +42,13 @@ def test_summary_is_the_mean_and_t_interval_over_seeds():
 def test_a_two_trial_optuna_sweep_with_asha_on_a_local_ray(tmp_path):
     pytest.importorskip("ray.tune", reason="the sweep extra")
     pytest.importorskip("optuna", reason="the sweep extra")
+    from sb3_mat.zoo.runs import load_env_config
     from sb3_mat.zoo.sweep import run_sweep
 
     out = run_sweep(
         "UavMec-M2-v0", "fast", [0], 2, tmp_path, variants={"tiny": TINY},
         search={"learning_rate": ("loguniform", [1e-4, 1e-2])}, num_samples=2, asha=True, eval_every=1, eval_episodes=1,
-        score_episodes=2,
+        score_episodes=2, env_kwargs={"num_ues": 7},
     )  # fmt: skip
     trials = out["trials"]
     assert len(trials) == 2 and all(t["error"] is None for t in trials)
@@ -58,6 +59,7 @@ def test_a_two_trial_optuna_sweep_with_asha_on_a_local_ray(tmp_path):
     for trial in scored:  # each trial is a run folder in rl-zoo3's layout, scored on the paper's figures
         run = tmp_path / "tiny" / "mat" / trial["run"].rsplit("/", 1)[-1]
         assert (run / "UavMec-M2-v0.zip").is_file() and (run / "evaluations.npz").is_file()
+        assert load_env_config(run, "UavMec-M2-v0").num_ues == 7  # the scenario of env_kwargs, trained and scored
         assert 0 < trial["fairness_ue"] <= 1 and trial["energy_ratio"] > 0
     saved = json.loads((tmp_path / "sweep_UavMec-M2-v0.json").read_text())
     assert saved["summary"] == json.loads(json.dumps(out["summary"]))
