@@ -25,7 +25,6 @@ lint: $(STAMP)
 	$(BIN)/mypy sb3_mat
 
 bench: $(STAMP)
-	$(BIN)/python -m pytest -q --runslow -m slow  # the learning checks
 	$(BIN)/python scripts/bench_env.py
 	$(BIN)/python scripts/bench_train.py
 

@@ -266,23 +266,38 @@ def evaluate(model, env, episodes=8):
     return float(np.mean(returns))
 
 
-@pytest.mark.slow  # a learning check (30 s): make bench runs it, pytest --runslow too
+class Standstill:
+    """Action 0: nobody moves."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros((len(observation), 2), np.float32), state
+
+
+class StraightToTarget:
+    """The reach task's optimal policy, derived independently of any learner: a move is at most 0.25 along each axis,
+    so the positions reachable in k steps form a square of half-side 0.25 k, and moving each axis straight to the
+    target (clipped) is the nearest point of it at every step; it minimizes each step's distance, hence the return."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation)
+        return np.clip((obs[:, 2:4] - obs[:, 0:2]) / 0.25, -1, 1), state
+
+
 @pytest.mark.parametrize("prioritized", [True, False])
 def test_learns_cooperative_reach(prioritized):
+    """A learning check that fits the suite (about 5 s): 4000 steps with [32, 32] networks close at least 70% of the
+    gap between standing still and the optimal policy, on the same seeded episodes (about 0.75-0.9 over seeds 0-3)."""
     env = vec_env_from_parallel(ReachEnv(), num_envs=2, seed=0)
     model = MAT(
         "MlpPolicy", env, seed=0, learning_starts=200, batch_size=64, learning_rate=1e-3, actor_learning_rate=1e-3,
-        gamma=0.9, tau=0.02, noise_sigma=0.3, noise_decay=1.0, prioritized=prioritized, policy_kwargs={"net_arch": [64, 64]},
+        gamma=0.9, tau=0.02, noise_sigma=0.3, noise_decay=1.0, prioritized=prioritized, policy_kwargs={"net_arch": [32, 32]},
     )  # fmt: skip
     eval_env = vec_env_from_parallel(ReachEnv(), num_envs=2)
-    before = evaluate(model, eval_env)
-    model.learn(6000)
-    after = evaluate(model, eval_env)
-    # An episode of 10 steps; the mean distance starts near 1. A policy that heads for its target
-    # gets within ~0.1 after ~4 steps, a return near -2; the untrained policy stays around -8.
-    print(f"reach return: before {before:.2f}, after {after:.2f}")
-    assert after > before + 3.0, (before, after)
-    assert after > -4.0, after  # under half the untrained cost
+    still, best = evaluate(Standstill(), eval_env), evaluate(StraightToTarget(), eval_env)
+    assert best > still + 5  # the optimum is well clear of standing still (about -1.3 against -8.5)
+    model.learn(4000)
+    learnt = evaluate(model, eval_env)
+    assert (learnt - still) / (best - still) >= 0.7, (still, learnt, best)
 
 
 def test_uav_run_logs_metrics(tmp_path):
