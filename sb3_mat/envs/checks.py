@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mat.envs import system_model as sm
+
 
 def stack_actions(actions: dict[str, Any], agents: Sequence[str]) -> np.ndarray:
     """The agents' actions as one float32/float64 array (M, 2), or :func:`diagnose_actions`'s error."""
@@ -69,7 +71,14 @@ def unknown_options(unknown: list, allowed: Sequence[str]) -> None:
 
 def ue_positions(value: Any, num_ues: int, side_length: float) -> np.ndarray:
     """``reset(options={"ue_positions": ...})``'s array, checked: (N, 2), inside the area."""
-    arr = np.asarray(value, dtype=np.float64)
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        shown = repr(value)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        raise ValueError(
+            f"reset options['ue_positions']={shown} is invalid: allowed an array of numbers, shape ({num_ues}, 2)"
+        ) from None
     if arr.shape != (num_ues, 2):
         raise ValueError(f"reset options['ue_positions'] has shape {arr.shape}: allowed ({num_ues}, 2) (num_ues, 2)")
     if not np.isfinite(arr).all() or (arr < 0).any() or (arr > side_length).any():
@@ -77,11 +86,29 @@ def ue_positions(value: Any, num_ues: int, side_length: float) -> np.ndarray:
     return arr.copy()
 
 
-__all__ = ["diagnose_actions", "stack_actions", "ue_positions", "unknown_options"]
+__all__ = [
+    "InfeasibleTaskError",
+    "diagnose_actions",
+    "infeasible_task",
+    "infeasible_ue",
+    "stack_actions",
+    "ue_positions",
+    "unknown_options",
+]
 
 
 class InfeasibleTaskError(RuntimeError):
     """A UE's task cannot finish within ``T^max`` by any option (possible only with a non-default config)."""
+
+
+def infeasible_ue(
+    c: Any, rho: float, n: int, ue_positions: np.ndarray, positions: np.ndarray, bits: np.ndarray, cycles: np.ndarray
+) -> InfeasibleTaskError:
+    """The error for UE ``n``, whose every option the fused slot found infeasible: its times recomputed in numpy."""
+    distance, time_local, _, time_tr, _ = sm.slot_options(c, rho, ue_positions, positions, bits, cycles)
+    energy = np.zeros(c.num_ues)
+    energy[n] = np.inf
+    return infeasible_task(c, energy, time_local, time_tr, distance)
 
 
 def infeasible_task(

@@ -19,7 +19,6 @@ from sb3_mat.envs.geometry import ACTION_ENCODINGS
 # The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
 PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
 UE_LAYOUTS = ("fixed", "random")
-REWARD_CREDITS = ("shared", "difference")
 REWARD_HORIZONS = ("slot", "episode")
 OBS_OTHERS = ("list", "probes")
 # The range each field may take: wide around the paper's values (several orders of magnitude for the
@@ -74,6 +73,10 @@ def _fail(name: str, value: Any, allowed: str) -> None:
     raise ValueError(f"MecConfig.{name}={value!r} is invalid: allowed {allowed}")
 
 
+# Fields that left MecConfig, with the value that their absence means: the run folders written before still load.
+RETIRED: dict[str, Any] = {"reward_credit": "shared"}  # difference rewards did not help (docs/experiments.md)
+
+
 @dataclass(frozen=True)
 class MecConfig:
     """System-model parameters of the multi-UAV MEC scenario (docs/MODEL.md, paper Table III).
@@ -114,9 +117,6 @@ class MecConfig:
     :param action_encoding: ``"polar"`` (the paper: heading ``pi (a_0 + 1)``, distance
         ``d^max (a_1 + 1) / 2``) or ``"cartesian"`` (the action is the move ``(dx, dy) / d^max``,
         shortened to length 1), see docs/MODEL.md "Action and motion".
-    :param reward_credit: ``"shared"`` (the paper's eq. 26: every agent gets the team's reward) or
-        ``"difference"`` (each agent gets the team's reward minus what it would have been without that UAV this
-        slot, its difference reward; opt-in, see docs/MODEL.md "Difference rewards").
     :param obs_others: how a UAV sees the other UAVs: ``"list"`` (the paper's distances to each and the M loads, and
         with ``obs_coverage`` each one's offset) or ``"probes"`` (opt-in, needs ``obs_coverage``): for every probe
         point how crowded it is by the other UAVs, and the own load's f^u weight, so that nothing in the observation
@@ -180,7 +180,6 @@ class MecConfig:
     coverage_rings: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0)
     coverage_directions: int = 8
     action_encoding: str = "polar"
-    reward_credit: str = "shared"
     obs_others: str = "list"
     random_starts: float = 0.0
     fairness_exponent: float = 1.0
@@ -256,8 +255,6 @@ class MecConfig:
 
     def _check_reward(self) -> None:
         """The fields of the reward a learner gets (the scenario itself is the same for every one of them)."""
-        if self.reward_credit not in REWARD_CREDITS:
-            _fail("reward_credit", self.reward_credit, f"one of {REWARD_CREDITS}")
         if self.reward_horizon not in REWARD_HORIZONS:
             _fail("reward_horizon", self.reward_horizon, f"one of {REWARD_HORIZONS}")
         for name in ("fairness_exponent", "reward_energy_exponent"):
@@ -269,11 +266,11 @@ class MecConfig:
         j = self.saving_exponent
         if isinstance(j, bool) or not isinstance(j, (int, float, np.floating)) or not (np.isfinite(j) and 0 <= j <= 10):
             _fail("saving_exponent", j, "a number in [0, 10] (0: off)")
-        if j > 0 and (self.reward_horizon != "episode" or self.reward_energy_exponent != 1 or self.reward_credit != "shared"):
+        if j > 0 and (self.reward_horizon != "episode" or self.reward_energy_exponent != 1):
             _fail(
                 "saving_exponent",
                 j,
-                "0 unless reward_horizon='episode', reward_energy_exponent=1 and reward_credit='shared' (the episode "
+                "0 unless reward_horizon='episode' and reward_energy_exponent=1 (the episode "
                 "objective's energy term is then the share of the UEs' local energy saved)",
             )
 
@@ -320,6 +317,11 @@ class MecConfig:
     def from_kwargs(cls, **kwargs: Any) -> MecConfig:
         """Build a config from keyword arguments, naming any unknown field."""
         known = {f.name for f in fields(cls)}
+        for name, kept in RETIRED.items():  # a field that left: its one remaining value reads as its absence
+            if name in kwargs:
+                if kwargs[name] != kept:
+                    _fail(name, kwargs[name], f"{kept!r} only: the field was removed (docs/experiments.md), leave it out")
+                del kwargs[name]
         unknown = sorted(set(kwargs) - known)
         if unknown:
             raise ValueError(f"unknown MecConfig field(s) {unknown}: allowed fields are {sorted(known)}")

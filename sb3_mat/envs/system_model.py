@@ -9,7 +9,6 @@ times in s, powers in W, energies in J.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -272,58 +271,24 @@ def episode_objective(
     return energy_weighted(fairness, energy_sum / (num_ues * slots), energy_power, energy_ref)
 
 
-def difference_rewards(
-    local_energy: np.ndarray,
-    local_feasible: np.ndarray,
-    offload_energy: np.ndarray,
-    offload_feasible: np.ndarray,
-    served: np.ndarray,
-    load: np.ndarray,
-    penalties: np.ndarray,
-    fairness_exponent: float = 1.0,
-    value: Callable[[float, float, float], float] | None = None,
-) -> np.ndarray:
-    """Difference rewards (Wolpert and Tumer 2002): ``r_m = R - R_{-m} - p_m``, shape (M,).
+def slot_options(
+    c: Any, rho: float, ue_positions: np.ndarray, positions: np.ndarray, bits: np.ndarray, cycles: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    """Each UE's options in a slot of config ``c`` from the UAVs' positions (paper eqs. 3-6): ``R_{n,m}``, then the
+    time and energy of local execution, then those of offloading to each UAV."""
+    distance = horizontal_distance(ue_positions, positions)  # R_{n,m}
+    rate = uplink_rate(distance, c.bandwidth, c.tx_power, rho, c.altitude)  # r_{n,m}
+    time_local, energy_local = local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
+    time_tr, energy_tr = offloading(bits, rate, c.tx_power)
+    return distance, time_local, energy_local, time_tr, energy_tr
 
-    ``R`` is the team's term for the slot, by default the first term of eq. 26, ``f^u f^e / mean(E)``; ``R_{-m}``
-    is the same term had ``uav_m`` not been there this slot: the UEs it served take their next best feasible option
-    (eq. 31 without its column), it adds no load, and ``S`` and ``C`` grow by what the other UAVs served. ``R_{-m}``
-    does not depend on ``uav_m``'s move, so the move changes ``r_m`` exactly as it changes ``R``; what the other UAVs
-    do mostly cancels out. A slot that some UE could not finish without ``uav_m`` gives ``R_{-m} = 0``.
 
-    :param local_energy: E^C_n, shape (N,).
-    :param local_feasible: T^C_n <= T^max, shape (N,).
-    :param offload_energy: E^Tr_{n,m}, shape (N, M).
-    :param offload_feasible: R_{n,m} <= R^max and T^Tr_{n,m} < T^max, shape (N, M).
-    :param served: S_n before the slot, shape (N,).
-    :param load: C_m before the slot, shape (M,).
-    :param penalties: p_m, shape (M,).
-    :param fairness_exponent: the power of f^e in the default ``R`` (:func:`reward`).
-    :param value: the team's term from the slot's ``f^u``, ``f^e`` and total UE energy (J), in place of eq. 26's:
-        the env passes the reward it pays, e.g. the episode's objective so far, whose ``J_{t-1}`` cancels in
-        ``R - R_{-m}`` (``reward_horizon="episode"``, docs/MODEL.md "Difference rewards").
-    """
-    num_uavs = offload_energy.shape[1]
-    if value is None:
-        num_ues = len(local_energy)
-
-        def value(fairness_load: float, fairness_ue: float, total_energy: float) -> float:
-            return fairness_load * fairness_ue**fairness_exponent / (total_energy / num_ues)
-
-    def team(feasible: np.ndarray) -> float:
-        z, energy = offloading_decision(local_energy, local_feasible, offload_energy, feasible)
-        total = float(energy.sum())
-        if not np.isfinite(total):
-            return 0.0
-        return value(jain_index(load + ue_load(z, num_uavs)), jain_index(served + (z > LOCAL)), total)
-
-    full = team(offload_feasible)
-    absent = np.empty(num_uavs)
-    for m in range(num_uavs):
-        feasible = offload_feasible.copy()
-        feasible[:, m] = False
-        absent[m] = team(feasible)
-    return full - absent - penalties
+def decision_inputs(c: Any, options: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The arguments of eq. 31 (:func:`offloading_decision`) from :func:`slot_options`: the energies and which
+    options finish in time (and, offloading, lie within ``coverage_radius``)."""
+    distance, time_local, energy_local, time_tr, energy_tr = options
+    offload_ok = (distance <= c.coverage_radius) & (time_tr < c.slot_duration)
+    return energy_local, time_local <= c.slot_duration, energy_tr, offload_ok
 
 
 __all__ = [
@@ -333,8 +298,8 @@ __all__ = [
     "coverage_features",
     "coverage_points",
     "crowding",
+    "decision_inputs",
     "decode_actions",
-    "difference_rewards",
     "encode_moves",
     "horizontal_distance",
     "inside_area",
@@ -349,6 +314,7 @@ __all__ = [
     "pairwise_distance",
     "polar_to_moves",
     "reward",
+    "slot_options",
     "snr_coefficient",
     "uav_cpu_allocation",
     "ue_load",

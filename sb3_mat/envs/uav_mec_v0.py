@@ -60,15 +60,11 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 
 ## Arguments
 
-``parallel_env(render_mode=None, config=None, **fields)``: ``config`` a
-:class:`~sb3_mat.envs.config.MecConfig`, or any of its fields as keywords (``num_uavs``,
-``num_ues``, ``num_slots``, ``side_length``, ``max_flight``, ``coverage_radius``,
-``min_separation``, ``altitude``, ``bandwidth``, ``tx_power``, ``noise_dbm``,
-``energy_coeff``, ``energy_exponent``, ``g0``, ``G0``, ``slot_duration``, ``task_kbits``,
-``cycles_per_bit``, ``ue_cpu_hz``, ``penalty``, ``uav_starts``, ``ue_layout``,
-``layout_seed``, ``obs_time``, ``obs_ue_positions``, ``obs_relative_ues``, ``obs_coverage``,
-``obs_nearest_ues``, ``action_encoding``). ``reset(seed, options)`` takes
-``options={"ue_positions": array (N, 2)}`` to place the UEs explicitly.
+``parallel_env(render_mode=None, config=None, backend="numba", **fields)``: ``config`` a
+:class:`~sb3_mat.envs.config.MecConfig`, or any of its fields as keywords (``num_uavs=3``, ``num_ues=80``, ...; its
+docstring lists them with their bounds); ``backend="numpy"`` runs the slot equation by equation (the reference of
+the fused numba slot). ``reset(seed, options)`` takes ``options={"ue_positions": array (N, 2)}`` to place the UEs.
+A ``step`` or ``reset`` that raises (bad actions or options, an infeasible task) leaves the env as it was.
 
 ## Version history
 
@@ -89,8 +85,6 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
 from typing import Any, ClassVar
 
 import gymnasium
@@ -107,7 +101,7 @@ from sb3_mat.envs.config import MecConfig
 BACKENDS = ("numba", "numpy")
 COVERAGE_RINGS = MecConfig.coverage_rings  # the default probe rings of obs_coverage, in units of d^max
 COVERAGE_DIRECTIONS = MecConfig.coverage_directions  # the default probes per ring
-NEAREST_FEATURES = 5  # per token of obs_nearest_ues: offset (2), S_n / T, f^e weight, covered by another UAV
+NEAREST_FEATURES = observation.NEAREST_FEATURES  # per token of obs_nearest_ues
 _DRAW_BLOCK = 64
 RESET_OPTIONS = ("ue_positions",)  # the keys reset(options=...) takes
 
@@ -141,36 +135,11 @@ class raw_env(ParallelEnv):
         # Constants of the system model, computed once.
         self._rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)  # rho = g0 G0 / sigma^2
         self._starts = c.start_positions
-        self._offdiag = ~np.eye(c.num_uavs, dtype=bool)
-        self._dist_scale = 1.0 / (math.sqrt(2.0) * c.side_length)
 
-        base = 2 + (c.num_uavs - 1) + c.num_ues + c.num_uavs + int(c.obs_time) + 2 * c.num_ues * int(c.obs_ue_positions)
-        self._coverage_start = base + 2 * c.num_ues * int(c.obs_relative_ues)
-        probes = 1 + len(c.coverage_rings) * c.coverage_directions
-        m, n, start = c.num_uavs, c.num_ues, self._coverage_start
-        crowd = probes + 1 if c.obs_others == "probes" else 0  # crowding per probe, then the own load's f^u weight
-        self._nearest_start = start + (2 * probes + 2 * (m - 1) + crowd) * int(c.obs_coverage)
-        self.obs_dim = self._nearest_start + NEAREST_FEATURES * c.obs_nearest_ues
-        low = np.zeros(self.obs_dim, np.float32)
-        high = np.ones(self.obs_dim, np.float32)
-        low[base:] = -1.0  # relative UE and UAV positions
-        # coverage sums: counts in [0, N / disk mean], Jain weights can be negative; crowding and the load weight too
-        for first, size in ((start, 2 * probes), (start + 2 * probes + 2 * (m - 1), crowd)):
-            low[first : first + size], high[first : first + size] = -np.inf, np.inf
-        tokens = self._nearest_start + NEAREST_FEATURES * np.arange(c.obs_nearest_ues)
-        low[tokens + 2] = 0.0  # S_n / T
-        low[tokens + 3], high[tokens + 3] = -np.inf, np.inf  # the f^e weight w_n
-        low[tokens + 4] = 0.0  # covered by another UAV
-        # The kernels write every block; the view leaves out what the config hides: the S_n / T block
-        # (obs_served=False), and with obs_others="probes" each block of one entry per UAV.
-        hidden = np.zeros(self.obs_dim, bool)
-        hidden[m + 1 : m + 1 + n] = not c.obs_served
-        if crowd:
-            hidden[2 : m + 1] = hidden[m + 1 + n : m + 1 + n + m] = True  # distances, loads
-            hidden[start + 2 * probes : start + 2 * probes + 2 * (m - 1)] = True  # the other UAVs' offsets
-        self._view = np.flatnonzero(~hidden) if hidden.any() else None
-        if self._view is not None:
-            low, high = low[self._view], high[self._view]
+        self._layout = layout = observation.layout(c)
+        self.obs_dim, self._view = layout.obs_dim, layout.view
+        self._coverage_start, self._nearest_start = layout.coverage_start, layout.nearest_start
+        low, high = layout.low, layout.high
         obs_space = spaces.Box(low, high, dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_spaces = dict.fromkeys(self.possible_agents, obs_space)
@@ -216,10 +185,13 @@ class raw_env(ParallelEnv):
             raise TypeError(f"reset options={options!r} is invalid: allowed None or a dict")
         if unknown := sorted(set(options or {}) - set(RESET_OPTIONS), key=str):
             checks.unknown_options(unknown, RESET_OPTIONS)
+        given = None  # checked before anything changes: a refused reset leaves the env as it was
+        if options and options.get("ue_positions") is not None:
+            given = checks.ue_positions(options["ue_positions"], c.num_ues, c.side_length)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
-        if options and options.get("ue_positions") is not None:
-            self.ue_positions = checks.ue_positions(options["ue_positions"], c.num_ues, c.side_length)
+        if given is not None:
+            self.ue_positions = given
         elif c.ue_layout == "random":
             self.ue_positions = self._rng.uniform(0.0, c.side_length, (c.num_ues, 2))
         else:
@@ -249,16 +221,24 @@ class raw_env(ParallelEnv):
         c = self.config
         while True:
             positions = self._rng.uniform(0.0, c.side_length, (c.num_uavs, 2))
-            gap = sm.pairwise_distance(positions)[self._offdiag]
+            gap = sm.pairwise_distance(positions)[~np.eye(c.num_uavs, dtype=bool)]
             if c.num_uavs == 1 or gap.min() >= c.min_separation:
                 return positions
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        c = self.config
         if not self.agents:
             raise RuntimeError("uav_mec_v0: step() called on a finished episode (all agents truncated); call reset() first")
-        if self.backend == "numba":
-            return self._step_fused(actions)
+        # A refused step (bad actions, an infeasible task) changes nothing: the RNG, its drawn block, the positions.
+        rng_state, draws, positions = self._rng.bit_generator.state, self._draws, self.positions.copy()
+        try:
+            return self._step_fused(actions) if self.backend == "numba" else self._step_numpy(actions)
+        except Exception:
+            self._rng.bit_generator.state, self._draws, self.positions = rng_state, draws, positions
+            raise
+
+    def _step_numpy(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """The slot in numpy, equation by equation (the reference of the fused slot)."""
+        c = self.config
         a = sm.decode_actions(self._check_actions(actions), c.action_encoding)
 
         # Motion (docs/MODEL.md "Action and motion")
@@ -272,26 +252,21 @@ class raw_env(ParallelEnv):
         cycles = bits * (c.cycles_per_bit[0] + (c.cycles_per_bit[1] - c.cycles_per_bit[0]) * draws[1])  # F_n
 
         # Offloading decision (paper eq. 31)
-        options = self._options(bits, cycles)
-        feasible = self._feasible(options)
+        options = sm.slot_options(c, self._rho, self.ue_positions, self.positions, bits, cycles)
+        feasible = sm.decision_inputs(c, options)
         z, energy = sm.offloading_decision(*feasible)
         if not np.isfinite(energy).all():
             distance_nm, time_local, _, time_tr, _ = options
             self._raise_infeasible(energy, time_local, time_tr, distance_nm)
 
         # Fairness (paper eqs. 19-20) and reward (eq. 26)
-        served, load = self.served.copy(), self.load.copy()
         self.load += sm.ue_load(z, c.num_uavs)  # C_m += c_{m,t}
         self.served += z > sm.LOCAL  # S_n
         self.t += 1
         fairness_load = sm.jain_index(self.load)  # f^u_t
         fairness_ue = sm.jain_index(self.served)  # f^e_t
         total_energy = float(energy.sum())
-        if c.reward_credit == "difference":
-            reward = sm.difference_rewards(*feasible, served, load, penalties, value=self._team_value())
-            if c.reward_horizon == "episode":
-                self._objective_gain(fairness_load, fairness_ue, total_energy)
-        elif c.reward_horizon == "episode":
+        if c.reward_horizon == "episode":
             reward = self._objective_gain(fairness_load, fairness_ue, total_energy, cycles) - penalties
         else:
             reward = sm.reward(fairness_load, fairness_ue, energy, penalties, self.fairness_exponent, *self._energy_weight)
@@ -321,7 +296,6 @@ class raw_env(ParallelEnv):
             if status < 0:
                 self._diagnose_actions(actions)
             self._raise_infeasible_fused(status - 1, out[n : 2 * n], out[:n], positions)
-        served, load = self.served, self.load  # S and C before the slot: views of the old state, which stays unwritten
         self._state = state
         self.positions, self.served, self.load, self._obs = positions, state[2 * m : 2 * m + n], state[2 * m + n :], obs
         if c.obs_coverage:
@@ -330,33 +304,12 @@ class raw_env(ParallelEnv):
             obs[:, self._nearest_start :] = self._nearest_ues()
         self.t += 1
         rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]  # the kernel's: the paper's reward
-        if c.reward_credit == "difference":
-            options = self._feasible(self._options(out[:n], out[n : 2 * n]))  # the kernel's bits and cycles
-            rewards = sm.difference_rewards(*options, served, load, penalties, value=self._team_value())
-            if c.reward_horizon == "episode":
-                self._objective_gain(f_u, f_e, total_energy)
-        elif c.reward_horizon == "episode":
+        if c.reward_horizon == "episode":
             rewards = self._objective_gain(f_u, f_e, total_energy, out[n : 2 * n]) - penalties
         elif self.fairness_exponent != 1 or c.reward_energy_exponent != 1:
             fairness = f_u * f_e**self.fairness_exponent
             rewards = sm.energy_weighted(fairness, total_energy / n, *self._energy_weight) - penalties
         return self._outputs(rewards, penalties, f_e, f_u, total_energy, z, out[:n], out[n : 2 * n])
-
-    def _team_value(self) -> Callable[[float, float, float], float]:
-        """The team's term of this slot's reward from its f^u, f^e and total UE energy, for the counterfactual slots
-        of difference rewards (called after the slot's ``t`` and before :meth:`_objective_gain`): the slot's
-        ``f^u (f^e)^k / mean(E)`` weighted by ``reward_energy_exponent``, or with ``reward_horizon="episode"`` the
-        episode's objective so far, ``J_t`` (its ``J_{t-1}`` is the same with or without any one UAV)."""
-        c, k, energy_before = self.config, self.fairness_exponent, self._energy_sum
-
-        def value(fairness_load: float, fairness_ue: float, total_energy: float) -> float:
-            if c.reward_horizon == "episode":
-                return sm.episode_objective(
-                    fairness_load, fairness_ue, energy_before + total_energy, c.num_ues, self.t, k, *self._energy_weight
-                )
-            return sm.energy_weighted(fairness_load * fairness_ue**k, total_energy / c.num_ues, *self._energy_weight)
-
-        return value
 
     def _objective_gain(
         self, fairness_load: float, fairness_ue: float, total_energy: float, cycles: np.ndarray | None = None
@@ -376,23 +329,6 @@ class raw_env(ParallelEnv):
             )
         gain, self._objective = objective - self._objective, objective
         return gain
-
-    def _options(self, bits: np.ndarray, cycles: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Each UE's options this slot, from the UAVs' current positions (paper eqs. 3-6): ``R_{n,m}``, then the
-        time and energy of local execution, then those of offloading to each UAV."""
-        c = self.config
-        distance = sm.horizontal_distance(self.ue_positions, self.positions)  # R_{n,m}
-        rate = sm.uplink_rate(distance, c.bandwidth, c.tx_power, self._rho, c.altitude)  # r_{n,m}
-        time_local, energy_local = sm.local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
-        time_tr, energy_tr = sm.offloading(bits, rate, c.tx_power)
-        return distance, time_local, energy_local, time_tr, energy_tr
-
-    def _feasible(self, options: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The arguments of eq. 31 (:func:`~sb3_mat.envs.system_model.offloading_decision`) from :meth:`_options`."""
-        c = self.config
-        distance, time_local, energy_local, time_tr, energy_tr = options
-        offload_ok = (distance <= c.coverage_radius) & (time_tr < c.slot_duration)
-        return energy_local, time_local <= c.slot_duration, energy_tr, offload_ok
 
     def _outputs(
         self,
@@ -454,30 +390,10 @@ class raw_env(ParallelEnv):
         return self._draws[k]
 
     def _observe(self) -> np.ndarray:
-        c = self.config
-        m = c.num_uavs
-        obs = np.empty((m, self.obs_dim), np.float32)
-        obs[:, :2] = self.positions / c.side_length
-        obs[:, 2 : m + 1] = sm.pairwise_distance(self.positions)[self._offdiag].reshape(m, m - 1) * self._dist_scale
-        k = m + 1
-        obs[:, k : k + c.num_ues] = self.served / c.num_slots
-        k += c.num_ues
-        obs[:, k : k + m] = self.load / c.num_slots
-        k += m
-        if c.obs_time:
-            obs[:, k] = self.t / c.num_slots
-            k += 1
-        if c.obs_ue_positions:
-            obs[:, k : k + 2 * c.num_ues] = (self.ue_positions / c.side_length).reshape(-1)
-            k += 2 * c.num_ues
-        if c.obs_relative_ues:
-            relative = (self.ue_positions[None, :, :] - self.positions[:, None, :]) / c.side_length  # (M, N, 2)
-            obs[:, k : k + 2 * c.num_ues] = relative.reshape(m, -1)
-        if c.obs_coverage:
-            obs[:, self._coverage_start : self._nearest_start] = self._coverage()
-        if c.obs_nearest_ues:
-            obs[:, self._nearest_start :] = self._nearest_ues()
-        return obs
+        """The full observation rows (M, obs_dim) of the current state (numpy; the fused slot writes its own)."""
+        return observation.observe(
+            self.config, self._layout, self.positions, self.ue_positions, self.served, self.load, self.t
+        )
 
     def _nearest_ues(self) -> np.ndarray:
         return observation.nearest_ue_tokens(self.config, self.positions, self.ue_positions, self.served)
@@ -499,14 +415,7 @@ class raw_env(ParallelEnv):
         checks.diagnose_actions(actions, self.agents)
 
     def _raise_infeasible_fused(self, n: int, cycles: np.ndarray, bits: np.ndarray, positions: np.ndarray) -> None:
-        c = self.config
-        distance = sm.horizontal_distance(self.ue_positions, positions)
-        rate = sm.uplink_rate(distance, c.bandwidth, c.tx_power, self._rho, c.altitude)
-        time_local, _ = sm.local_execution(cycles, c.ue_cpu_hz, c.energy_coeff, c.energy_exponent)
-        time_tr, _ = sm.offloading(bits, rate, c.tx_power)
-        energy = np.zeros(c.num_ues)
-        energy[n] = np.inf
-        self._raise_infeasible(energy, time_local, time_tr, distance)
+        raise checks.infeasible_ue(self.config, self._rho, n, self.ue_positions, positions, bits, cycles)
 
     def _raise_infeasible(self, energy: np.ndarray, time_local: np.ndarray, time_tr: np.ndarray, distance: np.ndarray) -> None:
         raise checks.infeasible_task(self.config, energy, time_local, time_tr, distance)

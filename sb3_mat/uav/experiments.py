@@ -119,7 +119,7 @@ def demonstration_episodes(run: Path) -> int | None:
 # in these fly the same scenario, and the baselines fly it in the paper's encoding.
 VIEW_FIELDS = (
     "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "coverage_rings",
-    "coverage_directions", "action_encoding", "reward_credit", "fairness_exponent", "obs_others", "random_starts",
+    "coverage_directions", "action_encoding", "fairness_exponent", "obs_others", "random_starts",
     "obs_nearest_ues", "reward_horizon", "reward_energy_exponent", "fairness_schedule", "saving_exponent",
 )  # fmt: skip
 
@@ -129,7 +129,6 @@ PAPER_REWARD = {
     name: MecConfig.__dataclass_fields__[name].default
     for name in (
         "fairness_exponent",
-        "reward_credit",
         "reward_horizon",
         "reward_energy_exponent",
         "fairness_schedule",

@@ -260,8 +260,7 @@ def _callbacks(
     callbacks: list[BaseCallback] = [PaperMetricsCallback()]
     evaluation: EvalCallback | None = None
     if schedule["eval_every"] > 0:
-        # validation scores the paper's reward, whatever credit the agents learn from (reward_credit), from uav_starts
-        validation = config.as_evaluated().replace(reward_credit="shared")
+        validation = config.as_evaluated()  # from uav_starts, scored with fairness_exponent
         eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=validation)
         kind = EvalFromStartCallback if from_start else EvalCallback
         evaluation = kind(

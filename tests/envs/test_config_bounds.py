@@ -43,7 +43,6 @@ def configs(draw) -> MecConfig:
         num_slots=3,
         obs_coverage=draw(st.booleans()),
         obs_served=draw(st.booleans()),
-        reward_credit=draw(st.sampled_from(["shared", "difference"])),
         action_encoding=draw(st.sampled_from(["polar", "cartesian"])),
         **fields,
     )

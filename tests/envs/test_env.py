@@ -154,6 +154,13 @@ def test_properties(num_uavs, num_ues, side, seed, data):
             assert np.isfinite(rewards[agent])
 
 
+def test_a_removed_field_at_its_one_value_still_loads():
+    """Run folders written before reward_credit left keep loading: its one remaining value reads as its absence."""
+    from sb3_mat.envs.config import MecConfig
+
+    assert MecConfig.from_dict({**MecConfig().to_dict(), "reward_credit": "shared"}) == MecConfig()
+
+
 @pytest.mark.parametrize(
     ("field", "value"),
     [
@@ -187,6 +194,7 @@ def test_properties(num_uavs, num_ues, side, seed, data):
         ("layout_seed", -1),
         ("obs_time", "yes"),
         ("reward_credit", "team"),
+        ("reward_credit", "difference"),  # removed: difference rewards did not help
     ],
 )
 def test_bad_config(field, value):

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from sb3_mat.envs import MecConfig, uav_mec_v0
-from sb3_mat.envs import system_model as sm
 
 BACKENDS = ["numpy", "numba"]
 
@@ -34,18 +33,6 @@ def test_exponent_one_is_the_papers_reward(backend):
     one.reset(seed=1)
     actions = {a: np.array([0.3, 0.9], np.float32) for a in paper.agents}
     assert paper.step(actions)[1] == one.step(actions)[1]
-
-
-def test_difference_rewards_raise_fairness_to_the_power_k():
-    """One UAV: without it nobody offloads, f^e = 0, so its difference reward is the whole team term, f^e^k included."""
-    kw = {"num_uavs": 1, "uav_starts": [(50.0, 50.0)], "action_encoding": "cartesian", "fairness_exponent": 3.0}
-    env = uav_mec_v0.parallel_env(backend="numpy", reward_credit="difference", **kw)
-    env.reset(seed=3)
-    _, rewards, _, _, infos = env.step({"uav_0": np.array([0.5, 0.0], np.float32)})
-    info = infos["uav_0"]
-    expected = info["fairness_load"] * info["fairness_ue"] ** 3 / (info["energy"] / env.config.num_ues)
-    assert rewards["uav_0"] == pytest.approx(expected, rel=1e-9)
-    assert sm.reward(1.0, 0.5, np.array([2.0, 2.0]), np.zeros(1), 3.0)[0] == pytest.approx(0.125 / 2.0)
 
 
 @pytest.mark.parametrize("value", [0, -1.0, 11.0, float("nan"), True, "2"])

@@ -124,7 +124,6 @@ def test_runs_are_scored_on_the_papers_reward_whatever_they_learnt():
 
     learnt = MecConfig(fairness_exponent=3.0, reward_horizon="episode", reward_energy_exponent=4.0)
     assert learnt.replace(**PAPER_REWARD) == MecConfig()
-    assert MecConfig(reward_credit="difference").replace(**PAPER_REWARD) == MecConfig()
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
