@@ -23,6 +23,7 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_mat.common.agents import AgentLayout
+from sb3_mat.common.files import short_repr
 
 
 class MultiAgentReplayBufferSamples(NamedTuple):
@@ -188,10 +189,42 @@ class MultiAgentReplayBuffer(ReplayBuffer):
             state["return_rms"] = np.stack([rms.mean, rms.var, np.full(self.num_agents, rms.count)])
         return state
 
+    def entry_limits(self) -> dict[str, int]:
+        """The most bytes each ``.npy`` entry of a saved :meth:`state_dict` may hold for this buffer (a full one)."""
+        arrays = {**self.state_dict(), **{name: getattr(self, name) for name in self._ROWS}}
+        return {f"{name}.npy": np.asarray(a).nbytes + 4096 for name, a in arrays.items()}  # 4096: the .npy header
+
+    def _check_arrays(self, state: Any) -> None:
+        """Each saved array has this buffer's row shape, a numeric dtype and finite values, and the position lies
+        within the capacity, with as many rows as it says: one-line ``ValueError``s."""
+        pos_full = np.asarray(state["position"])
+        if pos_full.shape != (2,) or pos_full.dtype.kind not in "iu":
+            raise ValueError(f"the replay buffer's position has shape {pos_full.shape} ({pos_full.dtype}): allowed 2 integers")
+        pos, full = (int(v) for v in pos_full)
+        if not (0 <= pos < self.buffer_size and full in (0, 1)):
+            raise ValueError(
+                f"the replay buffer's position {pos} (full={full}) is invalid: allowed 0 <= position < {self.buffer_size}"
+            )
+        rows_expected = self.buffer_size if full else pos
+        for name in self._ROWS:
+            rows, own = np.asarray(state[name]), getattr(self, name)
+            if rows.shape != (rows_expected, *own.shape[1:]) or rows.dtype.kind not in "fiub":
+                raise ValueError(
+                    f"the replay buffer's {name} have shape {rows.shape} ({rows.dtype}): allowed "
+                    f"{(rows_expected, *own.shape[1:])} numbers (position {pos}, full={bool(full)})"
+                )
+            if rows.dtype.kind == "f" and not np.isfinite(rows).all():
+                raise ValueError(f"the replay buffer's {name} hold NaN or inf: allowed finite values")
+
     def check_layout(self, state: Any) -> None:
         """A one-line ``ValueError`` unless :meth:`state_dict`'s ``state`` has this buffer's shape."""
         names = ("num_agents", "num_copies", "agent_obs_dim", "agent_action_dim", "buffer_size")
-        saved = dict(zip(names, np.asarray(state["layout"]).tolist(), strict=True))
+        layout = np.asarray(state["layout"])
+        if layout.shape != (len(names),) or layout.dtype.kind not in "iu":
+            raise ValueError(
+                f"the replay buffer's layout has shape {layout.shape} ({layout.dtype}): allowed {len(names)} integers"
+            )
+        saved = dict(zip(names, layout.tolist(), strict=True))
         own = {name: getattr(self, name) for name in names}
         if saved != own:
             diff = ", ".join(f"{k} {saved[k]} (this buffer: {own[k]})" for k in names if saved[k] != own[k])
@@ -200,10 +233,11 @@ class MultiAgentReplayBuffer(ReplayBuffer):
     def load_state_dict(self, state: Any) -> None:
         """Restore :meth:`state_dict`'s arrays; a buffer of another shape is a one-line ``ValueError``."""
         self.check_layout(state)
-        if float(state["reward_scale"]) != self.reward_scale:
+        self._check_arrays(state)
+        if np.shape(state["reward_scale"]) != () or float(state["reward_scale"]) != self.reward_scale:
             raise ValueError(
-                f"the replay buffer's rewards are scaled by {float(state['reward_scale'])!r}: this model's reward_scale "
-                f"is {self.reward_scale!r}"
+                f"the replay buffer's rewards are scaled by {short_repr(state['reward_scale'])}: this model's "
+                f"reward_scale is {self.reward_scale!r}"
             )
         if ("return_rms" in state) != self.normalize_reward:
             saved_flag = "return_rms" in state
@@ -212,7 +246,13 @@ class MultiAgentReplayBuffer(ReplayBuffer):
                 f"{self.normalize_reward}"
             )
         if self.normalize_reward:
-            mean, var, count = np.asarray(state["return_rms"], dtype=np.float64)
+            rms, running = np.asarray(state["return_rms"]), np.asarray(state["running_returns"])
+            if rms.shape != (3, self.num_agents) or running.shape != self.running_returns.shape:
+                raise ValueError(f"the replay buffer's return statistics have shapes {rms.shape}, {running.shape}: "
+                                 f"allowed (3, {self.num_agents}), {self.running_returns.shape}")  # fmt: skip
+            if not (np.isfinite(rms).all() and np.isfinite(running).all() and (rms[1:] >= 0).all()):
+                raise ValueError("the replay buffer's return statistics hold NaN, inf or a negative variance")
+            mean, var, count = rms.astype(np.float64)
             self.return_rms.mean, self.return_rms.var, self.return_rms.count = mean.copy(), var.copy(), float(count[0])
             self.running_returns = np.array(state["running_returns"], dtype=np.float64)
         pos, full = (int(v) for v in state["position"])
@@ -390,12 +430,22 @@ class PrioritizedMultiAgentReplayBuffer(MultiAgentReplayBuffer):
         self.check_layout(state)
         if "trees" not in state:
             raise ValueError("the replay buffer holds no priorities (a uniform buffer): this model's buffer is prioritized")
-        if np.shape(state["trees"]) != self.trees.tree.shape:
+        trees, top = np.asarray(state["trees"]), np.asarray(state["max_priority"])
+        if trees.shape != self.trees.tree.shape:
             kinds = {True: "joint priorities", False: "priorities per agent"}
+            saved = kinds[trees.ndim == 2 and len(trees) == 1 < self.num_agents] if trees.ndim == 2 else f"shape {trees.shape}"
             raise ValueError(
-                f"the replay buffer holds {kinds[len(state['trees']) == 1 < self.num_agents]}: this model's buffer has "
-                f"{kinds[self.joint]} (replay_buffer_kwargs joint={self.joint})"
+                f"the replay buffer holds {saved}: this model's buffer has {kinds[self.joint]} (replay_buffer_kwargs "
+                f"joint={self.joint})"
             )
+        if not (trees.dtype.kind == "f" and np.isfinite(trees).all() and (trees >= 0).all()):
+            raise ValueError("the replay buffer's priorities hold NaN, inf or negative values: allowed finite priorities >= 0")
+        if top.shape != self.max_priority.shape or not (np.isfinite(top).all() and (top > 0).all()):
+            allowed = f"allowed {len(self.max_priority)} finite numbers > 0"
+            raise ValueError(f"the replay buffer's max_priority {short_repr(top)} is invalid: {allowed}")
+        count = np.asarray(state["num_samples"])
+        if count.shape != () or count.dtype.kind not in "iu" or int(count) < 0:
+            raise ValueError(f"the replay buffer's num_samples {short_repr(count)} is invalid: allowed an integer >= 0")
         super().load_state_dict(state)
         self.trees.tree[...] = state["trees"]
         self.max_priority = np.array(state["max_priority"], dtype=np.float64)

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_mat.common.files import short_repr
 from sb3_mat.envs.geometry import ACTION_ENCODINGS
 
 # The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
@@ -70,7 +71,7 @@ def default_uav_starts(num_uavs: int, side_length: float) -> tuple[tuple[float, 
 
 
 def _fail(name: str, value: Any, allowed: str) -> None:
-    raise ValueError(f"MecConfig.{name}={value!r} is invalid: allowed {allowed}")
+    raise ValueError(f"MecConfig.{name}={short_repr(value)} is invalid: allowed {allowed}")
 
 
 # Fields that left MecConfig, with the value that their absence means: the run folders written before still load.

@@ -24,6 +24,7 @@ from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import FloatSchedule
 
 from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.files import check_zip_sizes
 from sb3_mat.mat.mat import MAT
 from sb3_mat.policies.mat_policy import MATPolicy
 
@@ -48,6 +49,9 @@ def register_policy(cls: type[MATPolicy]) -> type[MATPolicy]:
 
 
 register_policy(MATPolicy)
+
+
+MAX_DATA_BYTES = 2**24  # a checkpoint's JSON 'data' entry (its hyperparameters)
 
 
 class UnsafeCheckpoint(ValueError):
@@ -111,7 +115,10 @@ REBUILT: dict[str, Callable[[dict[str, Any], Any], Any]] = {
 def read_data(path: str | Path) -> dict[str, Any]:
     """The ``data`` entry of an SB3 zip, parsed as JSON (nothing unpickled)."""
     try:
+        check_zip_sizes(path)
         with zipfile.ZipFile(path) as archive:
+            if archive.getinfo("data").file_size > MAX_DATA_BYTES:
+                raise ValueError(f"its 'data' entry is over {MAX_DATA_BYTES} bytes (a few kB in a MAT checkpoint)")
             raw = archive.read("data")
         data = json.loads(raw)
     except (zipfile.BadZipFile, KeyError, ValueError, OSError) as err:

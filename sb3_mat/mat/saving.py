@@ -11,7 +11,7 @@ import numpy as np
 import torch as th
 from stable_baselines3 import DDPG
 
-from sb3_mat.common.files import atomic_path
+from sb3_mat.common.files import atomic_path, check_zip_sizes
 
 
 class SavingMixin(DDPG):
@@ -70,6 +70,10 @@ class SavingMixin(DDPG):
             npz = pathlib.Path(f"{path}.npz")  # where save_replay_buffer(path) wrote it
             path = npz if npz.is_file() or not pathlib.Path(f"{path}.pkl").is_file() else path
         if isinstance(path, (str, os.PathLike)) and pathlib.Path(path).suffix == ".npz":
+            try:
+                check_zip_sizes(path, self.replay_buffer.entry_limits())  # before anything is inflated
+            except zipfile.BadZipFile as err:
+                raise ValueError(f"{path} is not a replay buffer saved by MAT.save_replay_buffer (an .npz): {err}") from None
             try:
                 with np.load(path, allow_pickle=False) as saved:
                     state = {key: saved[key] for key in saved.files}

@@ -24,7 +24,7 @@ from typing import Any
 
 import yaml
 
-from sb3_mat.common.files import atomic_path
+from sb3_mat.common.files import atomic_path, read_text_bounded, safe_yaml
 from sb3_mat.envs.config import MecConfig
 
 ALGO = "mat"
@@ -134,12 +134,17 @@ def read_yaml(path: Path) -> dict[str, Any]:
     """A yml file of this layout as a mapping: rl-zoo3's list of (key, value) pairs, or a mapping; anything else
     (empty, a scalar, not YAML) is a one-line ``ValueError`` that names the file."""
     try:
-        with open(path) as f:
-            loaded = yaml.safe_load(f)
+        loaded = safe_yaml(read_text_bounded(path), str(path))
     except yaml.YAMLError as err:
         where = getattr(err, "problem_mark", None)
         at = f" (line {where.line + 1})" if where is not None else ""
-        raise ValueError(f"{path} is not valid YAML{at}: allowed a mapping or a list of [key, value] pairs") from None
+        problem = getattr(err, "problem", None)
+        why = (
+            "it uses a YAML alias (*name), which a record never needs"
+            if problem and "alias" in problem
+            else "allowed a mapping or a list of [key, value] pairs"
+        )
+        raise ValueError(f"{path} is not valid YAML{at}: {why}") from None
     if isinstance(loaded, dict):
         return loaded
     if isinstance(loaded, list) and all(isinstance(p, (list, tuple)) and len(p) == 2 for p in loaded):

@@ -1,0 +1,141 @@
+"""Crafted files and values against the loading paths (issue 46's attack suite, small enough for the suite): each is
+refused with one line, before it costs memory, and nothing from a file runs as code."""
+
+import time
+import zipfile
+
+import numpy as np
+import pytest
+
+from sb3_mat import MAT
+from sb3_mat.common import files
+from sb3_mat.envs import make_vec_env
+from sb3_mat.envs.config import MecConfig
+from sb3_mat.mat import loading
+from sb3_mat.mat.loading import load_mat
+from sb3_mat.zoo.runs import read_yaml
+
+ENV = {"num_uavs": 2, "num_ues": 5}
+
+
+def one_line(err):
+    text = str(err.value)
+    assert "\n" not in text and len(text) < 400, text
+    return text
+
+
+@pytest.fixture
+def model(tmp_path):
+    env = make_vec_env(1, seed=0, **ENV)
+    model = MAT("MlpPolicy", env, seed=0, learning_starts=0, batch_size=4, buffer_size=64, policy_kwargs={"net_arch": [8]})
+    model.learn(40)
+    return model
+
+
+def test_a_deflate_bomb_member_is_refused_before_it_is_inflated(model, tmp_path, monkeypatch):
+    path = tmp_path / "bomb.zip"
+    model.save(path)
+    with zipfile.ZipFile(path, "a", compression=zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("padding", b"\0" * (8 << 20))  # 8 MiB of zeros: about 8 kB on disk
+    assert path.stat().st_size < 1 << 20
+    monkeypatch.setattr(files, "MAX_INFLATED_BYTES", 4 << 20)
+    with pytest.raises(ValueError, match=r"inflates to \d+ bytes: allowed at most 4194304") as err:
+        load_mat(path, model.env)
+    one_line(err)
+
+
+def test_an_oversized_data_entry_is_refused(model, tmp_path, monkeypatch):
+    path = tmp_path / "model.zip"
+    model.save(path)
+    monkeypatch.setattr(loading, "MAX_DATA_BYTES", 100)
+    with pytest.raises(ValueError, match="its 'data' entry is over 100 bytes") as err:
+        load_mat(path, model.env)
+    one_line(err)
+
+
+def replay_file(model, tmp_path, **changes):
+    """The model's saved replay buffer with entries replaced (or added), as a new .npz."""
+    path = tmp_path / "buffer.npz"
+    model.save_replay_buffer(path)
+    with np.load(path) as saved:
+        state = {key: saved[key] for key in saved.files}
+    state.update(changes)
+    bad = tmp_path / "bad.npz"
+    np.savez_compressed(bad, **state)
+    return bad
+
+
+def test_an_npz_bomb_is_refused_before_its_arrays_are_read(model, tmp_path):
+    bad = replay_file(model, tmp_path, extra=np.zeros(16 << 20, np.uint8))  # 16 MiB, a few kB compressed
+    start = time.perf_counter()
+    with pytest.raises(ValueError, match=r"holds an entry 'extra.npy': allowed only") as err:
+        model.load_replay_buffer(bad)
+    one_line(err)
+    assert time.perf_counter() - start < 5
+    oversized = replay_file(model, tmp_path, observations=np.zeros((4096, 2, 100), np.float32))
+    with pytest.raises(ValueError, match=r"its entry 'observations.npy' inflates to \d+ bytes: allowed at most"):
+        model.load_replay_buffer(oversized)
+
+
+@pytest.mark.parametrize(
+    ("entry", "value", "match"),
+    [
+        ("layout", np.array(3), r"layout has shape \(\)"),
+        ("observations", np.zeros(()), r"observations have shape \(\)"),
+        ("reward_scale", np.ones(3), "rewards are scaled by"),
+        ("position", np.array([10**9, 0]), r"position 1000000000 \(full=0\) is invalid: allowed 0 <= position < 64"),
+        ("position", np.array([-1, 0]), "position -1"),
+        ("trees", lambda a: np.full_like(a, np.nan), "priorities hold NaN"),
+        ("trees", lambda a: -a, "priorities hold NaN, inf or negative"),
+        ("max_priority", np.array([np.nan, 1.0]), "max_priority"),
+        ("observations", lambda a: np.full_like(a, np.nan), "observations hold NaN or inf"),
+        ("observations", lambda a: a[:-1], r"observations have shape \(19, 1, 20\) \(float32\): allowed \(20, 1, 20\)"),
+    ],
+)
+def test_a_crafted_replay_buffer_is_one_line(model, tmp_path, entry, value, match):
+    path = tmp_path / "buffer.npz"
+    model.save_replay_buffer(path)
+    with np.load(path) as saved:
+        original = saved[entry]
+    if callable(value):
+        value = value(original)
+    bad = replay_file(model, tmp_path, **{entry: value})
+    before = model.replay_buffer.observations.copy()
+    with pytest.raises(ValueError, match=match) as err:
+        model.load_replay_buffer(bad)
+    one_line(err)
+    np.testing.assert_array_equal(model.replay_buffer.observations, before)  # nothing was written
+
+
+BOMB = """a: &a ["x","x","x","x","x","x","x","x","x"]
+b: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a]
+c: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b]
+d: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c]
+e: &e [*d,*d,*d,*d,*d,*d,*d,*d,*d]
+f: &f [*e,*e,*e,*e,*e,*e,*e,*e,*e]
+g: &g [*f,*f,*f,*f,*f,*f,*f,*f,*f]
+h: &h [*g,*g,*g,*g,*g,*g,*g,*g,*g]
+"""
+
+
+@pytest.mark.parametrize("name", ["env_config.yml", "args.yml", "status.yml", "latest.yml", "config.yml"])
+def test_a_yaml_alias_bomb_is_refused(tmp_path, name):
+    path = tmp_path / name
+    path.write_text(BOMB)  # 9^8 = 43 million strings once expanded
+    with pytest.raises(ValueError, match=r"uses a YAML alias \(\*name\), which a record never needs") as err:
+        read_yaml(path)
+    assert str(path) in one_line(err)
+
+
+def test_an_oversized_yaml_record_is_refused(tmp_path):
+    path = tmp_path / "args.yml"
+    path.write_text("seed: " + "1" * (files.MAX_YAML_BYTES + 10))
+    with pytest.raises(ValueError, match=r"is larger than 1048576 bytes") as err:
+        read_yaml(path)
+    one_line(err)
+
+
+def test_an_error_shows_a_cut_value():
+    with pytest.raises(ValueError, match=r"MecConfig.layout_seed='xxx.*\.\.\. is invalid") as err:
+        MecConfig(layout_seed="x" * 100_000)
+    one_line(err)
