@@ -139,3 +139,86 @@ def test_an_error_shows_a_cut_value():
     with pytest.raises(ValueError, match=r"MecConfig.layout_seed='xxx.*\.\.\. is invalid") as err:
         MecConfig(layout_seed="x" * 100_000)
     one_line(err)
+
+
+@pytest.fixture(scope="module")
+def killed_run(tmp_path_factory):
+    """A run killed after its checkpoint at episode 4 of 8 (M = 2, tiny networks)."""
+    from sb3_mat.zoo.checkpoints import RunCheckpointCallback
+    from sb3_mat.zoo.training import train
+    from tests.zoo.test_resume import EPISODES, TINY, Killed
+
+    folder = tmp_path_factory.mktemp("killed")
+    original = RunCheckpointCallback.save
+
+    def save_then_die(self):
+        result = original(self)
+        if self.num_timesteps >= 160:
+            raise Killed
+        return result
+
+    RunCheckpointCallback.save = save_then_die
+    try:
+        with pytest.raises(Killed):
+            train("UavMec-M2-v0", "fast", EPISODES, 0, folder, eval_every=1, eval_episodes=1, checkpoint_every=2,
+                  hyperparams=TINY)  # fmt: skip
+    finally:
+        RunCheckpointCallback.save = original
+    return folder / "mat" / "UavMec-M2-v0_1"
+
+
+@pytest.mark.parametrize(
+    ("name", "field", "value", "match"),
+    [
+        (
+            "checkpoints/latest.yml",
+            "monitor_bytes",
+            10**12,
+            r"monitor_bytes=1000000000000 is invalid: allowed at most the monitor's",
+        ),
+        ("checkpoints/latest.yml", "monitor_bytes", -1, r"monitor_bytes=-1 is invalid: allowed an integer in \[0, "),
+        (
+            "checkpoints/latest.yml",
+            "folder",
+            "../../elsewhere",
+            r"folder='../../elsewhere' is invalid: allowed 'step_<timesteps>'",
+        ),
+        ("checkpoints/latest.yml", "timesteps", 10**30, r"timesteps=1000000000000000000000000000000 is invalid"),
+        ("UavMec-M2-v0/args.yml", "seed", 1e60, r"seed=1e\+60 is invalid: allowed an integer in \[0, 4294967295\]"),
+        ("UavMec-M2-v0/args.yml", "checkpoint_every", -1, r"checkpoint_every=-1 is invalid"),
+        ("UavMec-M2-v0/args.yml", "eval_every", [1], r"eval_every=\[1\] is invalid: allowed an integer"),
+        ("UavMec-M2-v0/args.yml", "eval_every", "often", r"eval_every='often' is invalid"),
+        ("UavMec-M2-v0/config.yml", "num_envs", 10**8, r"num_envs=100000000 is invalid: allowed an integer in \[1, 4096\]"),
+        ("UavMec-M2-v0/config.yml", "n_timesteps", 1e30, r"n_timesteps=1e\+30 is invalid"),
+        ("UavMec-M2-v0/status.yml", "status", "done", r"status='done' is invalid: allowed one of"),
+    ],
+)
+def test_a_bad_record_field_is_one_line_naming_file_and_field(killed_run, tmp_path, name, field, value, match):
+    import shutil
+
+    from sb3_mat.zoo.runs import write_yaml
+    from sb3_mat.zoo.training import resume
+
+    run = tmp_path / killed_run.name
+    shutil.copytree(killed_run, run)
+    record = read_yaml(run / name)
+    record[field] = value
+    write_yaml(run / name, record)
+    monitor = (run / "0.monitor.csv").read_bytes()
+    with pytest.raises((ValueError, FileNotFoundError), match=match) as err:
+        resume(run)
+    assert name.rsplit("/", 1)[-1] in one_line(err)
+    assert (run / "0.monitor.csv").read_bytes() == monitor  # nothing was cut or extended
+
+
+def test_a_missing_record_is_one_line(killed_run, tmp_path):
+    import shutil
+
+    from sb3_mat.zoo.training import resume
+
+    run = tmp_path / killed_run.name
+    shutil.copytree(killed_run, run)
+    (run / "UavMec-M2-v0" / "args.yml").unlink()
+    with pytest.raises(FileNotFoundError, match=r"args.yml does not exist: the run folder is incomplete") as err:
+        resume(run)
+    one_line(err)

@@ -30,7 +30,7 @@ import torch as th
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 
 from sb3_mat.common.files import atomic_path
-from sb3_mat.zoo.runs import read_yaml, write_status, write_yaml
+from sb3_mat.zoo.runs import read_record, write_status, write_yaml
 
 CHECKPOINTS = "checkpoints"
 LATEST = "latest.yml"
@@ -124,8 +124,8 @@ def latest_checkpoint(run: Path) -> tuple[Path, dict[str, Any]]:
             f"{run} has no checkpoint to resume from ({pointer} does not exist): allowed a run trained with "
             "--checkpoint-every > 0 that got past its first checkpoint"
         )
-    record = read_yaml(pointer)
-    folder = run / CHECKPOINTS / str(record.get("folder"))
+    record = read_record(pointer)
+    folder = run / CHECKPOINTS / str(record["folder"])  # step_<timesteps>: no path of the file's choosing
     missing = [name for name in ("model.zip", "replay_buffer.npz", "rng.npz") if not (folder / name).is_file()]
     if missing:
         raise FileNotFoundError(f"{pointer} names {folder}, which lacks {missing}: the checkpoint is incomplete")
@@ -136,8 +136,12 @@ def restore_run_files(run: Path, folder: Path, record: dict[str, Any], eval_call
     """Cut the run's monitor CSV and evaluations record back to the checkpoint, and put its best model back."""
     monitor = run / "0.monitor.csv"
     if monitor.is_file():
+        size, kept = monitor.stat().st_size, int(record.get("monitor_bytes", 0))
+        if kept > size:
+            raise ValueError(f"{run / CHECKPOINTS / LATEST}: its monitor_bytes={kept} is invalid: allowed at most the "
+                             f"monitor's {size} bytes")  # fmt: skip
         with open(monitor, "r+b") as f:
-            f.truncate(int(record.get("monitor_bytes", 0)))
+            f.truncate(kept)
     if (folder / "best_model.zip").is_file():
         with atomic_path(run / "best_model.zip") as tmp:
             shutil.copyfile(folder / "best_model.zip", tmp)

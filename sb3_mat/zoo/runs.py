@@ -22,9 +22,10 @@ import re
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
-from sb3_mat.common.files import atomic_path, read_text_bounded, safe_yaml
+from sb3_mat.common.files import atomic_path, read_text_bounded, safe_yaml, short_repr
 from sb3_mat.envs.config import MecConfig
 
 ALGO = "mat"
@@ -76,7 +77,7 @@ def write_status(
 def read_status(run: Path) -> dict[str, Any]:
     """A run's ``status.yml`` as a mapping (``{"status": "finished"}`` for runs made before it existed)."""
     path = run / run_env_name(run) / "status.yml"
-    return read_yaml(path) if path.is_file() else {"status": "finished"}
+    return read_record(path) if path.is_file() else {"status": "finished"}
 
 
 def run_status(run: Path) -> str:
@@ -151,6 +152,47 @@ def read_yaml(path: Path) -> dict[str, Any]:
         return {key: value for key, value in loaded}
     kind = "empty" if loaded is None else f"a {type(loaded).__name__}"
     raise ValueError(f"{path} is {kind}: allowed a mapping or a list of [key, value] pairs")
+
+
+# What resume reads of a run's records, by file: (type, low, high) for numbers, a tuple of choices for strings.
+_COUNT = (int, 0, 10**12)
+RECORDS: dict[str, dict[str, Any]] = {
+    "args.yml": {"seed": (int, 0, 2**32 - 1), "eval_every": (int, 0, 10**7), "eval_episodes": (int, 0, 10**5),
+                 "checkpoint_every": (int, 0, 10**7)},
+    "config.yml": {"n_timesteps": (int, 1, 10**12), "num_envs": (int, 1, 4096)},
+    "latest.yml": {"timesteps": _COUNT, "monitor_bytes": (int, 0, 2**40), "evaluations": (int, 0, 10**9),
+                   "best_mean_reward": (float, -np.inf, np.inf), "folder": "step_<timesteps>"},
+    "status.yml": {"status": STATUSES, "timesteps": _COUNT, "n_timesteps": _COUNT, "checkpoint": _COUNT},
+}  # fmt: skip
+OPTIONAL = {"latest.yml": ("monitor_bytes", "evaluations", "best_mean_reward"), "status.yml": ("checkpoint",)}
+
+
+def read_record(path: Path) -> dict[str, Any]:
+    """One of a run's records (:data:`RECORDS`, by file name) read with :func:`read_yaml`, each field it names checked
+    by type and range; a missing field (unless :data:`OPTIONAL`) or a bad one is a one-line error naming both."""
+    optional = OPTIONAL.get(path.name, ())
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist: the run folder is incomplete")
+    record = read_yaml(path)
+    for name, rule in RECORDS[path.name].items():
+        if name not in record:
+            if name in optional:
+                continue
+            raise ValueError(f"{path}: its field {name!r} is missing")
+        value, bad = record[name], False
+        if rule == "step_<timesteps>":
+            bad = value != f"step_{record.get('timesteps')}"
+            allowed = f"'step_<timesteps>' ('step_{record.get('timesteps')}')"
+        elif isinstance(rule, tuple) and isinstance(rule[0], str):
+            bad, allowed = value not in rule, f"one of {rule}"
+        else:
+            kind, low, high = rule
+            number = (int,) if kind is int else (int, float)
+            bad = isinstance(value, bool) or not isinstance(value, number) or not (low <= value <= high)
+            allowed = f"{'an integer' if kind is int else 'a number'} in [{low}, {high}]"
+        if bad:
+            raise ValueError(f"{path}: its {name}={short_repr(value)} is invalid: allowed {allowed}")
+    return record
 
 
 def _plain(value: Any) -> Any:

@@ -31,8 +31,8 @@ from sb3_mat.zoo.checkpoints import (
 from sb3_mat.zoo.runs import (
     load_env_config,
     new_run_folder,
+    read_record,
     read_status,
-    read_yaml,
     run_env_name,
     save_env_config,
     write_status,
@@ -164,14 +164,17 @@ def resume(run: str | Path, progress_bar: bool = False, verbose: int = 0, thread
         raise ValueError(f"--resume {run}: the run is finished ({status.get('timesteps')} timesteps): nothing to resume")
     _check_threads(threads)
     folder, record = latest_checkpoint(run)
-    recorded = read_yaml(run / env_id / "config.yml")
-    args = read_yaml(run / env_id / "args.yml")
+    recorded = read_record(run / env_id / "config.yml")
+    args = read_record(run / env_id / "args.yml")
     config = load_env_config(run, env_id)
     n_timesteps, num_envs, seed = int(recorded["n_timesteps"]), int(recorded["num_envs"]), int(args["seed"])
     schedule = {key: int(args[key]) for key in ("eval_every", "eval_episodes", "checkpoint_every")}
     if threads is not None:
         th.set_num_threads(threads)
     timesteps = int(record["timesteps"])
+    if timesteps > n_timesteps:
+        where = folder.parent / "latest.yml"
+        raise ValueError(f"{where}: its timesteps={timesteps} is invalid: allowed at most the run's {n_timesteps}")
     env = make_vec_env(num_envs, seed=seed + timesteps, config=config)
     env.set_attr("episodes_begun", timesteps // (num_envs * config.num_uavs * config.num_slots))  # fairness_schedule
     model = load_mat(folder / "model.zip", env)
@@ -226,7 +229,7 @@ def _learn(
 
 def _checkpoint_of(run: Path) -> int | None:
     pointer = run / CHECKPOINTS / "latest.yml"
-    return int(read_yaml(pointer)["timesteps"]) if pointer.is_file() else None
+    return int(read_record(pointer)["timesteps"]) if pointer.is_file() else None
 
 
 SHORT_RUN = 10  # learning_starts is at most 1 / SHORT_RUN of a run's timesteps
