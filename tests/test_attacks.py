@@ -222,3 +222,75 @@ def test_a_missing_record_is_one_line(killed_run, tmp_path):
     with pytest.raises(FileNotFoundError, match=r"args.yml does not exist: the run folder is incomplete") as err:
         resume(run)
     one_line(err)
+
+
+def test_one_writer_per_run_and_a_dead_writers_lock_is_taken_over(killed_run, tmp_path):
+    import os
+    import shutil
+
+    from sb3_mat.zoo.runs import RunLocked, run_lock
+    from sb3_mat.zoo.training import resume
+
+    run = tmp_path / killed_run.name
+    shutil.copytree(killed_run, run)
+    monitor = (run / "0.monitor.csv").read_bytes()
+    with run_lock(run):  # another writer holds the run (here: this process, as a second resume would find it)
+        with pytest.raises(RunLocked, match=rf"is being written by process {os.getpid()} \(it holds .*\.lock\)") as err:
+            resume(run)
+        one_line(err)
+    assert (run / "0.monitor.csv").read_bytes() == monitor  # the refused resume cut nothing back
+    (run / ".lock").write_text("999999")  # left by a killed writer: the kernel released its flock
+    resume(run)
+    assert read_yaml(run / "UavMec-M2-v0" / "status.yml")["status"] == "finished"
+
+
+def test_disk_full_is_one_line_and_the_run_says_failed(killed_run, tmp_path, monkeypatch):
+    import errno
+    import shutil
+
+    from typer.testing import CliRunner
+
+    from sb3_mat.zoo.checkpoints import RunCheckpointCallback
+    from sb3_mat.zoo.cli import app
+
+    run = tmp_path / killed_run.name
+    shutil.copytree(killed_run, run)
+    latest = (run / "checkpoints" / "latest.yml").read_bytes()
+
+    def full(self):
+        raise OSError(errno.ENOSPC, "No space left on device", str(run / "checkpoints" / "step_240" / "model.zip"))
+
+    monkeypatch.setattr(RunCheckpointCallback, "save", full)
+    result = CliRunner().invoke(app, ["train", "--resume", str(run)])
+    assert result.exit_code == 2, result.output
+    line = result.output.strip().splitlines()[-1]
+    assert line.startswith("error: no space left on device while writing ") and "step_240" in line, line
+    assert line.endswith(f"the last complete checkpoint is step_160 (--resume {run})"), line
+    assert read_yaml(run / "UavMec-M2-v0" / "status.yml")["status"] == "failed"
+    assert (run / "checkpoints" / "latest.yml").read_bytes() == latest  # the last complete checkpoint stays named
+    assert not list(run.rglob("*.tmp"))
+
+
+def test_a_torn_evaluations_record_is_one_line_and_orphans_are_cleaned(killed_run, tmp_path):
+    import shutil
+
+    from sb3_mat.zoo.training import resume
+
+    run = tmp_path / killed_run.name
+    shutil.copytree(killed_run, run)
+    assert not list(run.rglob(".evaluations.tmp.npz"))  # the record is written beside itself, then renamed
+    with np.load(run / "evaluations.npz") as record:
+        assert len(record["timesteps"]) >= 5
+    whole = (run / "evaluations.npz").read_bytes()
+    (run / "evaluations.npz").write_bytes(whole[: len(whole) // 2])  # torn, as by a kill during a plain np.savez
+    monitor = (run / "0.monitor.csv").read_bytes()
+    with pytest.raises(ValueError, match=r"evaluations.npz is unreadable \(torn by a kill") as err:
+        resume(run)
+    one_line(err)
+    assert (run / "0.monitor.csv").read_bytes() == monitor
+    (run / "evaluations.npz").write_bytes(whole)
+    orphans = [run / ".best_model.zip.abc123.tmp", run / "UavMec-M2-v0" / ".status.yml.x1.tmp", run / ".evaluations.tmp.npz"]
+    for path in orphans:
+        path.write_bytes(b"half")
+    resume(run)
+    assert not any(path.exists() for path in orphans)

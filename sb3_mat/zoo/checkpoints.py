@@ -22,6 +22,7 @@ buffer, on other draws of the tasks. A resumed run is therefore not bit-identica
 from __future__ import annotations
 
 import shutil
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +30,7 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 
-from sb3_mat.common.files import atomic_path
+from sb3_mat.common.files import atomic_path, check_zip_sizes
 from sb3_mat.zoo.runs import read_record, write_status, write_yaml
 
 CHECKPOINTS = "checkpoints"
@@ -133,8 +134,18 @@ def latest_checkpoint(run: Path) -> tuple[Path, dict[str, Any]]:
 
 
 def restore_run_files(run: Path, folder: Path, record: dict[str, Any], eval_callback: EvalCallback | None) -> None:
-    """Cut the run's monitor CSV and evaluations record back to the checkpoint, and put its best model back."""
-    monitor = run / "0.monitor.csv"
+    """Cut the run's monitor CSV and evaluations record back to the checkpoint, and put its best model back; all
+    read and checked before anything is cut (a torn or crafted file is a one-line error that changes nothing)."""
+    evaluations, monitor = run / "evaluations.npz", run / "0.monitor.csv"
+    saved: dict[str, Any] = {}
+    if eval_callback is not None and evaluations.is_file():
+        count = int(record.get("evaluations", 0))
+        try:
+            check_zip_sizes(evaluations)
+            with np.load(evaluations, allow_pickle=False) as npz:
+                saved = {key: npz[key][:count].tolist() for key in ("timesteps", "results", "ep_lengths")}
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as err:
+            raise ValueError(f"{evaluations} is unreadable (torn by a kill, or not SB3's record): {err}") from None
     if monitor.is_file():
         size, kept = monitor.stat().st_size, int(record.get("monitor_bytes", 0))
         if kept > size:
@@ -145,15 +156,12 @@ def restore_run_files(run: Path, folder: Path, record: dict[str, Any], eval_call
     if (folder / "best_model.zip").is_file():
         with atomic_path(run / "best_model.zip") as tmp:
             shutil.copyfile(folder / "best_model.zip", tmp)
-    evaluations = run / "evaluations.npz"
-    if eval_callback is None or not evaluations.is_file():
-        return
-    count = int(record.get("evaluations", 0))
-    with np.load(evaluations, allow_pickle=False) as saved:
-        eval_callback.evaluations_timesteps = saved["timesteps"][:count].tolist()
-        eval_callback.evaluations_results = saved["results"][:count].tolist()
-        eval_callback.evaluations_length = saved["ep_lengths"][:count].tolist()
-    eval_callback.best_mean_reward = float(record.get("best_mean_reward", -np.inf))
+    if eval_callback is not None and saved:
+        eval_callback.evaluations_timesteps = saved["timesteps"]
+        eval_callback.evaluations_results = saved["results"]
+        eval_callback.evaluations_length = saved["ep_lengths"]
+    if eval_callback is not None:
+        eval_callback.best_mean_reward = float(record.get("best_mean_reward", -np.inf))
 
 
 def remove_checkpoints(run: Path) -> None:

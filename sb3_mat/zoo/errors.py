@@ -23,8 +23,11 @@ def one_line_errors(fn: F) -> F:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return fn(*args, **kwargs)
-        except (CliError, ValueError, FileNotFoundError, KeyError, FloatingPointError) as err:
+        except (CliError, ValueError, OSError, KeyError, FloatingPointError) as err:
             message = err.args[0] if err.args else str(err)
+            if isinstance(err, OSError) and err.strerror and not isinstance(err, FileNotFoundError):
+                where = f" ({err.filename})" if err.filename else ""  # disk full, read-only, permissions
+                message = f"{err.strerror[0].lower()}{err.strerror[1:]}{where}"
             typer.secho(f"error: {message}", err=True, fg=typer.colors.RED)
             raise typer.Exit(2) from None
 

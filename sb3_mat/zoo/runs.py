@@ -19,6 +19,8 @@ from __future__ import annotations
 import glob
 import os
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -193,6 +195,52 @@ def read_record(path: Path) -> dict[str, Any]:
         if bad:
             raise ValueError(f"{path}: its {name}={short_repr(value)} is invalid: allowed {allowed}")
     return record
+
+
+LOCK = ".lock"  # a run folder's writer lock: the holder's PID
+
+
+@contextmanager
+def run_lock(run: Path) -> Iterator[None]:
+    """Hold ``<run>/.lock`` (``fcntl.flock``) while training or resuming the run: a second writer is a one-line
+    error naming the holder's PID. The kernel drops the lock of a process that dies, so a lock file left by a
+    killed run is simply taken over."""
+    import fcntl
+
+    path = run / LOCK
+    with open(path, "a+") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read(32).strip() or "unknown"
+            raise RunLocked(
+                f"{run} is being written by process {holder} (it holds {path}): allowed one writer per run; wait for "
+                "it to finish or stop it"
+            ) from None
+        f.seek(0)
+        f.truncate()
+        f.write(str(os.getpid()))
+        f.flush()
+        try:
+            yield
+        finally:
+            f.seek(0)
+            f.truncate()
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def remove_orphans(run: Path) -> list[Path]:
+    """Remove the temporary files that an interrupted write left in a run folder (``.<name>.<random>.tmp`` of
+    :func:`~sb3_mat.common.files.atomic_path`, ``.evaluations.tmp.npz``); call it holding :func:`run_lock`."""
+    orphans = [*run.rglob(".*.tmp"), *run.rglob(".evaluations.tmp.npz")]
+    for path in orphans:
+        path.unlink(missing_ok=True)
+    return orphans
+
+
+class RunLocked(OSError):
+    """Another process trains or resumes this run folder (an ``OSError``: the folder is busy)."""
 
 
 def _plain(value: Any) -> Any:

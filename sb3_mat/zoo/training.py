@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -33,15 +35,35 @@ from sb3_mat.zoo.runs import (
     new_run_folder,
     read_record,
     read_status,
+    remove_orphans,
     run_env_name,
+    run_lock,
     save_env_config,
     write_status,
     write_yaml,
 )
 
 
-class EvalFromStartCallback(EvalCallback):
-    """SB3's EvalCallback that also evaluates before the first step, so that ``best_model`` can be the
+class AtomicEvalCallback(EvalCallback):
+    """SB3's EvalCallback whose ``evaluations.npz`` is replaced atomically: SB3 writes it to a temporary name
+    beside it (``.evaluations.tmp.npz``), renamed over the record once complete, so a kill never tears it."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        if self.log_path is not None:
+            self._record = Path(self.log_path + ".npz")
+            self.log_path = str(self._record.with_name(".evaluations.tmp"))
+
+    def _on_step(self) -> bool:
+        result = super()._on_step()
+        written = Path(f"{self.log_path}.npz")
+        if self.log_path is not None and written.is_file():
+            os.replace(written, self._record)
+        return result
+
+
+class EvalFromStartCallback(AtomicEvalCallback):
+    """The atomic EvalCallback that also evaluates before the first step, so that ``best_model`` can be the
     model that :func:`learn_from_demonstrations` handed to the RL phase."""
 
     def _on_training_start(self) -> None:
@@ -121,30 +143,31 @@ def train(
         if announce is not None:
             announce(f"learning_starts {starts} -> {n_timesteps // SHORT_RUN}: a tenth of this run's {n_timesteps} timesteps")
     run = new_run_folder(folder, env_id)
-    env = make_vec_env(num_envs, seed=seed, monitor_file=str(run / "0"), config=config)
-    model = spec.algorithm(spec.policy, env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **mat_kwargs)
-    recorded = {**mat_kwargs, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
-    if spec.env_kwargs:
-        recorded["env_kwargs"] = dict(spec.env_kwargs)
-    if demonstrations is not None:
-        recorded["demonstrations"] = demonstrations
-    write_yaml(run / env_id / "config.yml", recorded)
-    schedule = {"eval_every": eval_every, "eval_episodes": eval_episodes, "checkpoint_every": checkpoint_every}
-    write_yaml(run / env_id / "args.yml", {**(args or {}), **schedule, "env": env_id, "algo": "mat", "seed": seed})
-    save_env_config(run, env_id, config)
-
-    callbacks, _ = _callbacks(
-        run, env_id, config, seed, schedule, n_timesteps, verbose, from_start=True, after_eval=after_eval
-    )
-    write_status(run, env_id, "running", 0, n_timesteps)
-
-    def before_learning() -> None:
+    with run_lock(run):  # one writer per run folder
+        env = make_vec_env(num_envs, seed=seed, monitor_file=str(run / "0"), config=config)
+        model = spec.algorithm(spec.policy, env, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **mat_kwargs)
+        recorded = {**mat_kwargs, "num_envs": num_envs, "n_timesteps": n_timesteps, "preset": preset_name}
+        if spec.env_kwargs:
+            recorded["env_kwargs"] = dict(spec.env_kwargs)
         if demonstrations is not None:
-            assert isinstance(model, MATfD)  # Preset.algorithm for a preset with demonstrations
-            outcome = learn_from_demonstrations(model, config, dict(demonstrations), seed=seed, progress_bar=progress_bar)
-            write_yaml(run / env_id / "demonstrations.yml", outcome)
+            recorded["demonstrations"] = demonstrations
+        write_yaml(run / env_id / "config.yml", recorded)
+        schedule = {"eval_every": eval_every, "eval_episodes": eval_episodes, "checkpoint_every": checkpoint_every}
+        write_yaml(run / env_id / "args.yml", {**(args or {}), **schedule, "env": env_id, "algo": "mat", "seed": seed})
+        save_env_config(run, env_id, config)
 
-    _learn(model, run, env_id, n_timesteps, callbacks, progress_bar, before_learning)
+        callbacks, _ = _callbacks(
+            run, env_id, config, seed, schedule, n_timesteps, verbose, from_start=True, after_eval=after_eval
+        )
+        write_status(run, env_id, "running", 0, n_timesteps)
+
+        def before_learning() -> None:
+            if demonstrations is not None:
+                assert isinstance(model, MATfD)  # Preset.algorithm for a preset with demonstrations
+                outcome = learn_from_demonstrations(model, config, dict(demonstrations), seed=seed, progress_bar=progress_bar)
+                write_yaml(run / env_id / "demonstrations.yml", outcome)
+
+        _learn(model, run, env_id, n_timesteps, callbacks, progress_bar, before_learning)
     return run
 
 
@@ -163,33 +186,35 @@ def resume(run: str | Path, progress_bar: bool = False, verbose: int = 0, thread
     if status.get("status") == "finished":
         raise ValueError(f"--resume {run}: the run is finished ({status.get('timesteps')} timesteps): nothing to resume")
     _check_threads(threads)
-    folder, record = latest_checkpoint(run)
-    recorded = read_record(run / env_id / "config.yml")
-    args = read_record(run / env_id / "args.yml")
-    config = load_env_config(run, env_id)
-    n_timesteps, num_envs, seed = int(recorded["n_timesteps"]), int(recorded["num_envs"]), int(args["seed"])
-    schedule = {key: int(args[key]) for key in ("eval_every", "eval_episodes", "checkpoint_every")}
-    if threads is not None:
-        th.set_num_threads(threads)
-    timesteps = int(record["timesteps"])
-    if timesteps > n_timesteps:
-        where = folder.parent / "latest.yml"
-        raise ValueError(f"{where}: its timesteps={timesteps} is invalid: allowed at most the run's {n_timesteps}")
-    env = make_vec_env(num_envs, seed=seed + timesteps, config=config)
-    env.set_attr("episodes_begun", timesteps // (num_envs * config.num_uavs * config.num_slots))  # fairness_schedule
-    model = load_mat(folder / "model.zip", env)
-    if model.num_timesteps != timesteps:
-        raise ValueError(f"{folder}: its model is at timestep {model.num_timesteps}, latest.yml says {timesteps}")
-    model.load_replay_buffer(folder / "replay_buffer.npz")
-    model.verbose = verbose
-    callbacks, evaluation = _callbacks(run, env_id, config, seed, schedule, n_timesteps, verbose, from_start=False)
-    restore_run_files(run, folder, record, evaluation)
-    _append_monitor(env, run / "0.monitor.csv")
-    for callback in callbacks:  # keep their schedules where the run left them
-        callback.n_calls = timesteps // model.n_envs
-    load_random_state(folder / "rng.npz")
-    write_status(run, env_id, "running", timesteps, n_timesteps, checkpoint=timesteps)
-    _learn(model, run, env_id, n_timesteps, callbacks, progress_bar, resumed=True)
+    with run_lock(run):  # one writer per run folder: before anything is read or cut back
+        remove_orphans(run)
+        folder, record = latest_checkpoint(run)
+        recorded = read_record(run / env_id / "config.yml")
+        args = read_record(run / env_id / "args.yml")
+        config = load_env_config(run, env_id)
+        n_timesteps, num_envs, seed = int(recorded["n_timesteps"]), int(recorded["num_envs"]), int(args["seed"])
+        schedule = {key: int(args[key]) for key in ("eval_every", "eval_episodes", "checkpoint_every")}
+        if threads is not None:
+            th.set_num_threads(threads)
+        timesteps = int(record["timesteps"])
+        if timesteps > n_timesteps:
+            where = folder.parent / "latest.yml"
+            raise ValueError(f"{where}: its timesteps={timesteps} is invalid: allowed at most the run's {n_timesteps}")
+        env = make_vec_env(num_envs, seed=seed + timesteps, config=config)
+        env.set_attr("episodes_begun", timesteps // (num_envs * config.num_uavs * config.num_slots))  # fairness_schedule
+        model = load_mat(folder / "model.zip", env)
+        if model.num_timesteps != timesteps:
+            raise ValueError(f"{folder}: its model is at timestep {model.num_timesteps}, latest.yml says {timesteps}")
+        model.load_replay_buffer(folder / "replay_buffer.npz")
+        model.verbose = verbose
+        callbacks, evaluation = _callbacks(run, env_id, config, seed, schedule, n_timesteps, verbose, from_start=False)
+        restore_run_files(run, folder, record, evaluation)
+        _append_monitor(env, run / "0.monitor.csv")
+        for callback in callbacks:  # keep their schedules where the run left them
+            callback.n_calls = timesteps // model.n_envs
+        load_random_state(folder / "rng.npz")
+        write_status(run, env_id, "running", timesteps, n_timesteps, checkpoint=timesteps)
+        _learn(model, run, env_id, n_timesteps, callbacks, progress_bar, resumed=True)
     return run
 
 
@@ -219,6 +244,13 @@ def _learn(
     except FloatingPointError:  # save nothing non-finite
         write_status(run, env_id, "failed", model.num_timesteps, n_timesteps, checkpoint=_checkpoint_of(run))
         raise
+    except OSError as err:  # disk full, read-only: the atomic writes left the last complete files; say the run failed
+        checkpoint = _checkpoint_of(run)
+        with contextlib.suppress(OSError):
+            write_status(run, env_id, "failed", model.num_timesteps, n_timesteps, checkpoint=checkpoint)
+        last = f"step_{checkpoint} (--resume {run})" if checkpoint is not None else "none"
+        why = f"{err.strerror or err} while writing {err.filename or run}: the last complete checkpoint is {last}"
+        raise OSError(err.errno, why) from err
     model.save(run / f"{env_id}.zip")
     if status == "finished":
         remove_checkpoints(run)
@@ -265,7 +297,7 @@ def _callbacks(
     if schedule["eval_every"] > 0:
         validation = config.as_evaluated()  # from uav_starts, scored with fairness_exponent
         eval_env = make_vec_env(1, seed=seed + VALIDATION_SEED_OFFSET, config=validation)
-        kind = EvalFromStartCallback if from_start else EvalCallback
+        kind = EvalFromStartCallback if from_start else AtomicEvalCallback
         evaluation = kind(
             eval_env,
             n_eval_episodes=schedule["eval_episodes"] * config.num_uavs,  # SB3 counts the episodes of each sub-env
