@@ -22,6 +22,7 @@ buffer, on other draws of the tasks. A resumed run is therefore not bit-identica
 from __future__ import annotations
 
 import shutil
+import time
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,7 @@ from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from sb3_mat.common.files import atomic_path, check_zip_sizes
 from sb3_mat.zoo.runs import read_record, write_status, write_yaml
 
+MAX_CHECKPOINT_INTERVAL_S = 600.0  # a run checkpoints at least every 10 minutes (at an episode's end)
 CHECKPOINTS = "checkpoints"
 LATEST = "latest.yml"
 
@@ -62,14 +64,25 @@ class RunCheckpointCallback(CheckpointCallback):
     :param env_name: its env id.
     :param n_timesteps: the run's total timesteps, for ``status.yml``.
     :param eval_callback: the run's ``EvalCallback``, whose record goes into the checkpoint.
+    :param episode_steps: VecEnv steps per episode: with ``max_interval_s``, a checkpoint also falls at the first
+        episode boundary after ``max_interval_s`` seconds without one (a wall-clock floor for long intervals).
     """
 
     def __init__(
-        self, save_freq: int, run: Path, env_name: str, n_timesteps: int, eval_callback: EvalCallback | None = None
+        self,
+        save_freq: int,
+        run: Path,
+        env_name: str,
+        n_timesteps: int,
+        eval_callback: EvalCallback | None = None,
+        episode_steps: int | None = None,
+        max_interval_s: float = MAX_CHECKPOINT_INTERVAL_S,
     ) -> None:
         super().__init__(save_freq, str(run / CHECKPOINTS), name_prefix="step", save_replay_buffer=True)
         self.run, self.env_name, self.n_timesteps = run, env_name, n_timesteps
         self.eval_callback = eval_callback
+        self.episode_steps, self.max_interval_s = episode_steps, max_interval_s
+        self._last_time = time.monotonic()
 
     def _on_step(self) -> bool:
         return True
@@ -79,7 +92,10 @@ class RunCheckpointCallback(CheckpointCallback):
         transition and trains on it, while at the start of the next rollout both are done."""
         self.num_timesteps = self.model.num_timesteps
         steps = self.num_timesteps // self.model.n_envs
-        if steps > 0 and steps % self.save_freq == 0 and self.num_timesteps != self._last_saved:
+        due = steps % self.save_freq == 0
+        if self.episode_steps and steps % self.episode_steps == 0:
+            due = due or time.monotonic() - self._last_time >= self.max_interval_s
+        if steps > 0 and due and self.num_timesteps != self._last_saved:
             self.save()
 
     def _init_callback(self) -> None:
@@ -88,7 +104,7 @@ class RunCheckpointCallback(CheckpointCallback):
 
     def save(self) -> Path:
         """Write a checkpoint now (between two rollouts); returns its folder."""
-        self._last_saved = self.num_timesteps
+        self._last_saved, self._last_time = self.num_timesteps, time.monotonic()
         root = Path(self.save_path)
         folder = root / f"step_{self.num_timesteps}"
         folder.mkdir(parents=True, exist_ok=True)

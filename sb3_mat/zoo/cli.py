@@ -68,7 +68,10 @@ def train(
     verbose: Annotated[int, typer.Option(help="SB3 verbosity: 0, 1 or 2")] = 0,
     checkpoint_every: Annotated[
         int | None,
-        typer.Option(help="checkpoint every this many episodes of each env copy (0: never; default: a tenth of the run)"),
+        typer.Option(
+            help="checkpoint every this many episodes of each env copy (0: never; default: a tenth of the run, and "
+            "at least every 10 minutes)"
+        ),
     ] = None,
     resume: Annotated[
         Path | None,

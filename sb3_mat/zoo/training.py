@@ -311,7 +311,8 @@ def _callbacks(
         callbacks.append(evaluation)
     if schedule["checkpoint_every"] > 0:
         every = schedule["checkpoint_every"] * config.num_slots
-        callbacks.append(RunCheckpointCallback(every, run, env_id, n_timesteps, eval_callback=evaluation))
+        checkpoints = RunCheckpointCallback(every, run, env_id, n_timesteps, evaluation, episode_steps=config.num_slots)
+        callbacks.append(checkpoints)
     return callbacks, evaluation
 
 

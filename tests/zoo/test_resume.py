@@ -221,3 +221,29 @@ def test_sigterm_during_training_leaves_an_interrupted_loadable_run(tmp_path):
     assert record["status"] == "interrupted" and 0 < record["timesteps"] < record["n_timesteps"]
     env = make_vec_env(1, seed=0, config=load_env_config(status.parent.parent, ENV))
     assert MAT.load(status.parent.parent / f"{ENV}.zip", env=env).num_timesteps == record["timesteps"]
+
+
+def test_a_long_checkpoint_interval_has_a_wall_clock_floor(tmp_path, monkeypatch):
+    """With checkpoints every 100 episodes but 11 minutes of (fake) wall time per episode, the run checkpoints at
+    the first episode boundary, and a kill there resumes."""
+    from sb3_mat.zoo import checkpoints
+
+    clock = {"t": 0.0}
+
+    def monotonic():
+        clock["t"] += 700.0  # the callback reads the clock at its start and at each episode's end
+        return clock["t"]
+
+    monkeypatch.setattr(checkpoints.time, "monotonic", monotonic)
+    original = RunCheckpointCallback.save
+
+    def save_then_die(self):
+        original(self)
+        raise Killed
+
+    monkeypatch.setattr(RunCheckpointCallback, "save", save_then_die)
+    with pytest.raises(Killed):
+        train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=0, checkpoint_every=100, hyperparams=TINY)
+    run = tmp_path / "mat" / f"{ENV}_1"
+    folder, record = latest_checkpoint(run)
+    assert record["timesteps"] == 40 and folder.name == "step_40"  # the end of episode 1 (20 slots x M = 2)
