@@ -12,8 +12,8 @@ mat:
     obs_time: true                # t / T: the horizon is fixed
     action_encoding: cartesian    # the action is the move: no heading seam
     reward_horizon: episode       # each slot's reward is its gain in the episode's objective J
-    fairness_exponent: 4.0        # J = f^u (f^e)^4 sigma^5, sigma the share of the UEs' local energy saved
-    saving_exponent: 5.0
+    fairness_exponent: 4.0        # J = f^u (f^e)^4 sigma^3, sigma the share of the UEs' local energy saved
+    saving_exponent: 3.0          # chosen by `sb3-mat sweep` on layout_seed 1 (docs/experiments.md)
   waypoint: true                  # the actor names the point to fly to; reach d^max / L
   learning_rate: 1.0e-3
   actor_learning_rate: 1.0e-3
