@@ -89,6 +89,14 @@ def train(
     """Train MAT with a preset (default: mat, RL alone) and write the run in rl-zoo3's layout.
 
     Any scenario: --num-uavs 5 --env-kwargs num_ues:80 --env-kwargs side_length:150."""
+    from sb3_mat.envs.registration import scenario_config
+    from sb3_mat.zoo.errors import check_run_args
+
+    check_run_args(episodes, eval_every, eval_episodes, checkpoint_every, threads)  # before torch is imported
+    if resume is None:
+        if preset not in PRESETS:
+            raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
+        scenario_config(_num_uavs_env(env, num_uavs), **parse_kwargs(env_kwargs or [], "--env-kwargs"))
     from sb3_mat.zoo.training import resume as resume_run
     from sb3_mat.zoo.training import train as train_run
 
@@ -167,8 +175,8 @@ def list_presets(
 
 
 def parse_kwargs(items: list[str], what: str) -> dict[str, Any]:
-    """rl-zoo3's ``KEY:VALUE`` pairs, each value read as YAML (:func:`sb3_mat.zoo.sweep.parse_assignments`)."""
-    from sb3_mat.zoo.sweep import parse_assignments
+    """rl-zoo3's ``KEY:VALUE`` pairs, each value read as YAML (:func:`sb3_mat.zoo.parsing.parse_assignments`)."""
+    from sb3_mat.zoo.parsing import parse_assignments
 
     return parse_assignments(items, what, sep=":")
 
@@ -412,7 +420,7 @@ def sweep(
     ] = None,
 ) -> None:
     """Seeds x variants, or an Optuna search, on Ray Tune: one table and one figure over training seeds."""
-    from sb3_mat.zoo.sweep import parse_assignments, parse_search, run_sweep
+    from sb3_mat.zoo.parsing import parse_assignments, parse_search
 
     if preset not in PRESETS:
         raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
@@ -425,6 +433,8 @@ def sweep(
     for name, value in (("--episodes", episodes), ("--num-samples", num_samples), ("--score-episodes", score_episodes)):
         if value < 1:
             raise CliError(f"{name} {value} is invalid: allowed an integer >= 1")
+    from sb3_mat.zoo.sweep import run_sweep
+
     try:
         summary = run_sweep(
             env, preset, seeds or [0, 1, 2], episodes, folder, variants=variants or None, search=parse_search(search or []),

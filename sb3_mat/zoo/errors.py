@@ -34,6 +34,24 @@ def one_line_errors(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def check_run_args(
+    episodes: int, eval_every: int, eval_episodes: int, checkpoint_every: int | None, threads: int | None
+) -> None:
+    """A training run's schedule, checked before anything heavy is imported: one-line ``ValueError``s."""
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
+    if eval_every < 0 or (eval_every > 0 and eval_episodes < 1):
+        raise ValueError(
+            f"--eval-every {eval_every} --eval-episodes {eval_episodes} is invalid: allowed --eval-every 0 (no "
+            "validation), or >= 1 with --eval-episodes >= 1"
+        )
+    every = 0 if checkpoint_every is None else checkpoint_every
+    if isinstance(every, bool) or not isinstance(every, int) or every < 0:
+        raise ValueError(f"--checkpoint-every {every} is invalid: allowed an integer >= 0 (0: no checkpoints)")
+    if threads is not None and (isinstance(threads, bool) or threads < 1):
+        raise ValueError(f"--threads {threads} is invalid: allowed an integer >= 1 (or leave it out: torch's default)")
+
+
 def interrupt_on_sigterm() -> None:
     """A scheduler's (or ``kill``'s) SIGTERM stops training as Ctrl-C does: the run keeps what it learnt, and its
     ``status.yml`` says ``interrupted`` (SIGINT alone would not reach a job started in the background, which ignores it)."""

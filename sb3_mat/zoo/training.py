@@ -30,6 +30,7 @@ from sb3_mat.zoo.checkpoints import (
     remove_checkpoints,
     restore_run_files,
 )
+from sb3_mat.zoo.errors import check_run_args
 from sb3_mat.zoo.runs import (
     load_env_config,
     new_run_folder,
@@ -112,10 +113,7 @@ def train(
     :param after_eval: a callback to run after each validation (SB3's ``EvalCallback(callback_after_eval=...)``;
         its ``parent`` is the EvalCallback), e.g. to report to a hyperparameter search.
     """
-    if episodes < 1:
-        raise ValueError(f"--episodes {episodes} is invalid: allowed an integer >= 1")
-    _check_every(eval_every, eval_episodes, 0 if checkpoint_every is None else checkpoint_every)
-    _check_threads(threads)
+    check_run_args(episodes, eval_every, eval_episodes, checkpoint_every, threads)
     if not 0 <= seed < HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET:
         raise ValueError(
             f"--seed {seed} is invalid: allowed 0 <= seed < {HELDOUT_SEED_FLOOR - VALIDATION_SEED_OFFSET} "
@@ -185,7 +183,7 @@ def resume(run: str | Path, progress_bar: bool = False, verbose: int = 0, thread
     status = read_status(run)
     if status.get("status") == "finished":
         raise ValueError(f"--resume {run}: the run is finished ({status.get('timesteps')} timesteps): nothing to resume")
-    _check_threads(threads)
+    check_run_args(1, 0, 0, 0, threads)
     with run_lock(run):  # one writer per run folder: before anything is read or cut back
         remove_orphans(run)
         folder, record = latest_checkpoint(run)
@@ -322,21 +320,6 @@ def _append_monitor(env: Any, path: Path) -> None:
 
     env.results_writer = ResultsWriter(str(path), header={"t_start": env.t_start}, extra_keys=env.info_keywords,
                                        override_existing=False)  # fmt: skip
-
-
-def _check_every(eval_every: int, eval_episodes: int, checkpoint_every: int) -> None:
-    if eval_every < 0 or (eval_every > 0 and eval_episodes < 1):
-        raise ValueError(
-            f"--eval-every {eval_every} --eval-episodes {eval_episodes} is invalid: allowed --eval-every 0 (no "
-            "validation), or >= 1 with --eval-episodes >= 1"
-        )
-    if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every < 0:
-        raise ValueError(f"--checkpoint-every {checkpoint_every} is invalid: allowed an integer >= 0 (0: no checkpoints)")
-
-
-def _check_threads(threads: int | None) -> None:
-    if threads is not None and (isinstance(threads, bool) or threads < 1):
-        raise ValueError(f"--threads {threads} is invalid: allowed an integer >= 1 (or leave it out: torch's default)")
 
 
 __all__ = ["EvalFromStartCallback", "learn_from_demonstrations", "resume", "train"]  # the recipe, re-exported

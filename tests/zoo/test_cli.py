@@ -537,3 +537,25 @@ def test_every_data_file_of_the_package_is_package_data():
     assert "uav/presets.yml" in data
     missed = [f for f in data if not any(fnmatch.fnmatch(f, pattern) for pattern in patterns)]
     assert not missed, missed
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["train", "--episodes", "0"], ["train", "--preset", "nope"], ["train", "--env-kwargs", "num_ues:-3"],
+     ["train", "--threads", "0"], ["train", "--num-uavs", "99"], ["train", "--env-kwargs", "bogus:1"]],
+)  # fmt: skip
+def test_bad_train_arguments_are_refused_before_torch_is_imported(args):
+    """What makes the refusal quick, checked without a clock: the process never loads torch (nor SB3)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\nfrom typer.testing import CliRunner\nfrom sb3_mat.zoo.cli import app\n"
+        f"result = CliRunner().invoke(app, {args!r})\n"
+        "print(result.exit_code, 'torch' in sys.modules, 'stable_baselines3' in sys.modules)\n"
+        "print(result.output.strip().splitlines()[-1])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True).stdout
+    status, line = out.strip().splitlines()
+    assert status == "2 False False", out
+    assert line.startswith("error: ") and "allowed" in line, line

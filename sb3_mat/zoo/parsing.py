@@ -1,0 +1,57 @@
+"""The command line's ``KEY=VALUE`` (or rl-zoo3's ``KEY:VALUE``) assignments and Optuna search specs, parsed with
+YAML values and nothing evaluated as code; a light module, so that bad arguments are refused before torch loads."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+SEARCH_KINDS = ("loguniform", "uniform", "int", "choice")
+
+
+def parse_assignments(items: Sequence[str], what: str, sep: str = "=") -> dict[str, Any]:
+    """``["key=value", ...]`` (``sep``: ``"="``, or rl-zoo3's ``":"``) with YAML values (``gamma=0.9``,
+    ``net_arch={pi: [64]}``; nothing is evaluated as code) as a mapping; a one-line error naming the bad item."""
+    import yaml
+
+    example = f"gamma{sep}0.9"
+    out: dict[str, Any] = {}
+    for item in items:
+        key, found, value = item.partition(sep)
+        if not found or not key.strip() or not value.strip():
+            raise ValueError(f"{what} {item!r} is invalid: allowed KEY{sep}VALUE, e.g. {example}")
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ValueError(f"{what} {item!r} is invalid: its value is not YAML (a number, true, [..], {{..}})") from None
+    return out
+
+
+def parse_search(items: Sequence[str]) -> dict[str, tuple[str, list[Any]]]:
+    """``["learning_rate=loguniform:1e-4:1e-2", "batch_size=choice:64,128"]`` as ``{name: (kind, args)}``."""
+    import yaml
+
+    space: dict[str, tuple[str, list[Any]]] = {}
+    for item in items:
+        key, sep, spec = item.partition("=")
+        kind, _, rest = spec.partition(":")
+        if not sep or kind not in SEARCH_KINDS or not rest:
+            raise ValueError(
+                f"--search {item!r} is invalid: allowed NAME=KIND:ARGS with KIND one of {SEARCH_KINDS}, e.g. "
+                "learning_rate=loguniform:1e-4:1e-2 or batch_size=choice:64,128"
+            )
+        args: list[Any]
+        if kind == "choice":
+            args = [yaml.safe_load(a) for a in rest.split(",")]
+        else:
+            bounds = rest.split(":")
+            if len(bounds) != 2:
+                raise ValueError(f"--search {item!r} is invalid: {kind} takes LOW:HIGH")
+            args = [int(a) for a in bounds] if kind == "int" else [float(a) for a in bounds]
+            if not args[0] < args[1] or (kind == "loguniform" and args[0] <= 0):
+                raise ValueError(f"--search {item!r} is invalid: allowed LOW < HIGH (and LOW > 0 for loguniform)")
+        space[key.strip()] = (kind, args)
+    return space
+
+
+__all__ = ["SEARCH_KINDS", "parse_assignments", "parse_search"]
