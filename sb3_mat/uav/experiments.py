@@ -368,7 +368,16 @@ def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Pa
         "deterministic policy flies the same path every episode, so its f^e and f^u intervals are 0 and only",
         "the task sizes (hence the energy) vary.",
         "",
+        "What the figures mean:",
+        "",
+        "- **f^e at T**, UE fairness: Jain's index of how many slots each UE was served by a UAV over the episode,",
+        "  (sum S_n)^2 / (N sum S_n^2); 1 when every UE was served equally often, 1/N when one UE got everything.",
+        "- **f^u at T**, UAV-load fairness: Jain's index of the UAVs' cumulative loads (UEs served per slot).",
+        "- **energy / RANDOM**: the UEs' total energy over the episode divided by that of the RANDOM policy on the same",
+        "  episodes; below 1 means the UAVs saved the UEs energy (an unserved UE computes its task itself).",
+        "",
     ]
+    appendix: list[str] = ["# Training hyperparameters of the reported runs (their config.yml)", ""]
     for s in summaries:
         env_name = s["env"]
         lines += [f"## {env_name}", "", s["table"], ""]
@@ -407,14 +416,10 @@ def write_report(summaries: list[dict[str, Any]], out: Path, command: str) -> Pa
         ]
         for label, hp in (s.get("hyperparams") or {}).items():
             if hp:
-                lines += [
-                    f"{label}: training hyperparameters (config.yml):",
-                    "",
-                    "```",
-                    json.dumps(hp, default=str, indent=1),
-                    "```",
-                    "",
-                ]
+                appendix += [f"## {env_name}: {label}", "", "```", json.dumps(hp, default=str, indent=1), "```", ""]
+    if len(appendix) > 2:
+        lines += ["The runs' training hyperparameters are in [report_configs.md](report_configs.md).", ""]
+        (out / "report_configs.md").write_text("\n".join(appendix))
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path

@@ -199,6 +199,12 @@ def test_runs_without_a_model_join_the_report_as_training_curves(runs, tmp_path)
     report = write_report([summary], tmp_path / "out", "test").read_text()
     assert "MAT, paper preset (UavMec-M2-v0_1): its training curve is in the figure below" in report
     assert "f^e at T 0.600, f^u 0.950, return per agent 202" in report
+    first_table = report.index("\n|")
+    for metric in ("**f^e at T**, UE fairness: Jain's index", "**f^u at T**, UAV-load fairness", "**energy / RANDOM**"):
+        assert report.index(metric) < first_table  # each metric is defined before any table uses it
+    assert "```" not in report and len(report.splitlines()) <= 250  # configs go to the appendix, not inline
+    appendix = (tmp_path / "out" / "report_configs.md").read_text()
+    assert "[report_configs.md](report_configs.md)" in report and "## UavMec-M2-v0: MAT, RL only" in appendix
 
 
 def test_a_short_run_still_trains(tmp_path):
