@@ -50,6 +50,8 @@ class MultiAgentVecEnv(VecEnvWrapper):
         self.num_agents = num_agents
         self.num_copies = self.agent_layout.num_copies
         self._copies = [markov.par_env for markov in venv.venv.vec_envs]  # type: ignore[attr-defined]
+        self.agent_names: list[str] = list(self._copies[0].possible_agents)  # sub-env i is agent_names[i % M]
+        self.action_sizes: dict[str, int] | None = None  # each agent's own action size, where they were padded
         super().__init__(venv)
         self.horizon = horizon
         self._truncated = horizon == "truncated"
@@ -128,6 +130,20 @@ class MultiAgentVecEnv(VecEnvWrapper):
         return [False for _ in self._get_indices(indices)]
 
 
+def check_same_spaces(par_env: ParallelEnv) -> None:
+    """A one-line ``ValueError`` naming the agents and their spaces unless every agent has the same observation and
+    action spaces (MAT's sub-envs share one of each); checked here, not by an ``assert`` that ``python -O`` drops."""
+    agents = list(par_env.possible_agents)
+    for kind, space_of in (("observation", par_env.observation_space), ("action", par_env.action_space)):
+        spaces = {a: space_of(a) for a in agents}
+        if any(space != spaces[agents[0]] for space in spaces.values()):
+            shown = ", ".join(f"{a}: {space}" for a, space in spaces.items())
+            raise ValueError(
+                f"the agents' {kind} spaces differ ({shown}): allowed identical spaces; pass pad=True to pad them to "
+                "the largest (SuperSuit's pad_observations_v0 and pad_action_space_v0)"
+            )
+
+
 def vec_env_from_parallel(
     par_env: ParallelEnv,
     num_envs: int = 1,
@@ -135,6 +151,7 @@ def vec_env_from_parallel(
     horizon: str | None = None,
     monitor_file: str | None = None,
     info_keywords: tuple[str, ...] = (),
+    pad: bool = False,
 ) -> VecMonitor:
     """``num_envs`` copies of a PettingZoo ``ParallelEnv`` (all agents alive, same spaces) as one SB3 ``VecEnv`` of
     ``num_envs * M`` sub-envs; sub-env ``i`` is agent ``i % M`` of copy ``i // M``. It is wrapped in SB3's
@@ -147,15 +164,26 @@ def vec_env_from_parallel(
         bootstrapped), ``"terminal"`` or ``"truncated"``; see the module docstring.
     :param monitor_file: where ``VecMonitor`` writes its CSV, or ``None``.
     :param info_keywords: info keys ``VecMonitor`` records at each episode's end.
+    :param pad: agents whose spaces differ (MPE's ``simple_speaker_listener_v4``) are padded to the largest with
+        SuperSuit's ``pad_observations_v0`` and ``pad_action_space_v0`` (SuperSuit cuts each action back to its agent's
+        space when stepping; ``MAT.predict`` on a dict does too). Without it, differing spaces are a one-line error.
     """
     if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
         raise ValueError(f"num_envs={num_envs!r} is invalid: allowed an integer >= 1")
+    agents = list(par_env.possible_agents)
+    sizes = {a: int(np.prod(par_env.action_space(a).shape or (1,))) for a in agents}
+    if not pad:
+        check_same_spaces(par_env)
+    else:
+        par_env = ss.pad_action_space_v0(ss.pad_observations_v0(par_env))
     markov = ss.pettingzoo_env_to_vec_env_v1(par_env)
     venv = ss.concat_vec_envs_v1(markov, num_envs, num_cpus=0, base_class="stable_baselines3")
-    env = MultiAgentVecEnv(venv, num_agents=len(par_env.possible_agents), horizon=horizon)
+    env = MultiAgentVecEnv(venv, num_agents=len(agents), horizon=horizon)
+    if pad and len(set(sizes.values())) > 1:
+        env.action_sizes = sizes
     if seed is not None:
         env.seed(seed)
     return VecMonitor(env, filename=monitor_file, info_keywords=info_keywords)
 
 
-__all__ = ["HORIZONS", "MultiAgentVecEnv", "vec_env_from_parallel"]
+__all__ = ["HORIZONS", "MultiAgentVecEnv", "check_same_spaces", "vec_env_from_parallel"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import inspect
 import warnings
 from collections import deque
+from collections.abc import Mapping
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -243,6 +244,24 @@ class MAT(UpdateMixin, ExplorationMixin, SavingMixin, DDPG):
                 "15x slower than fp32 there (measured on an AMD EPYC without avx512); precision='fp32' is faster",
                 stacklevel=3,
             )
+
+    def predict(  # type: ignore[override]
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False
+    ) -> tuple[Any, Any]:
+        """SB3's ``predict`` on per-sub-env rows (M rows per env copy), or PettingZoo's form: a dict ``{agent:
+        observation}`` of one env copy gives ``{agent: action}``, each action cut back to its agent's own size where
+        the env padded them (``vec_env_from_parallel(pad=True)``)."""
+        if not isinstance(observation, Mapping):
+            return super().predict(observation, state, episode_start, deterministic)
+        names = getattr(self.env, "agent_names", None) if self.env is not None else None
+        if names is None:
+            raise ValueError("predict({agent: observation}) needs the model's env (vec_env_from_parallel) to name the agents")
+        if set(observation) != set(names):
+            raise ValueError(f"predict's observations are for {sorted(observation)}: allowed every agent of {names}")
+        rows = np.stack([np.asarray(observation[a], dtype=np.float32).reshape(-1) for a in names])
+        actions, state = super().predict(rows, state, episode_start, deterministic)
+        sizes = getattr(self.env, "action_sizes", None) or {}
+        return {a: act[: sizes.get(a, len(act))] for a, act in zip(names, actions, strict=True)}, state
 
     def _setup_model(self) -> None:
         self._check_settings()

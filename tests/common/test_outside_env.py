@@ -93,3 +93,59 @@ def test_generic_defaults_on_mpe():
     assert (model.learning_rate, model.actor_learning_rate, model.exploration_sigma) == (1e-3, 1e-3, 0.1)
     assert [w.shape[-1] for w in model.actor.mlp.weights] == [256, 256, 5]
     assert model.num_agents == 3 and model.n_envs == 3  # timesteps count the agents' steps: 3 per joint step
+
+
+def speaker_listener():
+    from mpe2 import simple_speaker_listener_v4
+
+    return simple_speaker_listener_v4.parallel_env(max_cycles=5, continuous_actions=True)
+
+
+def test_agents_of_different_spaces_are_one_line_or_padded():
+    """speaker_0 observes 3 and acts in 3 (Box(0, 1)), listener_0 observes 11 and acts in 5: refused by name without
+    pad, and with pad=True trained, and each agent's action cut back to its own size in the dict form."""
+    with pytest.raises(ValueError, match=r"the agents' observation spaces differ \(speaker_0: Box.*\(3,\).*listener_0: "
+                       r"Box.*\(11,\).*pass pad=True") as err:  # fmt: skip
+        vec_env_from_parallel(speaker_listener(), 1)
+    assert "\n" not in str(err.value)
+    venv = vec_env_from_parallel(speaker_listener(), 2, seed=0, pad=True)
+    assert venv.observation_space.shape == (11,) and venv.action_space.shape == (5,)
+    assert venv.action_sizes == {"speaker_0": 3, "listener_0": 5}
+    model = MAT("MlpPolicy", venv, seed=0, learning_starts=10, batch_size=8, policy_kwargs={"net_arch": [16]})
+    model.learn(2 * 2 * 10)
+    par = speaker_listener()
+    observations, _ = par.reset(seed=0)
+    padded = {a: np.pad(o, (0, 11 - len(o))) for a, o in observations.items()}  # as pad_observations_v0 pads
+    actions, _ = model.predict(padded, deterministic=True)
+    assert {a: act.shape for a, act in actions.items()} == {"speaker_0": (3,), "listener_0": (5,)}
+    rows, _ = model.predict(np.stack([padded["speaker_0"], padded["listener_0"]]), deterministic=True)
+    np.testing.assert_array_equal(actions["speaker_0"], rows[0, :3])  # the dict form is the rows' form, cut back
+    np.testing.assert_array_equal(actions["listener_0"], rows[1])
+    par.step(actions)  # the env takes them as they are
+    with pytest.raises(ValueError, match=r"predict's observations are for \['speaker_0'\]: allowed every agent"):
+        model.predict({"speaker_0": padded["speaker_0"]})
+
+
+def test_dict_in_dict_out_on_spread():
+    venv = vec_env_from_parallel(spread(), 1, seed=0)
+    model = MAT("MlpPolicy", venv, seed=0, policy_kwargs={"net_arch": [8]})
+    par = spread()
+    observations, _ = par.reset(seed=1)
+    actions, _ = model.predict(observations, deterministic=True)
+    assert sorted(actions) == sorted(par.possible_agents) and all(a.shape == (5,) for a in actions.values())
+    rows, _ = model.predict(np.stack([observations[a] for a in par.possible_agents]), deterministic=True)
+    for i, agent in enumerate(par.possible_agents):
+        np.testing.assert_array_equal(actions[agent], rows[i])
+
+
+def test_the_space_check_holds_under_python_O():
+    import subprocess
+    import sys
+
+    code = (
+        "from mpe2 import simple_speaker_listener_v4\nfrom sb3_mat.common.vec_env import vec_env_from_parallel\n"
+        "try:\n    vec_env_from_parallel(simple_speaker_listener_v4.parallel_env(continuous_actions=True))\n"
+        "except ValueError as err:\n    print(err)\n"
+    )
+    out = subprocess.run([sys.executable, "-O", "-c", code], capture_output=True, text=True, timeout=120).stdout
+    assert out.startswith("the agents' observation spaces differ (speaker_0:"), out
