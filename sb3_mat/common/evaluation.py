@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -50,4 +51,65 @@ def team_returns(policy: Any, venv: Any, episodes: int, deterministic: bool = Tr
     return np.array(out[:episodes])
 
 
-__all__ = ["mean_ci", "seed_interval", "team_returns"]
+def role_of(agent: str, roles: Mapping[str, str] | None = None) -> str:
+    """An agent's role: ``roles[agent]`` where given, else its name up to the last ``_`` (MPE's ``adversary_0`` and
+    ``agent_1``: roles ``adversary`` and ``agent``)."""
+    if roles is not None and agent in roles:
+        return roles[agent]
+    return agent.rsplit("_", 1)[0] if "_" in agent else agent
+
+
+def evaluate_parallel(
+    model: Any,
+    par_env: Any,
+    episodes: int,
+    seed: int = 0,
+    deterministic: bool = True,
+    roles: Mapping[str, str] | None = None,
+    team: str | None = None,
+) -> dict[str, Any]:
+    """Fly ``model`` (anything with ``predict({agent: obs})``, as :meth:`sb3_mat.MAT.predict`) on a PettingZoo
+    ``ParallelEnv`` itself, reset seeds ``seed, seed + 1, ...``: each agent's, each role's (the sum over its agents)
+    and the team's episode returns, each as ``{"mean", "ci", "returns"}`` (a normal 95% interval over episodes).
+
+    :param roles: agent -> role (default: :func:`role_of`, the name's prefix).
+    :param team: the role whose agents cooperate, whose summed return is ``team`` (default: the one role, or
+        the role with the most agents); other roles, as MPE's adversary, are reported apart and never added in.
+    """
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    agents = list(par_env.possible_agents)
+    role = {a: role_of(a, roles) for a in agents}
+    counts = {r: sum(1 for a in agents if role[a] == r) for r in dict.fromkeys(role.values())}
+    team = team if team is not None else max(counts, key=lambda r: counts[r])
+    if team not in counts:
+        raise ValueError(f"team={team!r} is invalid: allowed one of the roles {sorted(counts)}")
+    per_agent = {a: np.zeros(episodes) for a in agents}
+    for episode in range(episodes):
+        observations, _ = par_env.reset(seed=seed + episode)
+        while par_env.agents:
+            actions, _ = model.predict(observations, deterministic=deterministic)
+            observations, rewards, _, _, _ = par_env.step({a: actions[a] for a in par_env.agents})
+            for agent, reward in rewards.items():
+                per_agent[agent][episode] += float(reward)
+
+    def stats(values: np.ndarray) -> dict[str, Any]:
+        mean, ci = mean_ci(values)
+        return {"mean": mean, "ci": ci, "returns": values}
+
+    per_role = {r: sum(per_agent[a] for a in agents if role[a] == r) for r in counts}
+    return {
+        "agents": {a: stats(v) for a, v in per_agent.items()},
+        "roles": {r: stats(np.asarray(v)) for r, v in per_role.items()},
+        "team": stats(np.asarray(per_role[team])),
+        "team_role": team,
+    }
+
+
+__all__ = [
+    "evaluate_parallel",
+    "mean_ci",
+    "role_of",
+    "seed_interval",
+    "team_returns",
+]

@@ -149,3 +149,40 @@ def test_the_space_check_holds_under_python_O():
     )
     out = subprocess.run([sys.executable, "-O", "-c", code], capture_output=True, text=True, timeout=120).stdout
     assert out.startswith("the agents' observation spaces differ (speaker_0:"), out
+
+
+class Constant:
+    """The same action for every agent, in PettingZoo's dict form."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return {a: np.full(5, 0.3, np.float32) for a in observation}, state
+
+
+def test_evaluate_parallel_reports_agents_roles_and_the_team_by_hand():
+    from mpe2 import simple_adversary_v3
+
+    from sb3_mat.common.evaluation import evaluate_parallel
+
+    def make():
+        return simple_adversary_v3.parallel_env(N=2, max_cycles=6, continuous_actions=True)
+
+    out = evaluate_parallel(Constant(), make(), episodes=3, seed=4)
+    env, by_hand = make(), []
+    for episode in range(3):  # the same loop, written out
+        env.reset(seed=4 + episode)
+        totals = dict.fromkeys(env.possible_agents, 0.0)
+        for _ in range(6):
+            _, rewards, _, _, _ = env.step({a: np.full(5, 0.3, np.float32) for a in env.agents})
+            for agent, reward in rewards.items():
+                totals[agent] += reward
+        by_hand.append(totals)
+    assert sorted(out["roles"]) == ["adversary", "agent"] and out["team_role"] == "agent"  # two good agents
+    for agent in env.possible_agents:
+        np.testing.assert_allclose(out["agents"][agent]["returns"], [t[agent] for t in by_hand])
+    np.testing.assert_allclose(out["roles"]["adversary"]["returns"], [t["adversary_0"] for t in by_hand])
+    team = np.array([t["agent_0"] + t["agent_1"] for t in by_hand])  # the adversary is never added in
+    np.testing.assert_allclose(out["team"]["returns"], team)
+    assert out["team"]["mean"] == pytest.approx(team.mean())
+    assert out["team"]["ci"] == pytest.approx(1.96 * team.std(ddof=1) / np.sqrt(3))
+    with pytest.raises(ValueError, match=r"team='blue' is invalid: allowed one of the roles \['adversary', 'agent'\]"):
+        evaluate_parallel(Constant(), make(), episodes=1, team="blue")
