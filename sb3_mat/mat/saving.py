@@ -129,7 +129,7 @@ class SavingMixin(DDPG):
 
     def _excluded_save_params(self) -> list[str]:
         # the layout is rebuilt from the env; the perturbed actors are drawn anew
-        excluded = ["_team_returns", "critics_loaded", "agent_layout", "_parameter_noise"]
+        excluded = ["_team_returns", "critics_loaded", "agent_layout", "_parameter_noise", "_saturated", "_warned_saturation"]
         return [*super()._excluded_save_params(), *excluded]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:

@@ -3,6 +3,7 @@ actor step and the targets' Polyak updates (a mixin of :class:`~sb3_mat.mat.MAT`
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,10 @@ from stable_baselines3 import DDPG
 from stable_baselines3.common.utils import polyak_update, update_learning_rate
 
 from sb3_mat.common.buffers import MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
+
+SATURATED = 0.99  # an action component this close to its bound counts as saturated
+SATURATED_PRE = float(np.arctanh(SATURATED))  # the pre-tanh output of it: 2.65
+SATURATION_WARNING = 0.5  # warn once when over half the components sit there over a logging interval
 
 
 class UpdateMixin(DDPG):
@@ -134,6 +139,9 @@ class UpdateMixin(DDPG):
         agents = th.arange(m, device=self.device)
         own_obs = data.observations.view(m, b, m, -1)[agents, :, agents]  # (M, B, obs): o_m from agent m's batch
         actions, pre_squash = self.actor.forward_pre_squash(own_obs)
+        if not hasattr(self, "_saturated"):
+            self._saturated: list[th.Tensor] = []
+        self._saturated.append((pre_squash.detach().abs() > SATURATED_PRE).float().mean())  # |tanh(u)| > 0.99
         own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]  # (M, 1, M, 1): agent m's slot
         joint = th.where(own, actions[:, :, None, :].to(data.actions.dtype), data.actions.view(m, b, m, -1))
         return self.critic.q1_forward(data.observations, joint.reshape(m, b, -1)).float(), pre_squash.float()
@@ -171,3 +179,16 @@ class UpdateMixin(DDPG):
         sigma = self.exploration_sigma
         if sigma is not None:
             self.logger.record("train/noise_sigma", sigma)
+        saturated = getattr(self, "_saturated", [])
+        if saturated:
+            share = float(th.stack(saturated).mean())
+            self._saturated = []
+            self.logger.record("train/saturated", share)
+            if share > SATURATION_WARNING and not getattr(self, "_warned_saturation", False):
+                self._warned_saturation = True
+                warnings.warn(
+                    f"{share:.0%} of the actors' action components sit above {SATURATED} in magnitude (update "
+                    f"{self._n_updates}): the deterministic actor is at its bounds and its gradient vanishes; try "
+                    "action_reg > 0 (a penalty on the pre-tanh outputs), a smaller actor learning rate or reward scale",
+                    stacklevel=2,
+                )

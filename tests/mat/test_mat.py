@@ -478,3 +478,24 @@ def test_save_without_optimizers_is_smaller_and_predicts_the_same(tmp_path):
     loaded.learn(50)  # trains on with fresh optimizer states
     loaded.save(tmp_path / "again.zip")  # and saves whole again
     assert (tmp_path / "again.zip").stat().st_size > (tmp_path / "slim.zip").stat().st_size
+
+
+def test_a_saturated_actor_is_logged_and_warned_once():
+    """An actor whose last layer outputs +-10 before tanh sits at its bounds on every component: train/saturated is 1
+    and one warning names the remedy; a fresh actor (outputs near 0) logs a share near 0 and does not warn."""
+    import warnings
+
+    model = uav_model(num_uavs=2, prioritized=False)
+    fill(model, 8)
+    model.train(gradient_steps=2, batch_size=8)
+    assert model.logger.name_to_value["train/saturated"] < 0.2
+    with th.no_grad():
+        last = model.actor.mlp.biases[-1]
+        last.copy_(th.where(th.arange(last.shape[-1]) % 2 == 0, 10.0, -10.0).expand_as(last))
+        model.actor.mlp.weights[-1].zero_()
+    with pytest.warns(UserWarning, match=r"100% of the actors' action components sit above 0.99 .*try action_reg > 0"):
+        model.train(gradient_steps=2, batch_size=8)
+    assert model.logger.name_to_value["train/saturated"] == 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model.train(gradient_steps=2, batch_size=8)  # once per model
