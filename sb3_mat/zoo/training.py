@@ -63,6 +63,34 @@ class AtomicEvalCallback(EvalCallback):
         return result
 
 
+class EpisodeProgressBar(BaseCallback):
+    """A progress bar in episodes over all env copies (SB3's counts agent steps), its ETA smoothed (tqdm's
+    ``smoothing``) so that it does not jump with each validation.
+
+    :param n_timesteps: the run's agent steps; :param episode_steps: agent steps per episode (M T)."""
+
+    def __init__(self, n_timesteps: int, episode_steps: int) -> None:
+        super().__init__()
+        self.total, self.episode_steps = n_timesteps // episode_steps, episode_steps
+        self.bar: Any = None
+
+    def _on_training_start(self) -> None:
+        from tqdm.rich import tqdm
+
+        done = self.model.num_timesteps // self.episode_steps
+        self.bar = tqdm(total=self.total, initial=done, unit="episode", smoothing=0.02)
+
+    def _on_step(self) -> bool:
+        done = self.num_timesteps // self.episode_steps
+        if done > self.bar.n:
+            self.bar.update(done - self.bar.n)
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.refresh()
+        self.bar.close()
+
+
 class EvalFromStartCallback(AtomicEvalCallback):
     """The atomic EvalCallback that also evaluates before the first step, so that ``best_model`` can be the
     model that :func:`learn_from_demonstrations` handed to the RL phase."""
@@ -233,9 +261,9 @@ def _learn(
         if before_learning is not None:
             before_learning()
         remaining = n_timesteps - model.num_timesteps if resumed else n_timesteps
-        model.learn(
-            remaining, callback=callbacks, progress_bar=progress_bar, tb_log_name="MAT", reset_num_timesteps=not resumed
-        )
+        steps = model.num_agents * int(model.env.get_attr("config", [0])[0].num_slots)  # type: ignore[union-attr]
+        bar = [EpisodeProgressBar(n_timesteps, steps)] if progress_bar else []
+        model.learn(remaining, callback=[*callbacks, *bar], tb_log_name="MAT", reset_num_timesteps=not resumed)
         status = "finished"
     except KeyboardInterrupt:
         pass

@@ -247,3 +247,18 @@ def test_a_long_checkpoint_interval_has_a_wall_clock_floor(tmp_path, monkeypatch
     run = tmp_path / "mat" / f"{ENV}_1"
     folder, record = latest_checkpoint(run)
     assert record["timesteps"] == 40 and folder.name == "step_40"  # the end of episode 1 (20 slots x M = 2)
+
+
+def test_the_progress_bar_counts_episodes(tmp_path, monkeypatch):
+    from sb3_mat.zoo.training import EpisodeProgressBar
+
+    seen = {}
+    original = EpisodeProgressBar._on_training_end
+
+    def record(self):
+        seen.update(n=self.bar.n, total=self.bar.total, unit=self.bar.unit)
+        original(self)
+
+    monkeypatch.setattr(EpisodeProgressBar, "_on_training_end", record)
+    train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=0, checkpoint_every=0, hyperparams=TINY, progress_bar=True)
+    assert seen == {"n": EPISODES, "total": EPISODES, "unit": "episode"}  # 8 episodes, not 320 agent steps
