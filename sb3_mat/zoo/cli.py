@@ -145,6 +145,9 @@ def _say_how_it_ended(run: Path) -> None:
     if status.get("status") == "finished":
         typer.echo(f"wrote {run}")
         return
+    if status.get("status") == "untrained":
+        typer.echo(f"wrote {run} (untrained: it ended before its first gradient step; train more episodes)")
+        return
     done = f"{status.get('status')} at {status.get('timesteps')} of {status.get('n_timesteps')} timesteps"
     if status.get("checkpoint") is not None:
         typer.echo(f"wrote {run} ({done}); continue it with: sb3-mat train --resume {run}")

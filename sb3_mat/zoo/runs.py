@@ -58,7 +58,7 @@ def new_run_folder(folder: str | Path, env_name: str) -> Path:
         return run
 
 
-STATUSES = ("running", "finished", "interrupted", "failed")
+STATUSES = ("running", "finished", "interrupted", "failed", "untrained")  # untrained: finished, no gradient step
 
 
 def write_status(

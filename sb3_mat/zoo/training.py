@@ -209,8 +209,9 @@ def resume(run: str | Path, progress_bar: bool = False, verbose: int = 0, thread
         raise FileNotFoundError(f"--resume {run}: no such run folder")
     env_id = run_env_name(run)
     status = read_status(run)
-    if status.get("status") == "finished":
-        raise ValueError(f"--resume {run}: the run is finished ({status.get('timesteps')} timesteps): nothing to resume")
+    if status.get("status") in ("finished", "untrained"):
+        done = f"{status.get('status')} ({status.get('timesteps')} timesteps)"
+        raise ValueError(f"--resume {run}: the run is {done}: nothing to resume")
     check_run_args(1, 0, 0, 0, threads)
     with run_lock(run):  # one writer per run folder: before anything is read or cut back
         remove_orphans(run)
@@ -280,6 +281,8 @@ def _learn(
     model.save(run / f"{env_id}.zip")
     if status == "finished":
         remove_checkpoints(run)
+        if model._n_updates == 0:  # complete, but never reported as trained (evaluate skips it)
+            status = "untrained"
     write_status(run, env_id, status, model.num_timesteps, n_timesteps, checkpoint=_checkpoint_of(run))
     if model._n_updates == 0:
         warnings.warn(f"{run} took no gradient step: its model is untrained (stopped before learning_starts?)", stacklevel=2)

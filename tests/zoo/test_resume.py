@@ -262,3 +262,15 @@ def test_the_progress_bar_counts_episodes(tmp_path, monkeypatch):
     monkeypatch.setattr(EpisodeProgressBar, "_on_training_end", record)
     train(ENV, "fast", EPISODES, 0, tmp_path, eval_every=0, checkpoint_every=0, hyperparams=TINY, progress_bar=True)
     assert seen == {"n": EPISODES, "total": EPISODES, "unit": "episode"}  # 8 episodes, not 320 agent steps
+
+
+def test_a_run_without_a_gradient_step_is_never_reported_as_trained(tmp_path):
+    from sb3_mat.zoo.runs import get_model_path
+
+    with pytest.warns(UserWarning, match="took no gradient step: its model is untrained"):
+        run = train(ENV, "fast", 2, 0, tmp_path, eval_every=0, checkpoint_every=0, hyperparams={**TINY, "gradient_steps": 0})
+    assert read_yaml(run / ENV / "status.yml")["status"] == "untrained"
+    with pytest.raises(FileNotFoundError, match=r"no finished run of mat on UavMec-M2-v0 .*UavMec-M2-v0_1 \(untrained\)"):
+        get_model_path(tmp_path, ENV)
+    with pytest.raises(ValueError, match=r"the run is untrained \(80 timesteps\): nothing to resume"):
+        resume(run)
