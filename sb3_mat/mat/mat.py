@@ -285,6 +285,14 @@ class MAT(UpdateMixin, ExplorationMixin, SavingMixin, DDPG):
         self.replay_buffer_kwargs.update(num_agents=m, gamma=self.gamma)  # gamma: normalize_reward's returns
         self.policy_kwargs["num_agents"] = m
         self.policy_kwargs.setdefault("n_critics", 1)
+        names = getattr(self.env, "agent_names", None) if self.env is not None else None
+        if names is not None and "actor_roles" not in self.policy_kwargs:  # roles from the names: adversary_0, agent_0
+            from sb3_mat.common.evaluation import role_of
+
+            roles = [role_of(name) for name in names]
+            order = list(dict.fromkeys(roles))
+            if len(order) > 1:
+                self.policy_kwargs["actor_roles"] = [order.index(r) for r in roles]
         super()._setup_model()
         # a plain record of the policy class, by which sb3_mat.mat.loading rebuilds it without unpickling anything
         self.policy_name = f"{self.policy_class.__module__}.{self.policy_class.__qualname__}"

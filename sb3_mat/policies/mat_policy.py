@@ -37,7 +37,10 @@ class MATPolicy(BasePolicy):
     :param net_arch: hidden widths for both, or ``{"pi": [...], "qf": [...]}``; [256, 256] by default (the paper's
         [400, 300, 200, 200] is the ``paper`` preset's).
     :param activation_fn: hidden activation.
-    :param share_actor: one parameter-shared actor for all agents.
+    :param share_actor: one parameter-shared actor per role (``actor_roles``), or for all agents where they have one
+        role; ``"all"``: one actor across roles too.
+    :param actor_roles: each agent's role index (MAT fills it in from the env's agent names, MPE's ``adversary_0`` /
+        ``agent_0``: :func:`sb3_mat.common.evaluation.role_of`); None: one role.
     :param share_critic: one parameter-shared critic for all agents.
     :param n_critics: critics per agent (1: MADDPG, 2: MATD3).
     :param critic_layer_norm: layer norm on the critics' hidden layers (:class:`BatchedMLP`).
@@ -66,12 +69,13 @@ class MATPolicy(BasePolicy):
         num_agents: int = 1,
         net_arch: list[int] | dict[str, list[int]] | None = None,
         activation_fn: type[nn.Module] = nn.ReLU,
-        share_actor: bool = False,
+        share_actor: bool | str = False,
         share_critic: bool = False,
         n_critics: int = 1,
         critic_layer_norm: bool = False,
         actor_agent_id: bool = True,
         set_encoder: dict[str, Any] | None = None,
+        actor_roles: list[int] | None = None,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
@@ -92,6 +96,8 @@ class MATPolicy(BasePolicy):
             raise ValueError(f"num_agents={num_agents!r} is invalid: allowed an integer >= 1")
         if isinstance(n_critics, bool) or not isinstance(n_critics, int) or n_critics < 1:
             raise ValueError(f"n_critics={n_critics!r} is invalid: allowed an integer >= 1")
+        if share_actor == "all":
+            share_actor, actor_roles = True, None  # across roles, as asked
         for name, flag in (("share_actor", share_actor), ("share_critic", share_critic), ("actor_agent_id", actor_agent_id),
                            ("critic_layer_norm", critic_layer_norm)):  # fmt: skip
             if not isinstance(flag, (bool, np.bool_)):
@@ -106,6 +112,13 @@ class MATPolicy(BasePolicy):
         self.actor_arch, self.critic_arch = _split_arch(net_arch)
         self.activation_fn = activation_fn
         self.share_actor = bool(share_actor)
+        if actor_roles is not None and (
+            len(actor_roles) != num_agents or sorted(set(actor_roles)) != list(range(len(set(actor_roles))))
+        ):
+            raise ValueError(
+                f"actor_roles={actor_roles!r} is invalid: allowed one role index 0, 1, ... per agent ({num_agents})"
+            )
+        self.actor_roles = None if actor_roles is None or len(set(actor_roles)) < 2 else [int(r) for r in actor_roles]
         self.share_critic = bool(share_critic)
         self.n_critics = n_critics
         self.critic_layer_norm = bool(critic_layer_norm)
@@ -116,7 +129,7 @@ class MATPolicy(BasePolicy):
         """A new actor (the actor, its target and its running average are each one of these)."""
         return MultiAgentActor(
             self.num_agents, self.obs_dim, self.action_dim, self.actor_arch, self.activation_fn, self.share_actor,
-            self.actor_agent_id, self.set_encoder,
+            self.actor_agent_id, self.set_encoder, roles=self.actor_roles,
         )  # fmt: skip
 
     def make_critic(self) -> MultiAgentCritic:
@@ -151,6 +164,7 @@ class MATPolicy(BasePolicy):
             critic_layer_norm=self.critic_layer_norm,
             actor_agent_id=self.actor_agent_id,
             set_encoder=self.set_encoder,
+            actor_roles=self.actor_roles,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
         )

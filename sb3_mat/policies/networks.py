@@ -31,7 +31,11 @@ class BatchedMLP(nn.Module):
     :param side_dim: features of the second input of the first layer (0: none).
     :param layer_norm: normalize each hidden layer's pre-activations over its features (layer norm without
         learned scale or shift; Ba et al. 2016), as off-policy critics often are (Ball et al. 2023).
+    :param groups: None, or the member of each input group (length of the input's first dimension): groups that
+        name one member share its weights (parameter sharing within a role, not across roles).
     """
+
+    group_index: th.Tensor | None
 
     def __init__(
         self,
@@ -43,8 +47,13 @@ class BatchedMLP(nn.Module):
         squash: bool = False,
         side_dim: int = 0,
         layer_norm: bool = False,
+        groups: list[int] | None = None,
     ) -> None:
         super().__init__()
+        if groups is not None and sorted(set(groups)) != list(range(num_members)):
+            raise ValueError(f"groups={groups!r} is invalid: allowed member indices covering 0..{num_members - 1}")
+        index = None if groups is None else th.tensor(groups, dtype=th.long)
+        self.register_buffer("group_index", index, persistent=False)
         dims = [in_dim, *hidden, out_dim]
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
@@ -66,8 +75,10 @@ class BatchedMLP(nn.Module):
         self.num_members = num_members
         self.layer_norm = layer_norm
 
-    @staticmethod
-    def _affine(x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
+    def _affine(self, x: th.Tensor, weight: th.Tensor, bias: th.Tensor | None) -> th.Tensor:
+        if self.group_index is not None:  # each group's member: (G, in, out) -> (groups, in, out)
+            weight = weight.index_select(0, self.group_index)
+            bias = None if bias is None else bias.index_select(0, self.group_index)
         if weight.shape[0] == x.shape[0]:
             return th.bmm(x, weight) if bias is None else th.baddbmm(bias, x, weight)
         out = th.matmul(x, weight)  # a shared (G = 1) stack broadcasts over the groups
@@ -163,6 +174,8 @@ class MultiAgentActor(nn.Module):
         ``scale`` (F,). Its weights do not depend on K, and the actions do not change when the tokens are listed in
         another order.
     :param out_dim: the network's output size (None: ``action_dim``).
+    :param roles: with ``shared``, each agent's role index: one network per role, shared by that role's agents
+        (None: one network for all).
     """
 
     agent_ids: th.Tensor
@@ -179,6 +192,7 @@ class MultiAgentActor(nn.Module):
         agent_id: bool = True,
         set_encoder: dict | None = None,
         out_dim: int | None = None,
+        roles: list[int] | None = None,
     ) -> None:
         super().__init__()
         self.num_agents = num_agents
@@ -191,13 +205,15 @@ class MultiAgentActor(nn.Module):
                 set_encoder["tokens"], set_encoder["context"], set_encoder["hidden"], activation_fn, set_encoder.get("scale")
             )
         in_dim = obs_dim if self.encoder is None else self.encoder.out_dim
+        grouped = shared and roles is not None and len(set(roles)) > 1
         self.mlp = BatchedMLP(
-            1 if shared else num_agents,
+            (len(set(roles)) if grouped else 1) if shared else num_agents,  # type: ignore[arg-type]
             in_dim + (num_agents if self.agent_id else 0),
             net_arch,
             action_dim if out_dim is None else out_dim,
             activation_fn,
             squash=True,
+            groups=roles if grouped else None,
         )
         self.register_buffer("agent_ids", th.eye(num_agents), persistent=False)
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import torch as th
 
 from sb3_mat import MAT
 from sb3_mat.common.evaluation import team_returns
@@ -186,3 +187,36 @@ def test_evaluate_parallel_reports_agents_roles_and_the_team_by_hand():
     assert out["team"]["ci"] == pytest.approx(1.96 * team.std(ddof=1) / np.sqrt(3))
     with pytest.raises(ValueError, match=r"team='blue' is invalid: allowed one of the roles \['adversary', 'agent'\]"):
         evaluate_parallel(Constant(), make(), episodes=1, team="blue")
+
+
+@pytest.mark.parametrize(("share", "members"), [(True, 2), ("all", 1), (False, 3)])
+def test_a_shared_actor_is_shared_within_a_role_not_across(share, members):
+    """simple_adversary_v3: adversary_0 and the good agents agent_0, agent_1 (padded to one observation size). A
+    shared actor (without the agent id) is one network per role: the good agents act alike on the same observation,
+    the adversary differently; "all" shares across roles as asked."""
+    from mpe2 import simple_adversary_v3
+
+    par = simple_adversary_v3.parallel_env(N=2, max_cycles=5, continuous_actions=True)
+    venv = vec_env_from_parallel(par, 1, seed=0, pad=True)
+    model = MAT("MlpPolicy", venv, seed=0, policy_kwargs={"net_arch": [16], "share_actor": share, "actor_agent_id": False})
+    assert model.policy_kwargs["actor_roles"] == [0, 1, 1]  # from the names: adversary, agent, agent
+    assert model.actor.mlp.num_members == members
+    obs = th.rand(1, 1, venv.observation_space.shape[0]).expand(3, 1, -1)  # the same observation for all three
+    actions = model.actor(obs)[:, 0]
+    if share is True:
+        th.testing.assert_close(actions[1], actions[2])
+        assert not th.allclose(actions[0], actions[1])
+    elif share == "all":
+        th.testing.assert_close(actions[0], actions[1])
+    model.learn(3 * 20)  # and it trains
+    if share is True:
+        import tempfile
+
+        from sb3_mat.mat.loading import load_mat
+
+        with tempfile.TemporaryDirectory() as folder:
+            model.save(f"{folder}/m.zip")
+            loaded = load_mat(f"{folder}/m.zip", venv)  # the roles come back with the policy's settings
+        assert loaded.actor.mlp.num_members == 2
+        rows = venv.reset()
+        np.testing.assert_array_equal(loaded.predict(rows, deterministic=True)[0], model.predict(rows, deterministic=True)[0])
