@@ -46,6 +46,7 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "cycles_per_bit": (1.0, 1e5),
     "ue_cpu_hz": (1e6, 1e12),
     "penalty": (0.0, 1e6),
+    "uav_energy_weight": (0.0, 1e6),
 }
 
 
@@ -102,6 +103,9 @@ class MecConfig:
     :param cycles_per_bit: ``(low, high)`` of F_n / D_n, drawn uniformly each slot, cycles/bit.
     :param ue_cpu_hz: f^l, the UE's local CPU frequency, Hz (the paper gives none).
     :param penalty: p, the penalty of a UAV that would leave the area or come too close, reward units.
+    :param uav_energy_weight: w >= 0: each UAV's reward less ``w E^fly_m / E^hover``, its propulsion energy this slot
+        (:func:`~sb3_mat.envs.system_model.propulsion_energy`, in ``info["flight_energy"]`` whatever w) over a
+        hovering slot's; 0 (the paper): not in the reward.
     :param uav_starts: ``M`` start positions ``(X, Y)`` in metres, or ``None`` for :func:`default_uav_starts`.
     :param ue_layout: ``"fixed"`` (drawn once from ``layout_seed``) or ``"random"`` (drawn on every reset).
     :param layout_seed: the seed of the fixed UE layout.
@@ -189,6 +193,7 @@ class MecConfig:
     reward_energy_exponent: float = 1.0
     fairness_schedule: tuple[float, int] | tuple[tuple[int, float], ...] | None = None
     saving_exponent: float = 0.0
+    uav_energy_weight: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -199,6 +204,7 @@ class MecConfig:
         for name in (
             "side_length", "max_flight", "coverage_radius", "min_separation", "altitude", "bandwidth", "tx_power",
             "noise_dbm", "energy_coeff", "energy_exponent", "g0", "G0", "slot_duration", "ue_cpu_hz", "penalty",
+            "uav_energy_weight",
         ):  # fmt: skip
             value = getattr(self, name)
             lo, hi = BOUNDS[name]

@@ -78,6 +78,7 @@ class JointMecEnv(gymnasium.Env):
         info = dict(infos[agents[0]])
         info.pop("penalty")
         info.pop("position")
+        info.pop("flight_energy")
         return self.par_env.state(), float(np.mean(list(rewards.values()))), False, truncations[agents[0]], info
 
     def render(self):

@@ -291,9 +291,34 @@ def decision_inputs(c: Any, options: tuple[np.ndarray, ...]) -> tuple[np.ndarray
     return energy_local, time_local <= c.slot_duration, energy_tr, offload_ok
 
 
+# Rotary-wing propulsion (Zeng, Xu and Zhang, "Energy Minimization for Wireless Communication With Rotary-Wing UAV",
+# IEEE TWC 2019, eq. 12 and Table I): blade profile P0 = delta/8 rho s A Omega^3 R^3, induced Pi = (1 + k) W^1.5 /
+# sqrt(2 rho A), with W = 20 N, rho = 1.225 kg/m^3, s = 0.05, A = 0.503 m^2, Omega = 300 rad/s, R = 0.4 m,
+# delta = 0.012, k = 0.1, d0 = 0.6.
+PROPULSION = {"P0": 79.8563, "Pi": 88.6279, "U_tip": 120.0, "v0": 4.03, "d0": 0.6, "rho": 1.225, "s": 0.05, "A": 0.503}
+
+
+def propulsion_power(speed: np.ndarray) -> np.ndarray:
+    """P(V), W, of a rotary-wing UAV flying level at speed V (m/s), hovering at V = 0 (Zeng et al. 2019, eq. 12):
+    ``P0 (1 + 3 V^2 / U_tip^2) + Pi (sqrt(1 + V^4 / (4 v0^4)) - V^2 / (2 v0^2))^(1/2) + d0 rho s A V^3 / 2``."""
+    p = PROPULSION
+    v = np.asarray(speed, dtype=np.float64)
+    induced = np.sqrt(np.maximum(np.sqrt(1.0 + v**4 / (4.0 * p["v0"] ** 4)) - v**2 / (2.0 * p["v0"] ** 2), 0.0))
+    return (
+        p["P0"] * (1.0 + 3.0 * v**2 / p["U_tip"] ** 2) + p["Pi"] * induced + 0.5 * p["d0"] * p["rho"] * p["s"] * p["A"] * v**3
+    )
+
+
+def propulsion_energy(distance: np.ndarray, slot_duration: float) -> np.ndarray:
+    """A UAV's propulsion energy (J) over a slot in which it flew ``distance`` metres at a constant speed,
+    ``P(d / T^max) T^max`` (hovering: ``P(0) T^max``)."""
+    return propulsion_power(np.asarray(distance, dtype=np.float64) / slot_duration) * slot_duration
+
+
 __all__ = [
     "ACTION_ENCODINGS",
     "LOCAL",
+    "PROPULSION",
     "action_to_motion",
     "coverage_features",
     "coverage_points",
@@ -313,6 +338,8 @@ __all__ = [
     "offloading_decision",
     "pairwise_distance",
     "polar_to_moves",
+    "propulsion_energy",
+    "propulsion_power",
     "reward",
     "slot_options",
     "snr_coefficient",

@@ -35,18 +35,15 @@ pinned down equation by equation in the project's ``docs/MODEL.md``.
 
 ## Action
 
-``a in [-1, 1]^2`` (out-of-range values are clipped; NaN/inf is an error). With
-``action_encoding="polar"`` (the paper) it is the heading ``alpha = pi (a_0 + 1)`` and the distance
-``d = d^max (a_1 + 1) / 2``; with ``"cartesian"`` it is the move ``(dx, dy) / d^max``, shortened to
-length 1 where longer. A UAV whose move would
-leave the area, or come closer than ``R^u`` to another UAV's next position, stays where it
-is and is penalized.
+``a in [-1, 1]^2`` (out-of-range values are clipped; NaN/inf is an error). With ``action_encoding="polar"`` (the
+paper) it is the heading ``alpha = pi (a_0 + 1)`` and the distance ``d = d^max (a_1 + 1) / 2``; with ``"cartesian"``
+it is the move ``(dx, dy) / d^max``, shortened to length 1 where longer. A UAV whose move would leave the area, or
+come closer than ``R^u`` to another UAV's next position, stays where it is and is penalized.
 
 ## Reward
 
-``r_m = f^u_t f^e_t / ((1/N) sum_n E_n) - p_m`` with ``f^u_t`` Jain's index over the UAVs'
-cumulative loads, ``f^e_t`` Jain's index over the UEs' served counts, ``E_n`` the energy of
-UE ``n`` in this slot (J) and ``p_m`` the penalty (``penalty`` if UAV ``m`` stayed, else 0).
+``r_m = f^u_t f^e_t / ((1/N) sum_n E_n) - p_m`` with ``f^u_t`` Jain's index over the UAVs' cumulative loads,
+``f^e_t`` over the UEs' served counts, ``E_n`` UE n's energy this slot (J) and ``p_m`` the penalty if UAV m stayed.
 
 ## Termination and truncation
 
@@ -54,9 +51,10 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 
 ## Info of every agent, every step
 
-``fairness_ue`` (f^e_t), ``fairness_load`` (f^u_t), ``energy`` (sum_n E_n in this slot, J),
-``offload`` (int array (N,), 0 local, ``m + 1`` for ``uav_m``), ``task_bits`` (D_n, (N,)),
-``task_cycles`` (F_n, (N,)), ``penalty`` (this agent's p_m), ``position`` ((X, Y) after the move, m).
+``fairness_ue`` (f^e_t), ``fairness_load`` (f^u_t), ``energy`` (sum_n E_n in this slot, J), ``offload`` (int array
+(N,), 0 local, ``m + 1`` for ``uav_m``), ``task_bits`` (D_n, (N,)), ``task_cycles`` (F_n, (N,)), ``penalty`` (this
+agent's p_m), ``position`` ((X, Y) after the move, m), ``flight_energy`` (this UAV's propulsion energy over the slot,
+J: Zeng et al. 2019's rotary-wing model).
 
 ## Arguments
 
@@ -80,7 +78,7 @@ A ``step`` or ``reset`` that raises (bad actions or options, an infeasible task)
 >>> actions = {agent: env.action_space(agent).sample() for agent in env.agents}
 >>> observations, rewards, terminations, truncations, infos = env.step(actions)
 >>> sorted(infos["uav_0"])
-['energy', 'fairness_load', 'fairness_ue', 'offload', 'penalty', 'position', 'task_bits', 'task_cycles']
+['energy', 'fairness_load', 'fairness_ue', 'flight_energy', 'offload', 'penalty', 'position', 'task_bits', 'task_cycles']
 """
 
 from __future__ import annotations
@@ -160,6 +158,7 @@ class raw_env(ParallelEnv):
         # UE-slot over the episode's N T), so that the refused-move penalty keeps about its weight beside eq. 26
         self._joule_per_cycle = c.energy_coeff * c.ue_cpu_hz ** (c.energy_exponent - 1.0)
         self._saving_scale = c.num_ues * c.num_slots / c.local_task_energy
+        self._hover_energy = float(sm.propulsion_energy(np.zeros(1), c.slot_duration)[0])  # a hovering slot's, J
         self.episodes_begun = 0  # resets so far: the step of c.fairness_schedule
         self.fairness_exponent = c.fairness_exponent  # the reward's fairness exponent this episode
         self.trajectory: list[np.ndarray] = [self.positions.copy()]
@@ -280,7 +279,7 @@ class raw_env(ParallelEnv):
         a = self._stack_actions(actions)  # the kernel checks finiteness and clips
         if c.action_encoding != "polar":
             if not np.isfinite(a).all():
-                self._diagnose_actions(actions)
+                checks.diagnose_actions(actions, self.agents)
             a = sm.decode_actions(np.clip(a, -1.0, 1.0), c.action_encoding)
         draws = self._task_draws()
         m, n = c.num_uavs, c.num_ues
@@ -294,7 +293,7 @@ class raw_env(ParallelEnv):
         positions = state[: 2 * m].reshape(m, 2)
         if status != 0:
             if status < 0:
-                self._diagnose_actions(actions)
+                checks.diagnose_actions(actions, self.agents)
             self._raise_infeasible_fused(status - 1, out[n : 2 * n], out[:n], positions)
         self._state = state
         self.positions, self.served, self.load, self._obs = positions, state[2 * m : 2 * m + n], state[2 * m + n :], obs
@@ -341,8 +340,12 @@ class raw_env(ParallelEnv):
         bits: np.ndarray,
         cycles: np.ndarray,
     ) -> tuple[dict, dict, dict, dict, dict]:
-        """Assemble the step's dicts (both backends)."""
+        """Assemble the step's dicts (both backends), with each UAV's propulsion energy over the slot."""
         c = self.config
+        flown = np.hypot(*(self.positions - self.trajectory[-1]).T)  # this slot's flight of each UAV, m
+        flight = sm.propulsion_energy(flown, c.slot_duration)
+        if c.uav_energy_weight > 0:
+            reward = reward - c.uav_energy_weight * flight / self._hover_energy
         self.trajectory.append(self.positions)  # a fresh array every step, never written again
         agents = self.agents
         observations = dict(zip(agents, self._visible(), strict=False))
@@ -359,8 +362,8 @@ class raw_env(ParallelEnv):
             "task_cycles": cycles,
         }
         infos = {
-            agent: {**shared, "penalty": p, "position": pos}
-            for agent, p, pos in zip(agents, penalties.tolist(), self.positions.copy(), strict=False)
+            agent: {**shared, "penalty": p, "position": pos, "flight_energy": e}
+            for agent, p, pos, e in zip(agents, penalties.tolist(), self.positions.copy(), flight.tolist(), strict=False)
         }
         if done:
             self.agents = []
@@ -408,11 +411,8 @@ class raw_env(ParallelEnv):
     def _check_actions(self, actions: dict[str, Any]) -> np.ndarray:
         a = self._stack_actions(actions).astype(np.float64)
         if not np.isfinite(a).all():
-            self._diagnose_actions(actions)
+            checks.diagnose_actions(actions, self.agents)
         return np.clip(a, -1.0, 1.0)
-
-    def _diagnose_actions(self, actions: Any) -> None:
-        checks.diagnose_actions(actions, self.agents)
 
     def _raise_infeasible_fused(self, n: int, cycles: np.ndarray, bits: np.ndarray, positions: np.ndarray) -> None:
         raise checks.infeasible_ue(self.config, self._rho, n, self.ue_positions, positions, bits, cycles)
