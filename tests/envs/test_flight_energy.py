@@ -24,8 +24,8 @@ def power(v):
 
 
 def test_the_constants_are_table_one():
-    assert P0 == pytest.approx(79.86, abs=0.01) and PI == pytest.approx(88.63, abs=0.01)
-    assert V0 == pytest.approx(4.03, abs=0.005) and U_TIP == 120.0
+    assert pytest.approx(79.86, abs=0.01) == P0 and pytest.approx(88.63, abs=0.01) == PI
+    assert pytest.approx(4.03, abs=0.005) == V0 and U_TIP == 120.0
 
 
 @pytest.mark.parametrize("speed", [0.0, 20.0, 30.0])  # hovering; d^max / T^max of the paper; fast
