@@ -40,7 +40,7 @@ def test_rl_run_records_its_scenario_view(runs):
         "action_encoding": "cartesian",
         "reward_horizon": "episode",
         "fairness_exponent": 4.0,
-        "saving_exponent": 5.0,
+        "saving_exponent": 3.0,
     }
     assert config.obs_nearest_ues == 25  # derived: round(50 pi 40^2 / 100^2)
     assert config.fairness_exponent == 4.0 and read_yaml(rl / "UavMec-M2-v0" / "config.yml")["reward_centering"] == 1e-3
