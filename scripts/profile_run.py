@@ -23,7 +23,7 @@ import torch as th
 PHASES = {
     "env stepping": [("vec_env", "step_wait"), ("vec_monitor", "step_wait")],
     "acting (actors, noise)": [("exploration.py", "_sample_action")],
-    "replay sampling": [("buffers.py", "sample")],
+    "replay sampling": [("buffers.py", "sample"), ("prioritized.py", "sample")],
     "TD targets": [("mat.py", "_td_target")],
     "critic step (less targets)": [("mat.py", "_critic_step")],
     "actor step": [("mat.py", "actor_loss"), ("mat.py", "_actor_step")],

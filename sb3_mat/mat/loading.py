@@ -23,8 +23,9 @@ import torch as th
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import FloatSchedule
 
-from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.buffers import MultiAgentReplayBuffer
 from sb3_mat.common.files import check_zip_sizes
+from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
 from sb3_mat.mat.mat import MAT
 from sb3_mat.policies.mat_policy import MATPolicy
 

@@ -18,7 +18,8 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import FloatSchedule
 
 from sb3_mat.common.agents import AgentLayout
-from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.buffers import MultiAgentReplayBuffer
+from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
 from sb3_mat.mat.exploration import ExplorationMixin
 from sb3_mat.mat.saving import SavingMixin
 from sb3_mat.mat.update import UpdateMixin
@@ -83,7 +84,7 @@ class MAT(UpdateMixin, ExplorationMixin, SavingMixin, DDPG):
         :class:`~sb3_mat.common.noise.ParameterNoise`): each env copy flies its own perturbed copy of the actor, drawn
         anew at each of its episode ends, whose weight std adapts so that its actions lie the default noise's sigma
         (the schedule above) from the actor's.
-    :param prioritized: prioritized replay (:class:`~sb3_mat.common.buffers.PrioritizedMultiAgentReplayBuffer`);
+    :param prioritized: prioritized replay (:class:`~sb3_mat.common.prioritized.PrioritizedMultiAgentReplayBuffer`);
         False: uniform joint sampling.
     :param replay_buffer_class: overrides ``prioritized`` when given.
     :param replay_buffer_kwargs: e.g. ``alpha``, ``beta``, ``epsilon``, ``beta_anneal_steps``, ``joint``,

@@ -11,7 +11,8 @@ import torch as th
 from stable_baselines3 import DDPG
 from stable_baselines3.common.utils import polyak_update, update_learning_rate
 
-from sb3_mat.common.buffers import MultiAgentReplayBufferSamples, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.buffers import MultiAgentReplayBufferSamples
+from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
 
 SATURATED = 0.99  # an action component this close to its bound counts as saturated
 SATURATED_PRE = float(np.arctanh(SATURATED))  # the pre-tanh output of it: 2.65

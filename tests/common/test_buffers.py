@@ -5,7 +5,8 @@ import pytest
 from gymnasium import spaces
 from scipy import stats
 
-from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer, SumTrees
+from sb3_mat.common.buffers import MultiAgentReplayBuffer
+from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer, SumTrees
 
 OBS = spaces.Box(0, 1, (3,), np.float32)
 ACT = spaces.Box(-1, 1, (2,), np.float32)

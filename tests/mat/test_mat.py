@@ -6,8 +6,9 @@ import torch as th
 from stable_baselines3.common.logger import Logger, configure
 
 from sb3_mat import MAT
-from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.buffers import MultiAgentReplayBuffer
 from sb3_mat.common.noise import DecayingNormalNoise
+from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
 from sb3_mat.common.vec_env import vec_env_from_parallel
 from sb3_mat.envs import make_vec_env
 from tests.reach_env import ReachEnv

@@ -6,7 +6,8 @@ import pytest
 from gymnasium import spaces
 
 from sb3_mat import MAT
-from sb3_mat.common.buffers import MultiAgentReplayBuffer, PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.buffers import MultiAgentReplayBuffer
+from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
 
 OBS = spaces.Box(0, 1, (3,), np.float32)
 ACT = spaces.Box(-1, 1, (2,), np.float32)

@@ -9,7 +9,7 @@ import torch as th
 from stable_baselines3.common.logger import Logger
 
 from sb3_mat import MAT
-from sb3_mat.common.buffers import PrioritizedMultiAgentReplayBuffer
+from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
 from sb3_mat.envs import make_vec_env
 from sb3_mat.mat.mat import native_bf16
 
