@@ -24,11 +24,11 @@ PHASES = {
     "env stepping": [("vec_env", "step_wait"), ("vec_monitor", "step_wait")],
     "acting (actors, noise)": [("exploration.py", "_sample_action")],
     "replay sampling": [("buffers.py", "sample"), ("prioritized.py", "sample")],
-    "TD targets": [("mat.py", "_td_target")],
-    "critic step (less targets)": [("mat.py", "_critic_step")],
-    "actor step": [("mat.py", "actor_loss"), ("mat.py", "_actor_step")],
-    "targets' Polyak": [("mat.py", "_update_targets")],
-    "logging": [("mat.py", "_record"), ("logger.py", "dump")],
+    "TD targets": [("mat/update.py", "_td_target")],
+    "critic step (less targets)": [("mat/update.py", "_critic_step")],
+    "actor step": [("mat/update.py", "actor_loss"), ("mat/update.py", "_actor_step")],
+    "targets' Polyak": [("mat/update.py", "_update_targets")],
+    "logging": [("mat/update.py", "_record"), ("logger.py", "dump")],
 }
 
 
@@ -53,7 +53,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.episodes < 1:
         parser.error(f"--episodes {args.episodes} is invalid: allowed an integer >= 1")
-    from sb3_mat.zoo.sweep import parse_assignments
+    from sb3_mat.zoo.parsing import parse_assignments
     from sb3_mat.zoo.training import train
 
     try:
