@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
 from sb3_mat.uav.presets import DEFAULT_PRESET, presets
 from sb3_mat.zoo.errors import CliError, interrupt_on_sigterm, one_line_errors
+from sb3_mat.zoo.parsing import parse_kwargs
 from sb3_mat.zoo.report import heldout_report, report_folders
 
 PRESETS = presets()
@@ -93,10 +94,12 @@ def train(
     from sb3_mat.zoo.errors import check_run_args
 
     check_run_args(episodes, eval_every, eval_episodes, checkpoint_every, threads)  # before torch is imported
+    scenario, overrides = parse_kwargs(env_kwargs or [], "--env-kwargs"), parse_kwargs(hyperparams or [], "--hyperparams")
     if resume is None:
         if preset not in PRESETS:
             raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
-        scenario_config(_num_uavs_env(env, num_uavs), **parse_kwargs(env_kwargs or [], "--env-kwargs"))
+        name = _num_uavs_env(env, num_uavs)
+        scenario_config(name, **scenario)
     from sb3_mat.zoo.training import resume as resume_run
     from sb3_mat.zoo.training import train as train_run
 
@@ -104,10 +107,6 @@ def train(
     if resume is not None:
         typer.echo(f"resumed and wrote {resume_run(resume, progress_bar=progress, verbose=verbose, threads=threads)}")
         return
-    if preset not in PRESETS:
-        raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
-    name = _num_uavs_env(env, num_uavs)
-    scenario, overrides = parse_kwargs(env_kwargs or [], "--env-kwargs"), parse_kwargs(hyperparams or [], "--hyperparams")
     args = {
         "episodes": episodes,
         "preset": preset,
@@ -134,25 +133,9 @@ def train(
         hyperparams=overrides,
         env_kwargs=scenario,
     )
-    _say_how_it_ended(run)
+    from sb3_mat.zoo.runs import how_it_ended
 
-
-def _say_how_it_ended(run: Path) -> None:
-    """``wrote <run>``, and for a run that did not finish, how far it got and how to continue it."""
-    from sb3_mat.zoo.runs import read_status
-
-    status = read_status(run)
-    if status.get("status") == "finished":
-        typer.echo(f"wrote {run}")
-        return
-    if status.get("status") == "untrained":
-        typer.echo(f"wrote {run} (untrained: it ended before its first gradient step; train more episodes)")
-        return
-    done = f"{status.get('status')} at {status.get('timesteps')} of {status.get('n_timesteps')} timesteps"
-    if status.get("checkpoint") is not None:
-        typer.echo(f"wrote {run} ({done}); continue it with: sb3-mat train --resume {run}")
-    else:
-        typer.echo(f"wrote {run} ({done}, before its first checkpoint: it cannot be resumed)")
+    typer.echo(how_it_ended(run))
 
 
 @app.command("presets")
@@ -175,13 +158,6 @@ def list_presets(
         f"{name} (M={config.num_uavs}, N={config.num_ues}, L={config.side_length:g} m) gives mat: "
         f"obs_nearest_ues={given['obs_nearest_ues']} UE tokens, waypoint_reach={given['waypoint_reach']:.4g} (d^max / L)"
     )
-
-
-def parse_kwargs(items: list[str], what: str) -> dict[str, Any]:
-    """rl-zoo3's ``KEY:VALUE`` pairs, each value read as YAML (:func:`sb3_mat.zoo.parsing.parse_assignments`)."""
-    from sb3_mat.zoo.parsing import parse_assignments
-
-    return parse_assignments(items, what, sep=":")
 
 
 @app.command()
@@ -423,16 +399,11 @@ def sweep(
     ] = None,
 ) -> None:
     """Seeds x variants, or an Optuna search, on Ray Tune: one table and one figure over training seeds."""
-    from sb3_mat.zoo.parsing import parse_assignments, parse_search
+    from sb3_mat.zoo.parsing import parse_search, parse_variants
 
     if preset not in PRESETS:
         raise CliError(f"--preset {preset!r} is unknown: allowed one of {sorted(PRESETS)}")
-    variants: dict[str, dict] = {}
-    for item in variant or []:
-        name, sep, body = item.partition(":")
-        if not sep or not name:
-            raise CliError(f"--variant {item!r} is invalid: allowed NAME:KEY=VALUE[,KEY=VALUE...], e.g. nstep3:n_steps=3")
-        variants[name] = parse_assignments(body.split(","), "--variant")
+    variants = parse_variants(variant or [])
     for name, value in (("--episodes", episodes), ("--num-samples", num_samples), ("--score-episodes", score_episodes)):
         if value < 1:
             raise CliError(f"{name} {value} is invalid: allowed an integer >= 1")

@@ -48,6 +48,10 @@ def check_run_args(
     every = 0 if checkpoint_every is None else checkpoint_every
     if isinstance(every, bool) or not isinstance(every, int) or every < 0:
         raise ValueError(f"--checkpoint-every {every} is invalid: allowed an integer >= 0 (0: no checkpoints)")
+    check_threads(threads)
+
+
+def check_threads(threads: int | None) -> None:
     if threads is not None and (isinstance(threads, bool) or threads < 1):
         raise ValueError(f"--threads {threads} is invalid: allowed an integer >= 1 (or leave it out: torch's default)")
 

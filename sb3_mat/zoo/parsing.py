@@ -54,4 +54,20 @@ def parse_search(items: Sequence[str]) -> dict[str, tuple[str, list[Any]]]:
     return space
 
 
-__all__ = ["SEARCH_KINDS", "parse_assignments", "parse_search"]
+def parse_kwargs(items: Sequence[str], what: str) -> dict[str, Any]:
+    """rl-zoo3's ``KEY:VALUE`` pairs (``--env-kwargs``, ``--hyperparams``), each value read as YAML."""
+    return parse_assignments(items, what, sep=":")
+
+
+def parse_variants(items: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``sb3-mat sweep --variant NAME:KEY=VALUE[,KEY=VALUE...]`` items as ``{name: overrides}``."""
+    variants: dict[str, dict[str, Any]] = {}
+    for item in items:
+        name, sep, body = item.partition(":")
+        if not sep or not name:
+            raise ValueError(f"--variant {item!r} is invalid: allowed NAME:KEY=VALUE[,KEY=VALUE...], e.g. nstep3:n_steps=3")
+        variants[name] = parse_assignments(body.split(","), "--variant")
+    return variants
+
+
+__all__ = ["SEARCH_KINDS", "parse_assignments", "parse_kwargs", "parse_search", "parse_variants"]

@@ -82,6 +82,19 @@ def read_status(run: Path) -> dict[str, Any]:
     return read_record(path) if path.is_file() else {"status": "finished"}
 
 
+def how_it_ended(run: Path) -> str:
+    """``wrote <run>``, and for a run that did not finish, how far it got and how to continue it."""
+    status = read_status(run)
+    if status.get("status") == "finished":
+        return f"wrote {run}"
+    if status.get("status") == "untrained":
+        return f"wrote {run} (untrained: it ended before its first gradient step; train more episodes)"
+    done = f"{status.get('status')} at {status.get('timesteps')} of {status.get('n_timesteps')} timesteps"
+    if status.get("checkpoint") is not None:
+        return f"wrote {run} ({done}); continue it with: sb3-mat train --resume {run}"
+    return f"wrote {run} ({done}, before its first checkpoint: it cannot be resumed)"
+
+
 def run_status(run: Path) -> str:
     """A run's status: ``finished`` where ``status.yml`` says so or where there is none (runs made before it)."""
     path = run / run_env_name(run) / "status.yml"
@@ -277,6 +290,7 @@ __all__ = [
     "STATUSES",
     "get_latest_run_id",
     "get_model_path",
+    "how_it_ended",
     "load_env_config",
     "new_run_folder",
     "read_status",

@@ -30,7 +30,7 @@ from sb3_mat.zoo.checkpoints import (
     remove_checkpoints,
     restore_run_files,
 )
-from sb3_mat.zoo.errors import check_run_args
+from sb3_mat.zoo.errors import check_run_args, check_threads
 from sb3_mat.zoo.runs import (
     load_env_config,
     new_run_folder,
@@ -57,9 +57,8 @@ class AtomicEvalCallback(EvalCallback):
 
     def _on_step(self) -> bool:
         result = super()._on_step()
-        written = Path(f"{self.log_path}.npz")
-        if self.log_path is not None and written.is_file():
-            os.replace(written, self._record)
+        if self.log_path is not None and self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:  # it just wrote
+            os.replace(f"{self.log_path}.npz", self._record)
         return result
 
 
@@ -212,7 +211,7 @@ def resume(run: str | Path, progress_bar: bool = False, verbose: int = 0, thread
     if status.get("status") in ("finished", "untrained"):
         done = f"{status.get('status')} ({status.get('timesteps')} timesteps)"
         raise ValueError(f"--resume {run}: the run is {done}: nothing to resume")
-    check_run_args(1, 0, 0, 0, threads)
+    check_threads(threads)
     with run_lock(run):  # one writer per run folder: before anything is read or cut back
         remove_orphans(run)
         folder, record = latest_checkpoint(run)

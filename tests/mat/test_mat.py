@@ -24,6 +24,19 @@ def uav_model(num_envs=1, num_uavs=3, seed=0, **kwargs):
     return model
 
 
+def constant_critics(critics, values):
+    """Make each of ``critics``' networks a constant (zero weights, output bias ``values[c]``, or ``values`` for all)."""
+    networks = list(critics.q_networks)
+    values = values if isinstance(values, list) else [values] * len(networks)
+    with th.no_grad():
+        for q, value in zip(networks, values, strict=True):
+            for w in q.weights:
+                w.zero_()
+            for bias in q.biases:
+                bias.zero_()
+            q.biases[-1].fill_(value)
+
+
 def fill(model, steps):
     """Store ``steps`` VecEnv steps of random actions in the buffer, without training."""
     env = model.env
@@ -111,13 +124,7 @@ def test_td_target_by_hand(n_critics):
     fill(model, 21)  # an episode boundary is inside
     # Make each target critic a constant: zero weights, output bias c.
     constants = [3.0, 2.0]
-    with th.no_grad():
-        for q, c in zip(model.critic_target.q_networks, constants[:n_critics], strict=True):
-            for w in q.weights:
-                w.zero_()
-            for bias in q.biases:
-                bias.zero_()
-            q.biases[-1].fill_(c)
+    constant_critics(model.critic_target, constants[:n_critics])
     data = model.replay_buffer._get_samples(np.tile(np.arange(21), (2, 1)))
     y = model._td_target(data)
     c = min(constants[:n_critics])
@@ -134,13 +141,7 @@ def test_critic_loss_weights_each_error_by_its_importance_weight(n_critics):
     y from constant target critics (r + gamma (1 - d) c, by hand) and non-uniform weights that differ per agent."""
     model = uav_model(num_uavs=2, policy_kwargs={"net_arch": [16], "n_critics": n_critics}, gamma=0.9)
     fill(model, 12)
-    with th.no_grad():
-        for q in model.critic_target.q_networks:
-            for w in q.weights:
-                w.zero_()
-            for bias in q.biases:
-                bias.zero_()
-            q.biases[-1].fill_(2.0)
+    constant_critics(model.critic_target, 2.0)
     slots = np.array([[0, 3, 5, 7, 11, 2], [1, 1, 4, 6, 9, 10]])
     weights = th.tensor([[1.0, 0.2, 0.5, 0.05, 0.9, 0.3], [0.1, 1.0, 0.7, 0.4, 0.25, 0.6]])[..., None]
     data = model.replay_buffer._get_samples(slots)._replace(weights=weights)

@@ -7,18 +7,12 @@ import torch as th
 
 from sb3_mat import MAT
 from sb3_mat.mat.loading import load_mat
-from tests.mat.test_mat import fill, uav_model
+from tests.mat.test_mat import constant_critics, fill, uav_model
 
 
 def constant_target_critics(model, c):
     """Every target critic outputs ``c`` whatever its input."""
-    with th.no_grad():
-        for q in model.critic_target.q_networks:
-            for w in q.weights:
-                w.zero_()
-            for bias in q.biases:
-                bias.zero_()
-            q.biases[-1].fill_(c)
+    constant_critics(model.critic_target, c)
 
 
 def test_reward_average_and_centered_target_by_hand():

@@ -13,6 +13,7 @@ from sb3_mat.uav.baselines import RolloutPlanner
 from sb3_mat.uav.demonstrations import learn_from_demonstrations
 from sb3_mat.uav.episodes import run_episodes
 from sb3_mat.uav.imitation import MATfD
+from tests.mat.test_mat import constant_critics
 
 SMALL = {"num_uavs": 2, "num_ues": 12, "num_slots": 5}
 TINY = {"net_arch": [32, 32]}
@@ -86,13 +87,7 @@ def test_demo_coef_adds_its_multiple_of_the_cloning_gradient():
     observation per agent, whatever batch of it is drawn): 2 * demo_coef * (pi_m(o) - a*_m) through the actor."""
     model = small_model(demo_coef=2.5, demo_loss="action")
     model.add_demonstrations(Constant([0.3, 0.6]), episodes=1, seed=0)
-    with th.no_grad():
-        for q in model.critic.q_networks:
-            for w in q.weights:
-                w.zero_()
-            for bias in q.biases:
-                bias.zero_()
-            q.biases[-1].fill_(2.0)
+    constant_critics(model.critic, 2.0)
     obs = model.demo_observations[:, :1].expand(-1, 40, -1).contiguous()  # one observation per agent, repeated
     target = th.tensor([[0.3, 0.6], [-0.5, 0.1]])  # (M, 2): a different label per agent
     model.demo_observations, model.demo_actions = obs, target[:, None, :].expand(-1, 40, -1).contiguous()
