@@ -303,6 +303,7 @@ class MAT(UpdateMixin, ExplorationMixin, SavingMixin, DDPG):
         self._setup_noise()
         self._copy_episodes = getattr(self, "_copy_episodes", 0)
         self._team_returns: deque[float] = deque(maxlen=self.stats_window_size)  # sum of the agents' returns
+        self._saturated, self._warned_saturation = [], False
 
     def with_agents(self, env: GymEnv) -> MAT:
         """This model's shared actor acting for ``env``'s agents, however many: a new MAT (for ``predict``, or

@@ -34,6 +34,8 @@ class UpdateMixin(DDPG):
     replay_buffer: Any
     actor: Any
     exploration_sigma: float | None
+    _saturated: list[th.Tensor]  # the actor steps' saturated shares since the last log
+    _warned_saturation: bool
 
     def _autocast(self) -> Any:
         """The context of an update's forward passes: bfloat16 autocast with ``precision="bf16"``, else none."""
@@ -140,8 +142,6 @@ class UpdateMixin(DDPG):
         agents = th.arange(m, device=self.device)
         own_obs = data.observations.view(m, b, m, -1)[agents, :, agents]  # (M, B, obs): o_m from agent m's batch
         actions, pre_squash = self.actor.forward_pre_squash(own_obs)
-        if not hasattr(self, "_saturated"):
-            self._saturated: list[th.Tensor] = []
         self._saturated.append((pre_squash.detach().abs() > SATURATED_PRE).float().mean())  # |tanh(u)| > 0.99
         own = th.eye(m, dtype=th.bool, device=self.device)[:, None, :, None]  # (M, 1, M, 1): agent m's slot
         joint = th.where(own, actions[:, :, None, :].to(data.actions.dtype), data.actions.view(m, b, m, -1))
@@ -180,12 +180,11 @@ class UpdateMixin(DDPG):
         sigma = self.exploration_sigma
         if sigma is not None:
             self.logger.record("train/noise_sigma", sigma)
-        saturated = getattr(self, "_saturated", [])
-        if saturated:
-            share = float(th.stack(saturated).mean())
+        if self._saturated:
+            share = float(th.stack(self._saturated).mean())
             self._saturated = []
             self.logger.record("train/saturated", share)
-            if share > SATURATION_WARNING and not getattr(self, "_warned_saturation", False):
+            if share > SATURATION_WARNING and not self._warned_saturation:
                 self._warned_saturation = True
                 warnings.warn(
                     f"{share:.0%} of the actors' action components sit above {SATURATED} in magnitude (update "
