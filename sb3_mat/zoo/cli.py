@@ -5,18 +5,29 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
+import click
 import typer
+from typer.core import TyperGroup
 
 from sb3_mat.uav.presets import DEFAULT_PRESET, presets
 from sb3_mat.zoo.errors import CliError, interrupt_on_sigterm, one_line_errors
-from sb3_mat.zoo.parsing import parse_kwargs
+from sb3_mat.zoo.parsing import parse_kwargs, spread_values
 from sb3_mat.zoo.report import heldout_report, report_folders
 
 PRESETS = presets()
 
 PRESET_HELP = f"hyperparameters: one of {sorted(PRESETS)} (default {DEFAULT_PRESET!r})"
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help="MAT for multi-UAV mobile edge computing.")
+
+
+class _Commands(TyperGroup):
+    """The commands, reading rl-zoo3's ``--env-kwargs a:1 b:2`` (several values after one flag) as well."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        return super().parse_args(ctx, spread_values(args))
+
+
+app = typer.Typer(cls=_Commands, add_completion=False, no_args_is_help=True, help="MAT for multi-UAV mobile edge computing.")
 
 
 @app.callback()
@@ -80,16 +91,16 @@ def train(
     ] = None,
     env_kwargs: Annotated[
         list[str] | None,
-        typer.Option(help="a MecConfig field of the scenario, KEY:VALUE (repeat), e.g. --env-kwargs num_ues:80"),
+        typer.Option(help="MecConfig fields of the scenario, KEY:VALUE ..., e.g. --env-kwargs num_ues:80 side_length:150"),
     ] = None,
     hyperparams: Annotated[
         list[str] | None,
-        typer.Option("--hyperparams", "-params", help="a preset setting to override, KEY:VALUE (repeat): -params gamma:0.9"),
+        typer.Option("--hyperparams", "-params", help="preset settings to override, KEY:VALUE ...: -params gamma:0.9 batch_size:256"),
     ] = None,
 ) -> None:
     """Train MAT with a preset (default: mat, RL alone) and write the run in rl-zoo3's layout.
 
-    Any scenario: --num-uavs 5 --env-kwargs num_ues:80 --env-kwargs side_length:150."""
+    Any scenario: --num-uavs 5 --env-kwargs num_ues:80 side_length:150."""
     from sb3_mat.envs.registration import scenario_config
     from sb3_mat.zoo.errors import check_run_args
 
@@ -143,7 +154,7 @@ def train(
 def list_presets(
     num_uavs: Annotated[int, typer.Option(help="M of the scenario whose derived settings to show")] = 3,
     env: Annotated[str | None, typer.Option(help="scenario id instead of --num-uavs")] = None,
-    env_kwargs: Annotated[list[str] | None, typer.Option(help="a MecConfig field, KEY:VALUE (repeat)")] = None,
+    env_kwargs: Annotated[list[str] | None, typer.Option(help="MecConfig fields, KEY:VALUE ...")] = None,
 ) -> None:
     """List the presets, and what a scenario gives them (the only settings that differ between scenarios)."""
     from sb3_mat.envs.registration import scenario_config
@@ -395,7 +406,7 @@ def sweep(
     address: Annotated[str | None, typer.Option(help="an existing Ray cluster (default: a local instance)")] = None,
     cpus_per_trial: Annotated[float, typer.Option(help="CPUs Ray gives each trial")] = 1.0,
     env_kwargs: Annotated[
-        list[str] | None, typer.Option(help="a MecConfig field of the scenario, KEY:VALUE (repeat), as train's")
+        list[str] | None, typer.Option(help="MecConfig fields of the scenario, KEY:VALUE ..., as train's")
     ] = None,
 ) -> None:
     """Seeds x variants, or an Optuna search, on Ray Tune: one table and one figure over training seeds."""

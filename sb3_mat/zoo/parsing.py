@@ -59,6 +59,27 @@ def parse_kwargs(items: Sequence[str], what: str) -> dict[str, Any]:
     return parse_assignments(items, what, sep=":")
 
 
+MULTI_VALUE_FLAGS = ("--env-kwargs", "--hyperparams", "-params")
+
+
+def spread_values(args: Sequence[str], flags: Sequence[str] = MULTI_VALUE_FLAGS) -> list[str]:
+    """rl-zoo3's ``--env-kwargs a:1 b:2`` as ``--env-kwargs a:1 --env-kwargs b:2``, the form the command line parses:
+    each ``KEY:VALUE`` word that follows one of ``flags`` gets the flag again; the first word that starts with ``-``
+    or holds no ``:`` ends the run."""
+    out: list[str] = []
+    flag: str | None = None  # the multi-value flag whose values are being read
+    fresh = False  # the flag itself was the last word: its first value needs no repeat
+    for word in args:
+        if flag is not None and not word.startswith("-") and ":" in word:
+            out += [word] if fresh else [flag, word]
+            fresh = False
+            continue
+        name = word.partition("=")[0]
+        flag, fresh = (name, name == word) if name in flags else (None, False)
+        out.append(word)
+    return out
+
+
 def parse_variants(items: Sequence[str]) -> dict[str, dict[str, Any]]:
     """``sb3-mat sweep --variant NAME:KEY=VALUE[,KEY=VALUE...]`` items as ``{name: overrides}``."""
     variants: dict[str, dict[str, Any]] = {}
@@ -70,4 +91,4 @@ def parse_variants(items: Sequence[str]) -> dict[str, dict[str, Any]]:
     return variants
 
 
-__all__ = ["SEARCH_KINDS", "parse_assignments", "parse_kwargs", "parse_search", "parse_variants"]
+__all__ = ["MULTI_VALUE_FLAGS", "SEARCH_KINDS", "parse_assignments", "parse_kwargs", "parse_search", "parse_variants", "spread_values"]

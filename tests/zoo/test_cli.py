@@ -433,9 +433,8 @@ def test_train_takes_rl_zoo3_env_kwargs_and_hyperparams(tmp_path):
     folder = tmp_path / "logs"
     result = runner.invoke(app, [
         "train", "--num-uavs", "2", "--episodes", "2", "--folder", str(folder), "--eval-every", "0", "--no-progress",
-        "--env-kwargs", "num_ues:12", "--env-kwargs", "side_length:60", "-params", "learning_starts:5",
-        "--hyperparams", "policy_kwargs:{net_arch: [8]}",
-    ])  # fmt: skip
+        "--env-kwargs", "num_ues:12", "side_length:60", "-params", "learning_starts:5", "policy_kwargs:{net_arch: [8]}",
+    ])  # fmt: skip  (rl-zoo3's form: several KEY:VALUE after one flag)
     assert result.exit_code == 0, result.output
     run = folder / "mat" / "UavMec-M2-v0_1"
     env_config = dict(read_yaml(run / "UavMec-M2-v0" / "env_config.yml"))
@@ -463,8 +462,18 @@ def test_train_refuses_bad_kwargs_in_one_line(tmp_path, args, message):
     assert not (tmp_path / "mat").exists()  # nothing written
 
 
+def test_several_values_after_one_flag_read_as_the_flag_repeated():
+    from sb3_mat.zoo.parsing import spread_values
+
+    assert spread_values(["train", "--env-kwargs", "a:1", "b:{c: 2}", "--seed", "3", "-params", "g:0.9", "run"]) == [
+        "train", "--env-kwargs", "a:1", "--env-kwargs", "b:{c: 2}", "--seed", "3", "-params", "g:0.9", "run",
+    ]  # fmt: skip
+    # the flag's own =value, and a word without ':' (a path, a bad item the parser then refuses) ends the run
+    assert spread_values(["--hyperparams=a:1", "b:2", "x", "c:3"]) == ["--hyperparams=a:1", "--hyperparams", "b:2", "x", "c:3"]
+
+
 def test_presets_lists_them_and_what_a_scenario_gives_mat():
-    scenario = ["--num-uavs", "5", "--env-kwargs", "num_ues:80", "--env-kwargs", "side_length:150"]
+    scenario = ["--num-uavs", "5", "--env-kwargs", "num_ues:80", "side_length:150"]
     result = runner.invoke(app, ["presets", *scenario])
     assert result.exit_code == 0, result.output
     assert result.output.startswith("mat (default): RL alone")
