@@ -26,9 +26,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--num-uavs", type=int, default=3, choices=range(1, 17), metavar="M", help="M (1..16)")
     with_demos = sorted(name for name, p in presets().items() if p.demonstrations is not None)
-    parser.add_argument(
-        "--preset", default="demo", choices=with_demos, help="a preset with demonstrations (demo)"
-    )
+    parser.add_argument("--preset", default="demo", choices=with_demos, help="a preset with demonstrations (demo)")
     parser.add_argument("--rounds", type=int, default=None, help="DAgger rounds (>= 0; default the preset's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the model, the envs and the noise")
     args = parser.parse_args()

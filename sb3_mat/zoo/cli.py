@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
-import click
 import typer
 from typer.core import TyperGroup
 
@@ -19,11 +18,10 @@ PRESETS = presets()
 PRESET_HELP = f"hyperparameters: one of {sorted(PRESETS)} (default {DEFAULT_PRESET!r})"
 
 
-
 class _Commands(TyperGroup):
     """The commands, reading rl-zoo3's ``--env-kwargs a:1 b:2`` (several values after one flag) as well."""
 
-    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:  # ctx: click's Context (typer vendors click)
         return super().parse_args(ctx, spread_values(args))
 
 
@@ -95,7 +93,9 @@ def train(
     ] = None,
     hyperparams: Annotated[
         list[str] | None,
-        typer.Option("--hyperparams", "-params", help="preset settings to override, KEY:VALUE ...: -params gamma:0.9 batch_size:256"),
+        typer.Option(
+            "--hyperparams", "-params", help="preset settings to override, KEY:VALUE ...: -params gamma:0.9 batch_size:256"
+        ),
     ] = None,
 ) -> None:
     """Train MAT with a preset (default: mat, RL alone) and write the run in rl-zoo3's layout.

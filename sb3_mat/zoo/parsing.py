@@ -91,4 +91,12 @@ def parse_variants(items: Sequence[str]) -> dict[str, dict[str, Any]]:
     return variants
 
 
-__all__ = ["MULTI_VALUE_FLAGS", "SEARCH_KINDS", "parse_assignments", "parse_kwargs", "parse_search", "parse_variants", "spread_values"]
+__all__ = [
+    "MULTI_VALUE_FLAGS",
+    "SEARCH_KINDS",
+    "parse_assignments",
+    "parse_kwargs",
+    "parse_search",
+    "parse_variants",
+    "spread_values",
+]

@@ -431,10 +431,27 @@ def test_train_takes_rl_zoo3_env_kwargs_and_hyperparams(tmp_path):
         "num_ues": 80, "gamma": 0.9, "share_actor": True, "net_arch": {"pi": [8]},
     }  # fmt: skip
     folder = tmp_path / "logs"
-    result = runner.invoke(app, [
-        "train", "--num-uavs", "2", "--episodes", "2", "--folder", str(folder), "--eval-every", "0", "--no-progress",
-        "--env-kwargs", "num_ues:12", "side_length:60", "-params", "learning_starts:5", "policy_kwargs:{net_arch: [8]}",
-    ])  # fmt: skip  (rl-zoo3's form: several KEY:VALUE after one flag)
+    result = runner.invoke(
+        app,
+        [
+            "train",
+            "--num-uavs",
+            "2",
+            "--episodes",
+            "2",
+            "--folder",
+            str(folder),
+            "--eval-every",
+            "0",
+            "--no-progress",
+            "--env-kwargs",
+            "num_ues:12",
+            "side_length:60",
+            "-params",
+            "learning_starts:5",
+            "policy_kwargs:{net_arch: [8]}",
+        ],
+    )  # fmt: skip  (rl-zoo3's form: several KEY:VALUE after one flag)
     assert result.exit_code == 0, result.output
     run = folder / "mat" / "UavMec-M2-v0_1"
     env_config = dict(read_yaml(run / "UavMec-M2-v0" / "env_config.yml"))
