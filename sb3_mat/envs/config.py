@@ -15,10 +15,9 @@ from typing import Any
 import numpy as np
 
 from sb3_mat.common.files import short_repr
-from sb3_mat.envs.geometry import ACTION_ENCODINGS
+from sb3_mat.envs.geometry import ACTION_ENCODINGS, PAPER_UAV_STARTS, default_uav_starts
+from sb3_mat.envs.matching import OFFLOADING
 
-# The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
-PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
 UE_LAYOUTS = ("fixed", "random")
 REWARD_HORIZONS = ("slot", "episode")
 OBS_OTHERS = ("list", "probes")
@@ -47,28 +46,8 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "ue_cpu_hz": (1e6, 1e12),
     "penalty": (0.0, 1e6),
     "uav_energy_weight": (0.0, 1e6),
+    "uav_cpu_hz": (1e3, 1e15),
 }
-
-
-def default_uav_starts(num_uavs: int, side_length: float) -> tuple[tuple[float, float], ...]:
-    """Start positions of ``num_uavs`` UAVs on a square of side ``side_length``.
-
-    The first four are the paper's corners, scaled from its 100 m side to ``side_length``.
-    Further UAVs sit on a regular ``k x k`` grid over ``[0.1 L, 0.9 L]^2`` (``k`` the smallest
-    integer with ``k^2 >= num_uavs``), the paper's corners first and the grid's other points
-    in row-major order. Each point is inside the area and, for ``k >= 2``, at least
-    ``0.8 L / (k - 1)`` from every other.
-    """
-    scale = side_length / 100.0
-    corners = [(x * scale, y * scale) for x, y in PAPER_UAV_STARTS]
-    if num_uavs <= len(corners):
-        return tuple(corners[:num_uavs])
-    k = math.ceil(math.sqrt(num_uavs))
-    ticks = np.linspace(0.1 * side_length, 0.9 * side_length, k)
-    grid = [(float(x), float(y)) for y in ticks for x in ticks]
-    corner_set = {(round(x, 9), round(y, 9)) for x, y in corners}
-    rest = [p for p in grid if (round(p[0], 9), round(p[1], 9)) not in corner_set]
-    return tuple(corners + rest[: num_uavs - len(corners)])
 
 
 def _fail(name: str, value: Any, allowed: str) -> None:
@@ -106,6 +85,13 @@ class MecConfig:
     :param uav_energy_weight: w >= 0: each UAV's reward less ``w E^fly_m / E^hover``, its propulsion energy this slot
         (:func:`~sb3_mat.envs.system_model.propulsion_energy`, in ``info["flight_energy"]`` whatever w) over a
         hovering slot's; 0 (the paper): not in the reward.
+    :param uav_cpu_hz: F^max_m, the Hz a UAV gives the UEs it takes in one slot, in all: one value, one per UAV, or
+        ``None`` for unlimited (the paper). Each UE uses eq. 32's ``F_n / (T^max - T^Tr_{n,m})`` of it.
+    :param offloading: who offloads where (:mod:`~sb3_mat.envs.matching`): ``"argmin"`` (eq. 31; a full UAV keeps the
+        UEs that save the most energy per Hz, the others run locally), ``"matching"`` (deferred acceptance: a UE turned
+        down asks its next UAV) or ``"optimal"`` (least total UE energy, an integer program; the numpy step).
+    :param obs_uav_load: append the own load of the last slot, ``a / (a + F^max)`` with ``a`` the Hz the UEs asked
+        of the UAV (0.5: asked for exactly its capacity; opt-in, needs ``uav_cpu_hz``).
     :param uav_starts: ``M`` start positions ``(X, Y)`` in metres, or ``None`` for :func:`default_uav_starts`.
     :param ue_layout: ``"fixed"`` (drawn once from ``layout_seed``) or ``"random"`` (drawn on every reset).
     :param layout_seed: the seed of the fixed UE layout.
@@ -194,6 +180,9 @@ class MecConfig:
     fairness_schedule: tuple[float, int] | tuple[tuple[int, float], ...] | None = None
     saving_exponent: float = 0.0
     uav_energy_weight: float = 0.0
+    uav_cpu_hz: float | tuple[float, ...] | None = None
+    offloading: str = "argmin"
+    obs_uav_load: bool = False
 
     def __post_init__(self) -> None:
         for name in ("num_uavs", "num_ues", "num_slots"):
@@ -228,6 +217,29 @@ class MecConfig:
             _fail("layout_seed", self.layout_seed, "an integer >= 0")
         self._check_view()
         self._check_starts()
+        self._check_capacity()
+
+    def _check_capacity(self) -> None:
+        cap, (lo, hi) = self.uav_cpu_hz, BOUNDS["uav_cpu_hz"]
+        if cap is not None:
+            values = list(cap) if isinstance(cap, Sequence) and not isinstance(cap, str) else [cap]
+            if len(values) not in (1, self.num_uavs) or not all(
+                _is_real(v) and math.isfinite(v) and lo <= v <= hi for v in values
+            ):
+                _fail("uav_cpu_hz", cap, f"None, or one or {self.num_uavs} (num_uavs) numbers in [{lo:g}, {hi:g}] Hz")
+            object.__setattr__(self, "uav_cpu_hz", float(values[0]) if len(values) == 1 else tuple(map(float, values)))
+        if self.offloading not in OFFLOADING:
+            _fail("offloading", self.offloading, f"one of {OFFLOADING}")
+        if not isinstance(self.obs_uav_load, (bool, np.bool_)):
+            _fail("obs_uav_load", self.obs_uav_load, "True or False")
+        if self.obs_uav_load and cap is None:
+            _fail("obs_uav_load", self.obs_uav_load, "False when uav_cpu_hz=None (an unlimited UAV has no load to see)")
+
+    @property
+    def capacity(self) -> np.ndarray:
+        """F^max_m as a float64 array (M,), ``inf`` where unlimited."""
+        cap = np.inf if self.uav_cpu_hz is None else self.uav_cpu_hz
+        return np.broadcast_to(np.asarray(cap, dtype=np.float64), (self.num_uavs,)).copy()
 
     def _check_view(self) -> None:
         """The fields of what an agent sees and how its actions are written."""

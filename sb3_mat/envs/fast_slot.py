@@ -15,6 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
+from sb3_mat.envs.matching import assign
+
 
 @njit(cache=True)
 def fused_slot(
@@ -32,6 +34,7 @@ def fused_slot(
     tasks: np.ndarray,  # out: (2, N): D_n bits, F_n cycles
     z: np.ndarray,  # out: (N,) int64 offload index
     agent_out: np.ndarray,  # out: (2, M): rewards r_m, penalties p_m
+    cpu: np.ndarray,  # out: (2, M): the Hz each UAV is asked for and gives (finite capacity; else untouched)
 ) -> tuple[int, float, float, float]:
     """Advance one slot, writing the outputs in place. Returns (status, f^u_t, f^e_t, sum_n E_n).
 
@@ -45,7 +48,10 @@ def fused_slot(
             return -1, 0.0, 0.0, 0.0
     side, penalty, n_slots = params[0], params[16], params[17]
     stays = _move(positions, actions, side, params[1], params[3])
-    infeasible, total_energy, counts = _decide(positions, draws, ue_positions, params, tasks, z)
+    if params[21] > 0:  # finite capacity: deferred acceptance for params[21] rounds (sb3_mat.envs.matching)
+        infeasible, total_energy, counts = _decide_capacity(positions, draws, ue_positions, params, tasks, z, cpu)
+    else:
+        infeasible, total_energy, counts = _decide(positions, draws, ue_positions, params, tasks, z)
     if infeasible >= 0:
         return infeasible + 1, 0.0, 0.0, total_energy
     for n in range(n_count):
@@ -150,6 +156,49 @@ def _decide(positions, draws, ue_positions, params, tasks, z):
 
 
 @njit(cache=True)
+def _decide_capacity(positions, draws, ue_positions, params, tasks, z, cpu):
+    """:func:`_decide` under the UAVs' capacities ``params[22:22 + M]``: every option, then
+    :func:`sb3_mat.envs.matching.assign`. Returns what :func:`_decide` returns; writes ``cpu``."""
+    r_max, h, bandwidth, power, rho, k, v, t_max = (
+        params[2],
+        params[4],
+        params[5],
+        params[6],
+        params[7],
+        params[8],
+        params[9],
+        params[10],
+    )
+    d_lo, d_hi, c_lo, c_hi, f_l = params[11], params[12], params[13], params[14], params[15]
+    m_count, n_count = positions.shape[0], ue_positions.shape[0]
+    e_local, local_ok = np.empty(n_count), np.empty(n_count, np.bool_)
+    e_tr, ok, hz = np.full((n_count, m_count), np.inf), np.zeros((n_count, m_count), np.bool_), np.zeros((n_count, m_count))
+    for n in range(n_count):
+        d_n = 1000.0 * (d_lo + (d_hi - d_lo) * draws[0, n])  # D_n, bits
+        f_n = d_n * (c_lo + (c_hi - c_lo) * draws[1, n])  # F_n, cycles
+        tasks[0, n], tasks[1, n] = d_n, f_n
+        t_local = f_n / f_l
+        e_local[n], local_ok[n] = k * f_l**v * t_local, t_local <= t_max
+        for m in range(m_count):
+            dx, dy = ue_positions[n, 0] - positions[m, 0], ue_positions[n, 1] - positions[m, 1]
+            r_nm = math.sqrt(dx * dx + dy * dy)
+            rate = bandwidth * math.log2(1.0 + rho * power / (h * h + r_nm * r_nm))
+            t_tr = d_n / rate if rate > 0.0 else np.inf
+            if r_nm <= r_max and t_tr < t_max:
+                e_tr[n, m], ok[n, m], hz[n, m] = power * t_tr, True, f_n / (t_max - t_tr)  # eq. 32's f_{n,m}
+    assign(e_local, local_ok, e_tr, ok, hz, params[22 : 22 + m_count], int(params[21]), z, cpu[0], cpu[1])
+    infeasible, total_energy, counts = -1, 0.0, np.zeros(m_count)
+    for n in range(n_count):
+        energy = e_tr[n, z[n] - 1] if z[n] > 0 else (e_local[n] if local_ok[n] else np.inf)
+        total_energy += energy
+        if energy == np.inf and infeasible < 0:
+            infeasible = n
+        if z[n] > 0:
+            counts[z[n] - 1] += 1.0
+    return infeasible, total_energy, counts
+
+
+@njit(cache=True)
 def fill_observations(obs, positions, served, load, ue_positions, side, n_slots, t, extra_time, extra_ue, extra_relative):
     """Write docs/MODEL.md's observation layout into ``obs`` (M, obs_dim), float32."""
     m_count = positions.shape[0]
@@ -202,7 +251,7 @@ def packed_slot(state, actions, draws, ue_positions, params, t, obs, out, z):
     """:func:`fused_slot` on packed arrays (fewer arguments, less call overhead).
 
     ``state`` is ``[p (2M), S (N), C (M)]``, updated in place; ``out`` receives
-    ``[D (N), F (N), r (M), p (M)]``.
+    ``[D (N), F (N), r (M), p (M), asked (M), given (M)]`` (the last two: the UAVs' Hz, under finite capacity).
     """
     m_count = obs.shape[0]
     n_count = ue_positions.shape[0]
@@ -210,7 +259,8 @@ def packed_slot(state, actions, draws, ue_positions, params, t, obs, out, z):
     served = state[2 * m_count : 2 * m_count + n_count]
     load = state[2 * m_count + n_count :]
     tasks = out[: 2 * n_count].reshape(2, n_count)
-    agent_out = out[2 * n_count :].reshape(2, m_count)
+    agent_out = out[2 * n_count : 2 * n_count + 2 * m_count].reshape(2, m_count)
+    cpu = out[2 * n_count + 2 * m_count :].reshape(2, m_count)
     return fused_slot(
         positions,
         actions,
@@ -226,13 +276,17 @@ def packed_slot(state, actions, draws, ue_positions, params, t, obs, out, z):
         tasks,
         z,
         agent_out,
+        cpu,
     )
 
 
 def pack_params(config, rho: float) -> np.ndarray:
-    """The scalar parameters of :func:`fused_slot`, in its order."""
+    """The parameters of :func:`fused_slot`, in its order: the scalars, the rounds of deferred acceptance (0:
+    unlimited capacity, eq. 31's loop), then each UAV's capacity F^max_m."""
     c = config
-    return np.array(
+    finite = c.uav_cpu_hz is not None
+    rounds = 0 if not finite else 1 if c.offloading == "argmin" else c.num_ues * c.num_uavs
+    scalars = np.array(
         [
             c.side_length, c.max_flight, c.coverage_radius, c.min_separation, c.altitude, c.bandwidth, c.tx_power, rho,
             c.energy_coeff, c.energy_exponent, c.slot_duration, c.task_kbits[0], c.task_kbits[1], c.cycles_per_bit[0],
@@ -241,3 +295,4 @@ def pack_params(config, rho: float) -> np.ndarray:
         ],
         dtype=np.float64,
     )  # fmt: skip
+    return np.concatenate((scalars, [float(rounds)], c.capacity))

@@ -10,6 +10,7 @@ kernel (:mod:`sb3_mat.envs.fast_slot`) decodes the polar action as :func:`action
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,6 +19,39 @@ if TYPE_CHECKING:
     import torch as th
 
 ACTION_ENCODINGS = ("polar", "cartesian")
+# The paper's UAV starts, [X_{m,0}, Y_{m,0}] for m = 1..4, in metres on a 100 m side.
+PAPER_UAV_STARTS: tuple[tuple[float, float], ...] = ((10.0, 10.0), (90.0, 90.0), (10.0, 90.0), (90.0, 10.0))
+
+
+def default_uav_starts(num_uavs: int, side_length: float) -> tuple[tuple[float, float], ...]:
+    """Start positions of ``num_uavs`` UAVs on a square of side ``side_length``.
+
+    The first four are the paper's corners, scaled from its 100 m side to ``side_length``.
+    Further UAVs sit on a regular ``k x k`` grid over ``[0.1 L, 0.9 L]^2`` (``k`` the smallest
+    integer with ``k^2 >= num_uavs``), the paper's corners first and the grid's other points
+    in row-major order. Each point is inside the area and, for ``k >= 2``, at least
+    ``0.8 L / (k - 1)`` from every other.
+    """
+    scale = side_length / 100.0
+    corners = [(x * scale, y * scale) for x, y in PAPER_UAV_STARTS]
+    if num_uavs <= len(corners):
+        return tuple(corners[:num_uavs])
+    k = math.ceil(math.sqrt(num_uavs))
+    ticks = np.linspace(0.1 * side_length, 0.9 * side_length, k)
+    grid = [(float(x), float(y)) for y in ticks for x in ticks]
+    corner_set = {(round(x, 9), round(y, 9)) for x, y in corners}
+    rest = [p for p in grid if (round(p[0], 9), round(p[1], 9)) not in corner_set]
+    return tuple(corners + rest[: num_uavs - len(corners)])
+
+
+def random_starts(rng: np.random.Generator, num_uavs: int, side_length: float, min_separation: float) -> np.ndarray:
+    """M start positions (M, 2) drawn uniformly over the area from ``rng``, redrawn until pairwise at least R^u apart
+    (``MecConfig.random_starts``)."""
+    while True:
+        positions = rng.uniform(0.0, side_length, (num_uavs, 2))
+        gap = np.hypot(*(positions[:, None, :] - positions[None, :, :]).transpose(2, 0, 1))[~np.eye(num_uavs, dtype=bool)]
+        if num_uavs == 1 or gap.min() >= min_separation:
+            return positions
 
 
 # ---------------------------------------------------------------------------------------------------- numpy
@@ -148,10 +182,12 @@ def polar_move_error(actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
 
 __all__ = [
     "ACTION_ENCODINGS",
+    "PAPER_UAV_STARTS",
     "action_moves",
     "action_to_motion",
     "decode_actions",
     "decode_moves_t",
+    "default_uav_starts",
     "encode_moves",
     "encode_moves_t",
     "moves_to_polar",
@@ -159,5 +195,6 @@ __all__ = [
     "polar_move_error",
     "polar_to_moves",
     "polar_to_moves_t",
+    "random_starts",
     "waypoint_moves_t",
 ]

@@ -34,13 +34,15 @@ def layout(c: MecConfig) -> Layout:
     probes = 1 + len(c.coverage_rings) * c.coverage_directions
     crowd = probes + 1 if c.obs_others == "probes" else 0  # crowding per probe, then the own load's f^u weight
     nearest_start = start + (2 * probes + 2 * (m - 1) + crowd) * int(c.obs_coverage)
-    obs_dim = nearest_start + NEAREST_FEATURES * c.obs_nearest_ues
+    obs_dim = nearest_start + NEAREST_FEATURES * c.obs_nearest_ues + int(c.obs_uav_load)
     low = np.zeros(obs_dim, np.float32)
     high = np.ones(obs_dim, np.float32)
     low[base:] = -1.0  # relative UE and UAV positions
     # coverage sums: counts in [0, N / disk mean], Jain weights can be negative; crowding and the load weight too
     for first, size in ((start, 2 * probes), (start + 2 * probes + 2 * (m - 1), crowd)):
         low[first : first + size], high[first : first + size] = -np.inf, np.inf
+    if c.obs_uav_load:
+        low[-1] = 0.0  # the own load, in [0, 1)
     tokens = nearest_start + NEAREST_FEATURES * np.arange(c.obs_nearest_ues)
     low[tokens + 2] = 0.0  # S_n / T
     low[tokens + 3], high[tokens + 3] = -np.inf, np.inf  # the f^e weight w_n
@@ -84,8 +86,16 @@ def observe(
     if c.obs_coverage:
         obs[:, lay.coverage_start : lay.nearest_start] = coverage_block(c, positions, ue_positions, served, load)
     if c.obs_nearest_ues:
-        obs[:, lay.nearest_start :] = nearest_ue_tokens(c, positions, ue_positions, served)
+        obs[:, lay.nearest_start : lay.nearest_start + NEAREST_FEATURES * c.obs_nearest_ues] = nearest_ue_tokens(
+            c, positions, ue_positions, served
+        )
     return obs
+
+
+def uav_load(asked: np.ndarray, capacity: np.ndarray) -> np.ndarray:
+    """The ``obs_uav_load`` entry of each UAV: ``a / (a + F^max)``, ``a`` the Hz its UEs asked of it (0.5: exactly
+    its capacity; 0 before the first slot)."""
+    return asked / (asked + capacity)
 
 
 def nearest_ue_tokens(c: MecConfig, positions: np.ndarray, ue_positions: np.ndarray, served: np.ndarray) -> np.ndarray:

@@ -89,3 +89,12 @@ def render_frame(env: Any) -> np.ndarray | None:
 
     plt.pause(1.0 / env.metadata["render_fps"])
     return None
+
+
+def close_frame(env: Any) -> None:
+    """Close the env's ``human`` window, if it has one."""
+    if env._fig is not None and env.render_mode == "human":
+        import matplotlib.pyplot as plt
+
+        plt.close(env._fig)
+    env._fig = None

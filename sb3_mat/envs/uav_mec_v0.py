@@ -32,6 +32,7 @@ pinned down equation by equation in the project's ``docs/MODEL.md``.
 | then, if ``obs_coverage`` | UE counts and f^e weights near each probe (``coverage_rings``), then other UAVs' offsets / L |
 | then, if ``obs_nearest_ues`` (K) | the K nearest UEs, nearest first, 5 each: offset / L (2), ``S_n / T``, f^e |
 | | weight, covered by another UAV (1 or 0) |
+| then, if ``obs_uav_load`` | ``a / (a + F^max_m)``: ``a`` the Hz the UEs asked of UAV m last slot (``uav_cpu_hz``) |
 
 ## Action
 
@@ -54,7 +55,7 @@ No agent terminates. All agents are truncated together after ``num_slots`` steps
 ``fairness_ue`` (f^e_t), ``fairness_load`` (f^u_t), ``energy`` (sum_n E_n in this slot, J), ``offload`` (int array
 (N,), 0 local, ``m + 1`` for ``uav_m``), ``task_bits`` (D_n, (N,)), ``task_cycles`` (F_n, (N,)), ``penalty`` (this
 agent's p_m), ``position`` ((X, Y) after the move, m), ``flight_energy`` (this UAV's propulsion energy over the slot,
-J: Zeng et al. 2019's rotary-wing model).
+J: Zeng et al. 2019's rotary-wing model), ``cpu_hz`` (the Hz this UAV gave the UEs it took: 0 at unlimited capacity).
 
 ## Arguments
 
@@ -77,8 +78,8 @@ A ``step`` or ``reset`` that raises (bad actions or options, an infeasible task)
 (57,)
 >>> actions = {agent: env.action_space(agent).sample() for agent in env.agents}
 >>> observations, rewards, terminations, truncations, infos = env.step(actions)
->>> sorted(infos["uav_0"])
-['energy', 'fairness_load', 'fairness_ue', 'flight_energy', 'offload', 'penalty', 'position', 'task_bits', 'task_cycles']
+>>> sorted(infos["uav_0"])[:5]
+['cpu_hz', 'energy', 'fairness_load', 'fairness_ue', 'flight_energy']
 """
 
 from __future__ import annotations
@@ -91,10 +92,11 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 
-from sb3_mat.envs import checks, observation
+from sb3_mat.envs import checks, matching, observation
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.checks import InfeasibleTaskError
 from sb3_mat.envs.config import MecConfig
+from sb3_mat.envs.geometry import random_starts
 
 BACKENDS = ("numba", "numpy")
 COVERAGE_RINGS = MecConfig.coverage_rings  # the default probe rings of obs_coverage, in units of d^max
@@ -137,6 +139,7 @@ class raw_env(ParallelEnv):
         self._layout = layout = observation.layout(c)
         self.obs_dim, self._view = layout.obs_dim, layout.view
         self._coverage_start, self._nearest_start = layout.coverage_start, layout.nearest_start
+        self._load_start = layout.obs_dim - int(c.obs_uav_load)
         low, high = layout.low, layout.high
         obs_space = spaces.Box(low, high, dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
@@ -150,6 +153,7 @@ class raw_env(ParallelEnv):
         self.positions = self._starts.copy()
         self.served = np.zeros(c.num_ues)  # S_n
         self.load = np.zeros(c.num_uavs)  # C_m
+        self._cpu = [np.zeros(c.num_uavs), np.zeros(c.num_uavs)]
         self.t = 0
         self._energy_sum, self._objective = 0.0, 0.0  # the UEs' energy so far and J_t (reward_horizon="episode")
         self._local_sum = 0.0  # their local energy so far (saving_exponent)
@@ -200,9 +204,10 @@ class raw_env(ParallelEnv):
         self.episodes_begun += 1
         self.positions = self._starts.copy()
         if c.random_starts > 0 and self._rng.random() < c.random_starts:  # exploring starts (training only)
-            self.positions = self._random_starts()
+            self.positions = random_starts(self._rng, c.num_uavs, c.side_length, c.min_separation)
         self.served = np.zeros(c.num_ues)
         self.load = np.zeros(c.num_uavs)
+        self._cpu = [np.zeros(c.num_uavs), np.zeros(c.num_uavs)]  # Hz asked of and given by each UAV, last slot
         self.t = 0
         self._energy_sum, self._objective, self._local_sum = 0.0, 0.0, 0.0
         self.trajectory = [self.positions.copy()]
@@ -215,22 +220,14 @@ class raw_env(ParallelEnv):
             self.render()
         return observations, infos
 
-    def _random_starts(self) -> np.ndarray:
-        """M start positions drawn uniformly over the area from the env's RNG, redrawn until at least R^u apart."""
-        c = self.config
-        while True:
-            positions = self._rng.uniform(0.0, c.side_length, (c.num_uavs, 2))
-            gap = sm.pairwise_distance(positions)[~np.eye(c.num_uavs, dtype=bool)]
-            if c.num_uavs == 1 or gap.min() >= c.min_separation:
-                return positions
-
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         if not self.agents:
             raise RuntimeError("uav_mec_v0: step() called on a finished episode (all agents truncated); call reset() first")
         # A refused step (bad actions, an infeasible task) changes nothing: the RNG, its drawn block, the positions.
         rng_state, draws, positions = self._rng.bit_generator.state, self._draws, self.positions.copy()
         try:
-            return self._step_fused(actions) if self.backend == "numba" else self._step_numpy(actions)
+            fused = self.backend == "numba" and self.config.offloading != "optimal"  # HiGHS is not in the kernel
+            return self._step_fused(actions) if fused else self._step_numpy(actions)
         except Exception:
             self._rng.bit_generator.state, self._draws, self.positions = rng_state, draws, positions
             raise
@@ -253,10 +250,17 @@ class raw_env(ParallelEnv):
         # Offloading decision (paper eq. 31)
         options = sm.slot_options(c, self._rho, self.ue_positions, self.positions, bits, cycles)
         feasible = sm.decision_inputs(c, options)
-        z, energy = sm.offloading_decision(*feasible)
+        if c.uav_cpu_hz is None:
+            z, energy = sm.offloading_decision(*feasible)
+        else:  # finite capacity (sb3_mat.envs.matching), eq. 32's f_{n,m} of each option
+            with np.errstate(divide="ignore", invalid="ignore"):  # T^Tr >= T^max: not an option, never read
+                hz = sm.uav_cpu_allocation(cycles, options[3], c.slot_duration)
+            z, energy, *cpu = matching.decide(c.offloading, *feasible, hz, c.capacity)
         if not np.isfinite(energy).all():
             distance_nm, time_local, _, time_tr, _ = options
-            self._raise_infeasible(energy, time_local, time_tr, distance_nm)
+            raise checks.infeasible_task(c, energy, time_local, time_tr, distance_nm)
+        if c.uav_cpu_hz is not None:
+            self._cpu = cpu
 
         # Fairness (paper eqs. 19-20) and reward (eq. 26)
         self.load += sm.ue_load(z, c.num_uavs)  # C_m += c_{m,t}
@@ -276,7 +280,7 @@ class raw_env(ParallelEnv):
     def _step_fused(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         """The same slot through :func:`sb3_mat.envs.fast_slot.fused_slot`."""
         c = self.config
-        a = self._stack_actions(actions)  # the kernel checks finiteness and clips
+        a = checks.stack_actions(actions, self.agents)  # the kernel checks finiteness and clips
         if c.action_encoding != "polar":
             if not np.isfinite(a).all():
                 checks.diagnose_actions(actions, self.agents)
@@ -285,7 +289,7 @@ class raw_env(ParallelEnv):
         m, n = c.num_uavs, c.num_ues
         state = self._state.copy()
         obs = np.empty((m, self.obs_dim), np.float32)
-        out = np.empty(2 * n + 2 * m)
+        out = np.zeros(2 * n + 4 * m)
         z = np.empty(n, np.int64)
         status, f_u, f_e, total_energy = self._fused_slot(
             state, a, draws, self.ue_positions, self._params, self.t + 1, obs, out, z
@@ -294,13 +298,15 @@ class raw_env(ParallelEnv):
         if status != 0:
             if status < 0:
                 checks.diagnose_actions(actions, self.agents)
-            self._raise_infeasible_fused(status - 1, out[n : 2 * n], out[:n], positions)
-        self._state = state
+            raise checks.infeasible_ue(c, self._rho, status - 1, self.ue_positions, positions, out[:n], out[n : 2 * n])
+        self._state, self._cpu = state, [out[2 * n + 2 * m : 2 * n + 3 * m], out[2 * n + 3 * m :]]
         self.positions, self.served, self.load, self._obs = positions, state[2 * m : 2 * m + n], state[2 * m + n :], obs
         if c.obs_coverage:
             obs[:, self._coverage_start : self._nearest_start] = self._coverage()
         if c.obs_nearest_ues:
-            obs[:, self._nearest_start :] = self._nearest_ues()
+            obs[:, self._nearest_start : self._load_start] = self._nearest_ues()
+        if c.obs_uav_load:
+            obs[:, -1] = observation.uav_load(self._cpu[0], c.capacity)
         self.t += 1
         rewards, penalties = out[2 * n : 2 * n + m], out[2 * n + m :]  # the kernel's: the paper's reward
         if c.reward_horizon == "episode":
@@ -362,8 +368,10 @@ class raw_env(ParallelEnv):
             "task_cycles": cycles,
         }
         infos = {
-            agent: {**shared, "penalty": p, "position": pos, "flight_energy": e}
-            for agent, p, pos, e in zip(agents, penalties.tolist(), self.positions.copy(), flight.tolist(), strict=False)
+            agent: {**shared, "penalty": p, "position": pos, "flight_energy": e, "cpu_hz": hz}
+            for agent, p, pos, e, hz in zip(
+                agents, penalties.tolist(), self.positions.copy(), flight.tolist(), self._cpu[1].tolist(), strict=False
+            )
         }
         if done:
             self.agents = []
@@ -394,9 +402,10 @@ class raw_env(ParallelEnv):
 
     def _observe(self) -> np.ndarray:
         """The full observation rows (M, obs_dim) of the current state (numpy; the fused slot writes its own)."""
-        return observation.observe(
-            self.config, self._layout, self.positions, self.ue_positions, self.served, self.load, self.t
-        )
+        obs = observation.observe(self.config, self._layout, self.positions, self.ue_positions, self.served, self.load, self.t)
+        if self.config.obs_uav_load:
+            obs[:, -1] = observation.uav_load(self._cpu[0], self.config.capacity)
+        return obs
 
     def _nearest_ues(self) -> np.ndarray:
         return observation.nearest_ue_tokens(self.config, self.positions, self.ue_positions, self.served)
@@ -404,21 +413,11 @@ class raw_env(ParallelEnv):
     def _coverage(self) -> np.ndarray:
         return observation.coverage_block(self.config, self.positions, self.ue_positions, self.served, self.load)
 
-    def _stack_actions(self, actions: dict[str, Any]) -> np.ndarray:
-        """The live agents' actions as one float32/float64 array (M, 2); a clear error for anything else."""
-        return checks.stack_actions(actions, self.agents)
-
     def _check_actions(self, actions: dict[str, Any]) -> np.ndarray:
-        a = self._stack_actions(actions).astype(np.float64)
+        a = checks.stack_actions(actions, self.agents).astype(np.float64)
         if not np.isfinite(a).all():
             checks.diagnose_actions(actions, self.agents)
         return np.clip(a, -1.0, 1.0)
-
-    def _raise_infeasible_fused(self, n: int, cycles: np.ndarray, bits: np.ndarray, positions: np.ndarray) -> None:
-        raise checks.infeasible_ue(self.config, self._rho, n, self.ue_positions, positions, bits, cycles)
-
-    def _raise_infeasible(self, energy: np.ndarray, time_local: np.ndarray, time_tr: np.ndarray, distance: np.ndarray) -> None:
-        raise checks.infeasible_task(self.config, energy, time_local, time_tr, distance)
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
@@ -428,11 +427,9 @@ class raw_env(ParallelEnv):
         return render_frame(self)
 
     def close(self) -> None:
-        if self._fig is not None and self.render_mode == "human":
-            import matplotlib.pyplot as plt
+        from sb3_mat.envs.rendering import close_frame
 
-            plt.close(self._fig)
-        self._fig = None
+        close_frame(self)
 
 
 def parallel_env(
