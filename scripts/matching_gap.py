@@ -65,8 +65,8 @@ def main() -> None:
             energy: dict[str, list[float]] = {"argmin": [], "matching": [], "optimal": []}
             offloaded: dict[str, list[float]] = {k: [] for k in energy}
             seconds = dict.fromkeys(energy, 0.0)
-            for s in tqdm(slots, desc=f"M={m}, {factor:g}x", leave=False, disable=None):
-                for mode in energy:
+            for mode in energy:  # one rule at a time over all slots: HiGHS's threads do not slow the others' timing
+                for s in tqdm(slots, desc=f"M={m}, {factor:g}x, {mode}", leave=False, disable=None):
                     start = time.perf_counter()
                     if mode == "optimal":
                         z = matching.optimal(*s, capacity)

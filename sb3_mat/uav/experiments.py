@@ -121,7 +121,7 @@ VIEW_FIELDS = (
     "obs_served", "obs_time", "obs_ue_positions", "obs_relative_ues", "obs_coverage", "coverage_rings",
     "coverage_directions", "action_encoding", "fairness_exponent", "obs_others", "random_starts",
     "obs_nearest_ues", "reward_horizon", "reward_energy_exponent", "fairness_schedule", "saving_exponent",
-    "uav_energy_weight",
+    "uav_energy_weight", "obs_uav_load",
 )  # fmt: skip
 
 

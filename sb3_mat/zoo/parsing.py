@@ -3,10 +3,12 @@ YAML values and nothing evaluated as code; a light module, so that bad arguments
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from typing import Any
 
 SEARCH_KINDS = ("loguniform", "uniform", "int", "choice")
+SCIENTIFIC = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+$")
 
 
 def parse_assignments(items: Sequence[str], what: str, sep: str = "=") -> dict[str, Any]:
@@ -21,7 +23,9 @@ def parse_assignments(items: Sequence[str], what: str, sep: str = "=") -> dict[s
         if not found or not key.strip() or not value.strip():
             raise ValueError(f"{what} {item!r} is invalid: allowed KEY{sep}VALUE, e.g. {example}")
         try:
-            out[key.strip()] = yaml.safe_load(value)
+            parsed = yaml.safe_load(value)
+            # YAML 1.1 reads 3e7 and 1.5e8 as strings (it wants 3.0e+7): a number in scientific notation is a number
+            out[key.strip()] = float(parsed) if isinstance(parsed, str) and SCIENTIFIC.match(parsed) else parsed
         except yaml.YAMLError:
             raise ValueError(f"{what} {item!r} is invalid: its value is not YAML (a number, true, [..], {{..}})") from None
     return out

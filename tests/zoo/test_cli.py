@@ -427,9 +427,16 @@ def test_train_takes_rl_zoo3_env_kwargs_and_hyperparams(tmp_path):
     """A scenario no id names, trained from the shell: the run records its physics and the overrides."""
     from sb3_mat.zoo.cli import parse_kwargs
 
-    assert parse_kwargs(["num_ues:80", "gamma:0.9", "share_actor:true", "net_arch:{pi: [8]}"], "--x") == {
-        "num_ues": 80, "gamma": 0.9, "share_actor": True, "net_arch": {"pi": [8]},
-    }  # fmt: skip
+    assert parse_kwargs(
+        ["num_ues:80", "gamma:0.9", "share_actor:true", "net_arch:{pi: [8]}", "f:3e7", "g:-1.5E-3"], "--x"
+    ) == {
+        "num_ues": 80,
+        "gamma": 0.9,
+        "share_actor": True,
+        "net_arch": {"pi": [8]},
+        "f": 3e7,
+        "g": -1.5e-3,
+    }  # fmt: skip  (YAML 1.1 alone would read 3e7 as a string)
     folder = tmp_path / "logs"
     result = runner.invoke(
         app,
@@ -487,6 +494,36 @@ def test_several_values_after_one_flag_read_as_the_flag_repeated():
     ]  # fmt: skip
     # the flag's own =value, and a word without ':' (a path, a bad item the parser then refuses) ends the run
     assert spread_values(["--hyperparams=a:1", "b:2", "x", "c:3"]) == ["--hyperparams=a:1", "--hyperparams", "b:2", "x", "c:3"]
+
+
+def test_a_run_with_finite_capacity_trains_and_evaluates_under_it(tmp_path):
+    """train -> evaluate with uav_cpu_hz: the run sees its load, and the baselines fly under the same capacity."""
+    folder, out = tmp_path / "logs", tmp_path / "eval"
+    capacity = ["uav_cpu_hz:3e7", "offloading:matching", "obs_uav_load:true"]  # about one UE's task per UAV
+    trained = runner.invoke(app, [
+        "train", "--num-uavs", "2", "--episodes", "2", "--folder", str(folder), "--eval-every", "0", "--no-progress",
+        "--env-kwargs", "num_ues:12", "side_length:60", *capacity, "-params", "policy_kwargs:{net_arch: [8]}",
+    ])  # fmt: skip
+    assert trained.exit_code == 0, trained.output
+    env_config = dict(read_yaml(folder / "mat" / "UavMec-M2-v0_1" / "UavMec-M2-v0" / "env_config.yml"))
+    assert (env_config["uav_cpu_hz"], env_config["offloading"], env_config["obs_uav_load"]) == (3e7, "matching", True)
+    result = runner.invoke(app, ["evaluate", "--folder", str(folder), "--env", "UavMec-M2-v0", "--episodes", "1",
+                                 "--out", str(out), "--baseline", "GREEDY", "--baseline", "RANDOM"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    summary = json.loads(next(out.glob("*.json")).read_text())
+    assert summary["config"]["uav_cpu_hz"] == 3e7 and summary["config"]["offloading"] == "matching"
+    rows = {row["policy"]: row for row in summary["results"]}
+    from sb3_mat.envs import MecConfig
+    from sb3_mat.uav.baselines import make_baseline
+    from sb3_mat.uav.episodes import run_episodes
+
+    def random_energy(config: MecConfig) -> float:
+        flown = run_episodes(make_baseline("RANDOM", config, np.zeros((0, 2)), seed=0), config, 1, seed=0, name="RANDOM")
+        return float(flown.total_energy.mean())
+
+    limited = MecConfig(num_uavs=2, num_ues=12, side_length=60.0, uav_cpu_hz=3e7, offloading="matching")
+    assert rows["RANDOM"]["total_energy_j"] == pytest.approx(random_energy(limited), rel=1e-9)
+    assert random_energy(limited) > random_energy(limited.replace(uav_cpu_hz=None))  # the capacity binds
 
 
 def test_presets_lists_them_and_what_a_scenario_gives_mat():
