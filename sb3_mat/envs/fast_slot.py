@@ -296,3 +296,28 @@ def pack_params(config, rho: float) -> np.ndarray:
         dtype=np.float64,
     )  # fmt: skip
     return np.concatenate((scalars, [float(rounds)], c.capacity))
+
+
+@njit(cache=True)
+def assign_batch(e_local, local_ok, e_tr, ok, hz, capacity, rounds, z):
+    """:func:`sb3_mat.envs.matching.assign` for B slots at once (the planners' candidate slots): ``e_tr``, ``ok``,
+    ``hz`` (B, N, M), the UEs' local options (N,) shared; writes ``z`` (B, N)."""
+    m_count = e_tr.shape[2]
+    asked, used = np.zeros(m_count), np.zeros(m_count)
+    for b in range(e_tr.shape[0]):
+        assign(e_local, local_ok, e_tr[b], ok[b], hz[b], capacity, rounds, z[b], asked, used)
+
+
+@njit(cache=True)
+def fill_by_saving(saving, hz, capacity, taken):
+    """For each row (K, N): the entries of finite ``saving`` in its order (highest first, ties to the lower index),
+    each kept while its Hz fit in ``capacity`` (one that does not is skipped): :func:`sb3_mat.envs.matching.keep`'s
+    rule for one UAV. Writes ``taken`` (K, N)."""
+    for k in range(saving.shape[0]):
+        used = 0.0
+        for n in np.argsort(-saving[k], kind="mergesort"):
+            if saving[k, n] == -np.inf:
+                break
+            if used + hz[k, n] <= capacity:
+                used += hz[k, n]
+                taken[k, n] = True

@@ -23,8 +23,13 @@ UAV capacity"). The rules of ``MecConfig.offloading``:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba.extending import register_jitable
+
+if TYPE_CHECKING:
+    from sb3_mat.envs.config import MecConfig
 
 OFFLOADING = ("argmin", "matching", "optimal")
 
@@ -182,4 +187,23 @@ def decide(
     return z, energies(z, e_local, local_ok, e_tr), asked, used
 
 
-__all__ = ["OFFLOADING", "assign", "decide", "energies", "keep", "optimal", "preferences"]
+def mean_demand(config: MecConfig, slots: int = 1000, seed: int = 0) -> float:
+    """A mean slot's demand of one UAV's UEs, Hz: what the UEs that offload to it under eq. 31 ask (eq. 32), over
+    ``slots`` random slots (a UE layout, the UAVs anywhere, the UEs' tasks, all uniform) and the M UAVs: the unit of
+    the capacities that scripts/matching_gap.py and scripts/capacity_table.py try."""
+    from sb3_mat.envs import system_model as sm
+
+    c, rng = config, np.random.default_rng(seed)
+    rho, total = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm), 0.0
+    for _ in range(slots):
+        ues, uavs = rng.uniform(0.0, c.side_length, (c.num_ues, 2)), rng.uniform(0.0, c.side_length, (c.num_uavs, 2))
+        bits = 1000.0 * rng.uniform(*c.task_kbits, c.num_ues)
+        cycles = bits * rng.uniform(*c.cycles_per_bit, c.num_ues)
+        options = sm.slot_options(c, rho, ues, uavs, bits, cycles)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            hz = sm.uav_cpu_allocation(cycles, options[3], c.slot_duration)
+        total += decide("argmin", *sm.decision_inputs(c, options), hz, np.full(c.num_uavs, np.inf))[2].sum()
+    return total / (slots * c.num_uavs)
+
+
+__all__ = ["OFFLOADING", "assign", "decide", "energies", "keep", "mean_demand", "optimal", "preferences"]

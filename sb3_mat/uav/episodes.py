@@ -18,7 +18,8 @@ from sb3_mat.envs.config import MecConfig
 class EpisodeMetrics:
     """Per-slot metrics of E episodes: f^e_t, f^u_t and the UE energy of each slot, with trajectories.
 
-    Shapes: ``fairness_ue``, ``fairness_load``, ``energy``, ``penalties``, ``reward``: (E, T);
+    Shapes: ``fairness_ue``, ``fairness_load``, ``energy``, ``penalties``, ``reward``, ``flight_energy`` (the UAVs'
+    propulsion energy, J, summed over the UAVs), ``offloaded`` (the share of the tasks offloaded): (E, T);
     ``trajectory``: (E, T + 1, M, 2); ``served``: (E, N), S_n after the last slot.
     """
 
@@ -31,6 +32,8 @@ class EpisodeMetrics:
     trajectory: np.ndarray
     served: np.ndarray
     ue_positions: np.ndarray
+    flight_energy: np.ndarray
+    offloaded: np.ndarray
 
     @property
     def total_energy(self) -> np.ndarray:
@@ -50,6 +53,8 @@ class EpisodeMetrics:
             ("total_energy_j", self.total_energy),
             ("return_per_agent", self.reward.sum(axis=1)),
             ("penalties", self.penalties.sum(axis=1)),
+            ("flight_energy_j", self.flight_energy.sum(axis=1)),
+            ("offloaded", self.offloaded.mean(axis=1)),
         ):
             mean, half = mean_ci(values)
             out[key] = {"mean": mean, "ci95": half}
@@ -74,7 +79,7 @@ def run_episodes(
     env = uav_mec_v0.parallel_env(config=config)
     t, m = config.num_slots, config.num_uavs
     shape = (episodes, t)
-    fe, fu, energy, penalties, reward = (np.zeros(shape) for _ in range(5))
+    fe, fu, energy, penalties, reward, flight, offloaded = (np.zeros(shape) for _ in range(7))
     trajectory = np.zeros((episodes, t + 1, m, 2))
     served = np.zeros((episodes, config.num_ues))
     for e in range(episodes):
@@ -91,9 +96,13 @@ def run_episodes(
             fe[e, slot], fu[e, slot], energy[e, slot] = info["fairness_ue"], info["fairness_load"], info["energy"]
             penalties[e, slot] = sum(infos[a]["penalty"] > 0 for a in agents)
             reward[e, slot] = float(np.mean([rewards[a] for a in agents]))
+            flight[e, slot] = sum(infos[a]["flight_energy"] for a in agents)
+            offloaded[e, slot] = float((info["offload"] > 0).mean())
         trajectory[e] = np.array(env.trajectory)
         served[e] = env.served
-    return EpisodeMetrics(name, fe, fu, energy, penalties, reward, trajectory, served, env.ue_positions.copy())
+    return EpisodeMetrics(
+        name, fe, fu, energy, penalties, reward, trajectory, served, env.ue_positions.copy(), flight, offloaded
+    )
 
 
 # Layouts that training never sees: the reset seeds of the held-out UE layouts of a random-layout scenario

@@ -64,7 +64,17 @@ def evaluate_policies(
 
 def pooled(results: list[EpisodeMetrics], name: str) -> EpisodeMetrics:
     """Several runs' episodes as one result named ``name`` (e.g. MAT over training seeds)."""
-    fields = ("fairness_ue", "fairness_load", "energy", "penalties", "reward", "trajectory", "served")
+    fields = (
+        "fairness_ue",
+        "fairness_load",
+        "energy",
+        "penalties",
+        "reward",
+        "trajectory",
+        "served",
+        "flight_energy",
+        "offloaded",
+    )
     stacked = {f: np.concatenate([getattr(r, f) for r in results]) for f in fields}
     return EpisodeMetrics(name=name, ue_positions=results[0].ue_positions, **stacked)
 

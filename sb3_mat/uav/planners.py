@@ -183,6 +183,11 @@ class GreedyPlanner(_Baseline):
         angles = 2 * np.pi * np.arange(directions) / directions
         ring = radii[:, None, None] * np.stack((np.cos(angles), np.sin(angles)), axis=-1)[None]
         self.offsets = np.concatenate((np.zeros((1, 2)), ring.reshape(-1, 2)))  # (C, 2), hover first
+        self._mean_task = None  # finite capacity: the UEs each UAV takes, by the env's rule (sb3_mat.uav.capacity)
+        if config.uav_cpu_hz is not None:
+            from sb3_mat.uav.capacity import MeanTask
+
+            self._mean_task = MeanTask(config)
 
     def allowed(self, cand: np.ndarray, chosen: np.ndarray) -> np.ndarray:
         """Which candidate points (..., C, 2) lie inside the area (less ``margin``) and at least R^u from
@@ -229,14 +234,17 @@ class GreedyPlanner(_Baseline):
             points[:, :first] = taken
         covered = np.zeros((b, c.num_ues), dtype=bool) if covered is None else covered.copy()
         for m in range(first, c.num_uavs):
-            points[:, m], reached = self.choose(positions[:, m], np.where(covered, 0.0, weights), points[:, :m])
+            points[:, m], reached = self.choose(positions[:, m], np.where(covered, 0.0, weights), points[:, :m], m)
             covered |= reached
         return points, covered
 
-    def choose(self, position: np.ndarray, open_weights: np.ndarray, chosen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """One UAV's step of GREEDY for B copies: from ``position`` (B, 2), the candidate point of highest score
+    def choose(
+        self, position: np.ndarray, open_weights: np.ndarray, chosen: np.ndarray, m: int = 0
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """UAV m's step of GREEDY for B copies: from ``position`` (B, 2), the candidate point of highest score
         under the UE weights ``open_weights`` (B, N; 0 for a UE covered already), at least R^u from the points
-        ``chosen`` (B, J, 2) (none allowed: hover). Returns the points (B, 2) and the UEs they cover (B, N)."""
+        ``chosen`` (B, J, 2) (none allowed: hover). Returns the points (B, 2) and the UEs they cover (B, N): under
+        finite capacity, the open UEs in range that the UAV takes (:meth:`sb3_mat.uav.capacity.MeanTask.taken`)."""
         c = self.config
         cand = position[:, None, :] + self.offsets[None]  # (B, C, 2)
         ok = self.allowed(cand, chosen)
@@ -244,6 +252,8 @@ class GreedyPlanner(_Baseline):
         delta = self.ue_positions[None, None, :, :] - cand[:, :, None, :]
         dist2 = (delta * delta).sum(axis=-1)  # (B, C, N)
         in_range = dist2 <= c.coverage_radius**2
+        if self._mean_task is not None:
+            in_range = self._mean_task.taken(dist2, open_weights[:, None, :] > 0, m)
         reach2 = (c.coverage_radius + c.max_flight) ** 2
         weights = open_weights[:, None, :]
         score = (in_range * weights).sum(axis=-1) + self.lookahead * ((dist2 <= reach2) * weights).sum(axis=-1)

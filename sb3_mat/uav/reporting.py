@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from sb3_mat.common.evaluation import mean_ci
+from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
 from sb3_mat.envs.rendering import draw_scene
 from sb3_mat.uav.episodes import EpisodeMetrics
@@ -118,6 +119,9 @@ def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Pa
     for ax, result in zip(axes, results, strict=False):
         t = result.energy.shape[1]
         name = textwrap.fill(result.name, 44)  # long labels on more lines, not over the next panel
+        flown = np.linalg.norm(np.diff(result.trajectory[0], axis=0), axis=-1)  # (T, M), m per slot
+        flight = sm.propulsion_energy(flown, config.slot_duration).sum(axis=0) / 1e3  # each UAV's, kJ
+        name += "\nflight energy (kJ), UAV 1..M: " + ", ".join(f"{e:.2f}" for e in flight)
         draw_scene(ax, config, result.ue_positions, result.served[0], result.trajectory[0], t, title=name)
     for ax in axes[len(results) :]:
         ax.set_axis_off()
@@ -184,15 +188,16 @@ def summary_table(results: list[EpisodeMetrics], num_uavs: int) -> tuple[list[di
     paper = PAPER_RESULTS.get(num_uavs, {})
     rows = []
     lines = [
-        "| policy | f^e at t=T | f^u at t=T | UE energy (J) | energy / RANDOM | penalties "
+        "| policy | f^e at t=T | f^u at t=T | UE energy (J) | energy / RANDOM | penalties | UAV flight (kJ) "
         "| paper f^e | paper f^u | paper energy ratio |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         fe, fe_ci = mean_ci(r.fairness_ue[:, -1])
         fu, fu_ci = mean_ci(r.fairness_load[:, -1])
         energy, energy_ci = mean_ci(r.total_energy)
         penalties = float(r.penalties.sum(axis=1).mean())
+        flight = float(r.flight_energy.sum(axis=1).mean()) / 1e3  # all UAVs over the episode
         ratio = energy / random_energy
         p = paper.get(r.name.split(" ")[0].rstrip(","), {})
         rows.append(
@@ -206,12 +211,14 @@ def summary_table(results: list[EpisodeMetrics], num_uavs: int) -> tuple[list[di
                 "total_energy_ci95": energy_ci,
                 "energy_ratio_to_random": ratio,
                 "penalties": penalties,
+                "flight_energy_kj": flight,
                 "episodes": int(r.energy.shape[0]),
             }
         )
         lines.append(
             f"| {r.name} | {fe:.3f} ± {fe_ci:.3f} | {fu:.3f} ± {fu_ci:.3f} | {energy:.4f} ± {energy_ci:.4f} | {ratio:.3f} | "
-            f"{penalties:.1f} | {p.get('fairness_ue', '-')} | {p.get('fairness_load', '-')} | {p.get('energy_ratio', '-')} |"
+            f"{penalties:.1f} | {flight:.2f} | {p.get('fairness_ue', '-')} | {p.get('fairness_load', '-')} | "
+            f"{p.get('energy_ratio', '-')} |"
         )
     return rows, "\n".join(lines)
 

@@ -72,6 +72,8 @@ class RolloutPlanner(GreedyPlanner):
         self.fairness_weight = fairness_weight
         self.energy_weight = energy_weight
         self.position_noise = float(position_noise)
+        if position_noise > 0 and self._mean_task is not None:
+            raise ValueError(f"position_noise={position_noise!r} is invalid with uav_cpu_hz: allowed 0 (not modelled)")
         c = config
         self._rho = sm.snr_coefficient(c.g0, c.G0, c.noise_dbm)
         self._mean_bits = 1000.0 * float(np.mean(c.task_kbits))  # E[D_n]
@@ -97,6 +99,8 @@ class RolloutPlanner(GreedyPlanner):
         dist2 = (delta * delta).sum(axis=-1)  # (B, M, N)
         if self.position_noise > 0:
             return self._noisy_outcome(dist2)
+        if self._mean_task is not None:  # finite capacity: the scenario's offloading rule (sb3_mat.uav.capacity)
+            return self._mean_task.outcome(dist2)
         dist2 = np.where(dist2 <= c.coverage_radius**2, dist2, np.inf)
         nearest = dist2.argmin(axis=1)  # (B, N)
         best2 = np.take_along_axis(dist2, nearest[:, None, :], axis=1)[:, 0]

@@ -11,7 +11,7 @@ from typer.core import TyperGroup
 from sb3_mat.uav.presets import DEFAULT_PRESET, presets
 from sb3_mat.zoo.errors import CliError, interrupt_on_sigterm, one_line_errors
 from sb3_mat.zoo.parsing import parse_kwargs, spread_values
-from sb3_mat.zoo.report import heldout_report, report_folders
+from sb3_mat.zoo.report import capacity_report, heldout_report, report_folders
 
 PRESETS = presets()
 
@@ -347,6 +347,7 @@ def run(
     report_folders(
         folders, out, seeds, episodes, 0, [3, 4], command, load_best=load_best, trusted=trusted, curve_folders=paper
     )
+    capacity_report(folders[0][1] if isinstance(folders, list) else folders, out, seeds, episodes, load_best, trusted)
     if heldout:
         anywhere = [("MAT on random layouts, from GREEDY", folder / "any")] if (folder / "any").is_dir() else []
         any_m = [("MAT on random layouts, RL only, any M", folder / "anym")] if (folder / "anym").is_dir() else []

@@ -236,3 +236,31 @@ def evaluate_runs(
     )
     typer.echo(summary["table"])
     typer.echo(f"wrote {out / ('results_' + env + '.json')} and figures in {out}")
+
+
+def capacity_report(
+    folder: Path, out: Path, seeds: int, episodes: int, load_best: bool, trusted: bool, factor: float = 1.0, m: int = 3
+) -> None:
+    """``make run``'s row of finite UAV capacity: the paper's layout with M = ``m`` UAVs at ``factor`` times a mean
+    slot's demand of one UAV's UEs (``offloading="matching"``), beside unlimited: RANDOM, GREEDY and the latest
+    ``seeds`` runs of ``folder`` (trained without capacity). Printed, appended to the report, and drawn."""
+    from sb3_mat.envs.registration import env_id
+    from sb3_mat.uav.capacity import capacity_rows, capacity_table, plot_capacity
+    from sb3_mat.zoo.runs import ALGO, get_latest_run_id
+
+    name = env_id(m)
+    runs = [folder / ALGO / f"{name}_{i}" for i in latest_ids(get_latest_run_id(folder / ALGO, name), seeds)]
+    rows, demand = capacity_rows(m, [factor], episodes, {None: runs} if runs else {}, best=load_best, trusted=trusted)
+    table = capacity_table(rows)
+    figure = f"capacity_M{m}.png"
+    plot_capacity(rows, [factor], out / figure)
+    section = (
+        f"\n## Finite UAV capacity ({name})\n\nEach UAV gives its UEs at most {factor:g} x {demand / 1e6:.1f} MHz a slot "
+        "(a mean slot's demand of one UAV's UEs under eq. 31), offloading by deferred acceptance "
+        f"(`uav_cpu_hz`, `offloading='matching'`, docs/MODEL.md); {episodes} episodes each; energy / RANDOM at the "
+        "same capacity; the UAVs' flight energy summed over the UAVs and the episode.\n\n"
+        f"{table}\n\n![capacity]({figure})\n"
+    )
+    with open(out / "report.md", "a") as f:
+        f.write(section)
+    typer.echo(f"\n{name} at finite capacity\n{table}\nappended it to {out / 'report.md'}")
