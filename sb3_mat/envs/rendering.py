@@ -24,6 +24,7 @@ def draw_scene(
     t: int,
     title: str | None = None,
     colorbar: bool = False,
+    legend: bool = True,
 ) -> None:
     """Draw one scene on a matplotlib ``Axes``.
 
@@ -35,6 +36,8 @@ def draw_scene(
     :param t: the current slot.
     :param title: the axes title; a default names the slot.
     :param colorbar: add a colour bar of the served counts.
+    :param legend: add the legend (:func:`scene_legend`) outside the area, below it; False for a figure that draws
+        one legend for all its panels.
     """
     from matplotlib.patches import Circle
 
@@ -57,7 +60,24 @@ def draw_scene(
         ax.plot(path[0, 0], path[0, 1], "s", color=color, ms=5, zorder=4)
         ax.plot(path[-1, 0], path[-1, 1], "^", color=color, ms=8, zorder=4, label=f"UAV {m}")
         ax.add_patch(Circle(tuple(path[-1]), config.coverage_radius, fill=False, ls="--", color=color, alpha=0.7))
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.6)
+    if legend:
+        ax.legend(*scene_legend(trajectory.shape[1]), loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=3, fontsize=7)
+
+
+def scene_legend(num_uavs: int) -> tuple[list[Any], list[str]]:
+    """The handles and labels of :func:`draw_scene`'s marks: each UAV's path, then its start, its end, its coverage
+    disk R^max at the end and the UEs (coloured by the times each was served)."""
+    from matplotlib.lines import Line2D
+
+    handles: list[Any] = [Line2D([], [], color=UAV_COLORS[m % len(UAV_COLORS)], lw=1.2) for m in range(num_uavs)]
+    labels = [f"UAV {m} path" for m in range(num_uavs)]
+    marks = (
+        (Line2D([], [], ls="", marker="s", color="0.3", ms=5), "start"),
+        (Line2D([], [], ls="", marker="^", color="0.3", ms=8), "end"),
+        (Line2D([], [], ls="--", color="0.3"), "coverage R^max at the end"),
+        (Line2D([], [], ls="", marker="o", color="tab:cyan", ms=5), "UE (colour: times served)"),
+    )
+    return handles + [h for h, _ in marks], labels + [label for _, label in marks]
 
 
 def render_frame(env: Any) -> np.ndarray | None:

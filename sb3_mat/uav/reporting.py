@@ -11,7 +11,7 @@ import numpy as np
 from sb3_mat.common.evaluation import mean_ci
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs.config import MecConfig
-from sb3_mat.envs.rendering import draw_scene
+from sb3_mat.envs.rendering import draw_scene, scene_legend
 from sb3_mat.uav.episodes import EpisodeMetrics
 
 # What the paper reports at t = T = 20 (docs/MODEL.md, read off its Figs 8-9).
@@ -104,7 +104,7 @@ def plot_metrics(results: list[EpisodeMetrics], path: Path, title: str) -> None:
     fig.savefig(path)
 
 
-TRAJECTORY_COLUMNS = 6  # panels per row of plot_trajectories
+TRAJECTORY_COLUMNS = 3  # panels per row of plot_trajectories
 
 
 def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Path, title: str) -> None:
@@ -121,13 +121,15 @@ def plot_trajectories(results: list[EpisodeMetrics], config: MecConfig, path: Pa
         name = textwrap.fill(result.name, 44)  # long labels on more lines, not over the next panel
         flown = np.linalg.norm(np.diff(result.trajectory[0], axis=0), axis=-1)  # (T, M), m per slot
         flight = sm.propulsion_energy(flown, config.slot_duration).sum(axis=0) / 1e3  # each UAV's, kJ
-        name += "\nflight energy (kJ), UAV 1..M: " + ", ".join(f"{e:.2f}" for e in flight)
-        draw_scene(ax, config, result.ue_positions, result.served[0], result.trajectory[0], t, title=name)
+        name += "\nflight energy (kJ), UAV 0, 1, ...: " + ", ".join(f"{e:.2f}" for e in flight)
+        draw_scene(ax, config, result.ue_positions, result.served[0], result.trajectory[0], t, title=name, legend=False)
     for ax in axes[len(results) :]:
         ax.set_axis_off()
     # the UEs' colours run over 0..T on every panel (draw_scene's vmin and vmax)
     bar = ScalarMappable(Normalize(0, config.num_slots), "viridis")
-    fig.colorbar(bar, ax=list(axes[: len(results)]), label="times served", fraction=0.02, pad=0.01)
+    fig.colorbar(bar, ax=list(axes[: len(results)]), label="times served S_n", fraction=0.02, pad=0.01)
+    handles, labels = scene_legend(config.num_uavs)
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 8), fontsize=9)
     fig.suptitle(title)
     fig.savefig(path)
 

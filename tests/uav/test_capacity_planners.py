@@ -58,7 +58,7 @@ def test_greedy_covers_only_what_each_uav_can_take():
     rng = np.random.default_rng(3)
     positions, served = rng.uniform(0, 100, (16, 3, 2)), np.zeros((16, 50))
     points, covered = planner.plan_batch(positions, served)
-    free_points, free_covered = GreedyPlanner(PAPER, UES).plan_batch(positions, served)
+    _, free_covered = GreedyPlanner(PAPER, UES).plan_batch(positions, served)
     assert covered.sum(axis=1).max() <= 3 * 2 < free_covered.sum(axis=1).max()  # at most two mean tasks a UAV
     # each covered UE lies within R^max of a chosen point
     for b in range(16):

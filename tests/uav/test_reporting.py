@@ -1,5 +1,7 @@
 """The report's verdict against the paper's figures."""
 
+import pytest
+
 
 def test_paper_level_line():
     from sb3_mat.uav.reporting import paper_level_line
@@ -13,7 +15,8 @@ def test_paper_level_line():
 
 
 def test_many_trajectory_panels_wrap_onto_rows(tmp_path, monkeypatch):
-    """Eight policies' episodes: two rows of six panels, the last four blank, one colour bar; a long label wraps."""
+    """Eight policies' episodes: three rows of three panels, the last blank, one colour bar and one legend; a long
+    label wraps."""
     import sb3_mat.uav.reporting as reporting
     from sb3_mat.envs import MecConfig, uav_mec_v0
     from sb3_mat.uav.baselines import make_baseline
@@ -32,6 +35,15 @@ def test_many_trajectory_panels_wrap_onto_rows(tmp_path, monkeypatch):
     assert (tmp_path / "eight.png").is_file()
     panels = [ax for ax in figures[0].axes if ax.get_label() != "<colorbar>"]
     grid = {ax.get_subplotspec().get_geometry()[:2] for ax in panels}
-    assert grid == {(2, 6)} and sum(ax.axison for ax in panels) == 8
-    titles = [ax.get_title() for ax in panels[:8]]
-    assert "\n" in titles[7] and titles[7].replace("\n", " ") == long.name and "\n" not in titles[0]
+    assert grid == {(3, 3)} and sum(ax.axison for ax in panels) == 8
+    titles = [ax.get_title().split("\nflight energy (kJ), UAV 0, 1, ...: ") for ax in panels[:8]]
+    assert "\n" in titles[7][0] and titles[7][0].replace("\n", " ") == long.name and "\n" not in titles[0][0]
+    # each UAV's flight energy, from its path, sums to what the env's info reported over the episode
+    assert sum(map(float, titles[0][1].split(", "))) == pytest.approx(flown.flight_energy.sum() / 1e3, abs=0.01)
+    (legend,) = figures[0].legends  # one legend for all panels, outside them
+    assert [t.get_text() for t in legend.get_texts()][-4:] == [
+        "start",
+        "end",
+        "coverage R^max at the end",
+        "UE (colour: times served)",
+    ]
