@@ -98,7 +98,8 @@ __all__ = [
 
 
 class InfeasibleTaskError(RuntimeError):
-    """A UE's task cannot finish within ``T^max`` by any option (possible only with a non-default config)."""
+    """A UE's task cannot finish within ``T^max`` by any option. MecConfig refuses a ``ue_cpu_hz`` too slow for the
+    largest task, so only rounding at that bound could raise it."""
 
 
 def infeasible_ue(

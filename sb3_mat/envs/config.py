@@ -80,7 +80,8 @@ class MecConfig:
     :param slot_duration: T^max, the length of a slot and the deadline of its task, s.
     :param task_kbits: ``(low, high)`` of D_n / 1000, drawn uniformly each slot, kilobits.
     :param cycles_per_bit: ``(low, high)`` of F_n / D_n, drawn uniformly each slot, cycles/bit.
-    :param ue_cpu_hz: f^l, the UE's local CPU frequency, Hz (the paper gives none).
+    :param ue_cpu_hz: f^l, the UE's local CPU frequency, Hz (the paper gives none); at least the largest task's cycles
+        per ``slot_duration``, so that every UE can always run its task itself.
     :param penalty: p, the penalty of a UAV that would leave the area or come too close, reward units.
     :param uav_energy_weight: w >= 0: each UAV's reward less ``w E^fly_m / E^hover``, its propulsion energy this slot
         (:func:`~sb3_mat.envs.system_model.propulsion_energy`, in ``info["flight_energy"]`` whatever w) over a
@@ -218,6 +219,13 @@ class MecConfig:
         self._check_view()
         self._check_starts()
         self._check_capacity()
+        need = 1000.0 * self.task_kbits[1] * self.cycles_per_bit[1] / self.slot_duration  # the largest task, locally
+        if self.ue_cpu_hz < need:
+            _fail(
+                "ue_cpu_hz", self.ue_cpu_hz, f">= {need:.4g} Hz: the largest task (task_kbits={self.task_kbits}, "
+                f"cycles_per_bit={self.cycles_per_bit}) must run locally within slot_duration={self.slot_duration:g} s, "
+                "so that a UE no UAV takes can always run its task"
+            )  # fmt: skip
 
     def _check_capacity(self) -> None:
         cap, (lo, hi) = self.uav_cpu_hz, BOUNDS["uav_cpu_hz"]

@@ -63,7 +63,7 @@ J: Zeng et al. 2019's rotary-wing model), ``cpu_hz`` (the Hz this UAV gave the U
 :class:`~sb3_mat.envs.config.MecConfig`, or any of its fields as keywords (``num_uavs=3``, ``num_ues=80``, ...; its
 docstring lists them with their bounds); ``backend="numpy"`` runs the slot equation by equation (the reference of
 the fused numba slot). ``reset(seed, options)`` takes ``options={"ue_positions": array (N, 2)}`` to place the UEs.
-A ``step`` or ``reset`` that raises (bad actions or options, an infeasible task) leaves the env as it was.
+A ``step`` or ``reset`` that raises (bad actions or options) leaves the env as it was.
 
 ## Version history
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from sb3_mat.envs import uav_mec_v0
@@ -37,6 +37,11 @@ def configs(draw) -> MecConfig:
     fields["min_separation"] = draw(st.floats(0.0, 0.01)) * fields["side_length"]  # below the default starts' gaps
     fields["task_kbits"] = _pair(draw, "task_kbits")
     fields["cycles_per_bit"] = _pair(draw, "cycles_per_bit")
+    # a UE CPU fast enough for the largest task within a slot (MecConfig refuses a slower one)
+    need = 1000.0 * fields["task_kbits"][1] * fields["cycles_per_bit"][1] / fields["slot_duration"]
+    lo, hi = BOUNDS["ue_cpu_hz"]
+    assume(need <= hi)
+    fields["ue_cpu_hz"] = min(hi, max(need, float(10 ** draw(st.floats(math.log10(max(lo, need)), math.log10(hi))))))
     return MecConfig(
         num_uavs=draw(st.integers(1, 4)),
         num_ues=draw(st.integers(1, 30)),
@@ -63,7 +68,7 @@ def _episode(config: MecConfig, backend: str, actions: np.ndarray):
 def _outcome(config: MecConfig, backend: str, actions: np.ndarray):
     try:
         return _episode(config, backend, actions)
-    except InfeasibleTaskError as err:  # a task no option finishes in time: both backends must say so, of the same UE
+    except InfeasibleTaskError as err:  # only at the bound of ue_cpu_hz, by rounding: both backends must say so, of one UE
         return str(err).split(":")[0]
 
 

@@ -11,9 +11,8 @@ EAST = np.array([-1.0, 1.0], np.float32)  # polar: heading 0, the full 20 m
 
 @pytest.fixture(params=uav_mec_v0.BACKENDS)
 def twins(request):
-    """Two identical envs: a 1 MHz UE CPU cannot finish a task locally, so the UE needs the UAV within 20 m; the
-    UAV starts 15 m from it (a stay is feasible), and one move east puts it 35 m away (infeasible)."""
-    kwargs = dict(num_uavs=1, num_ues=1, ue_cpu_hz=1e6, uav_starts=[(65.0, 50.0)])
+    """Two identical envs: one UAV 15 m east of one UE."""
+    kwargs = dict(num_uavs=1, num_ues=1, uav_starts=[(65.0, 50.0)])
     envs = [uav_mec_v0.parallel_env(backend=request.param, **kwargs) for _ in range(2)]
     for env in envs:
         env.reset(seed=3, options={"ue_positions": np.array([[50.0, 50.0]])})
@@ -32,11 +31,12 @@ def test_refused_steps_leave_the_env_as_it_was(twins):
     env, twin = twins
     with pytest.raises(ValueError, match="NaN"):
         env.step({"uav_0": np.array([np.nan, 0.0], np.float32)})
-    with pytest.raises(uav_mec_v0.InfeasibleTaskError, match="UE 0"):
-        env.step({"uav_0": EAST})
+    with pytest.raises(ValueError):
+        env.step({"uav_0": np.array([0.0, 1.0, 2.0], np.float32)})  # three numbers for a 2-d action
     np.testing.assert_array_equal(env.positions, twin.positions)
     for _ in range(3):  # the task draws of the next slots are the twin's: the RNG did not move
         same_step(env, twin, STAY)
+    same_step(env, twin, EAST)
 
 
 def test_a_refused_reset_keeps_the_rng_and_the_layout(twins):

@@ -7,6 +7,7 @@ import pytest
 
 from sb3_mat.envs import system_model as sm
 from sb3_mat.envs import uav_mec_v0
+from sb3_mat.envs.config import MecConfig
 
 # Table III constants, written out here independently of the package.
 B = 10e6  # Hz
@@ -140,12 +141,16 @@ def test_cpu_allocation_meets_deadline():
     assert f[0, 0] == pytest.approx(2.28e7 / (1.0 - 0.0228))
 
 
-def test_infeasible_task_raises(backend):
-    # A 1 MHz UE CPU needs 22.8 s for the task, and the only UAV is out of range.
-    env = fixed_task_env(backend, num_uavs=1, num_ues=1, ue_cpu_hz=1e6, uav_starts=[(0.0, 0.0)])
-    env.reset(seed=0, options={"ue_positions": np.array([[100.0, 100.0]])})
-    with pytest.raises(uav_mec_v0.InfeasibleTaskError, match="UE 0"):
-        env.step({"uav_0": np.array([0.0, STAY], np.float32)})
+def test_a_ue_cpu_too_slow_for_the_largest_task_is_refused_at_config_time():
+    # the largest task: 14 kbits x 2000 cycles/bit = 2.8e7 cycles, which must run within T^max = 1 s locally
+    MecConfig(ue_cpu_hz=2.8e7)  # exactly in time: accepted
+    with pytest.raises(ValueError) as err:
+        MecConfig(ue_cpu_hz=2.7e7)
+    message = str(err.value)
+    assert message.startswith("MecConfig.ue_cpu_hz=27000000.0 is invalid: allowed >= 2.8e+07 Hz") and "\n" not in message
+    assert "task_kbits=(10.0, 14.0)" in message and "slot_duration=1 s" in message
+    with pytest.raises(ValueError, match=r"ue_cpu_hz=50000000\.0 is invalid: allowed >= 5\.6e"):
+        MecConfig(ue_cpu_hz=5e7, slot_duration=0.5)  # the same task in half the time needs 56 MHz
 
 
 def test_action_mapping():
