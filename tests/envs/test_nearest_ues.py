@@ -147,7 +147,16 @@ def test_an_rl_any_reach_run_flies_held_out_layouts_of_another_n_and_m(tmp_path)
                                figures=0, load_best=False)  # fmt: skip
     assert summary["env"] == "UavMec-M4-random-v0-N25"
     flown = summary["results"][f"MAT {tmp_path.name}/{run.name}, trained with M = 3"]
-    assert 0 < flown["fairness_ue"][0] <= 1 and flown["penalties"][0] >= 0
+    # the same flight by the tests' own loop: the run's shared actor on 4 UAVs over layout 0's 25 UEs
+    from sb3_mat import MAT
+    from sb3_mat.envs import make_vec_env
+    from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS
+    from sb3_mat.zoo.runs import load_env_config
+    from tests.own_flight import own_fairness
+
+    config = load_env_config(run, "UavMec-M3-random-v0").as_evaluated().replace(num_uavs=4, uav_starts=None, num_ues=25)
+    model = MAT.load(run / "UavMec-M3-random-v0.zip").with_agents(make_vec_env(1, seed=0, config=config))
+    assert flown["fairness_ue"][0] == pytest.approx(own_fairness(model, config, HELDOUT_LAYOUT_SEEDS[0]), abs=1e-12)
 
 
 def test_critic_reach_by_hand():

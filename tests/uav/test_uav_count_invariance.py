@@ -124,9 +124,19 @@ def test_a_run_on_three_uavs_flies_four_on_held_out_layouts(tmp_path):
                 threads=1, checkpoint_every=0, hyperparams={"learning_starts": 20})  # fmt: skip
     summary = evaluate_heldout([run], tmp_path / "held", layouts=1, baselines=("GREEDY",), num_uavs=4, figures=1)
     assert summary["env"] == "UavMec-M4-random-v0"
+    from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS
+
     data = json.loads((tmp_path / "held" / "heldout_UavMec-M4-random-v0.json").read_text())
     flown = data["results"][f"MAT {tmp_path.name}/{run.name}, trained with M = 3"]
-    assert len(flown["fairness_ue"]) == 1 and 0 < flown["fairness_ue"][0] <= 1
+    from sb3_mat import MAT
+    from sb3_mat.envs import make_vec_env
+    from sb3_mat.zoo.runs import load_env_config
+    from tests.own_flight import own_fairness
+
+    flying = load_env_config(run, "UavMec-M3-random-v0").as_evaluated().replace(num_uavs=4, uav_starts=None)
+    model = MAT.load(run / "best_model.zip").with_agents(make_vec_env(1, seed=0, config=flying))
+    assert len(flown["fairness_ue"]) == 1  # the same flight by the tests' own loop and Jain's formula:
+    assert flown["fairness_ue"][0] == pytest.approx(own_fairness(model, flying, HELDOUT_LAYOUT_SEEDS[0]), abs=1e-12)
     # GREEDY flies the 4-UAV scenario: the same figure as planning it from scratch
     from sb3_mat.uav.baselines import GreedyPlanner
     from sb3_mat.uav.episodes import HELDOUT_LAYOUT_SEEDS, layout_for_seed, run_episodes

@@ -60,7 +60,13 @@ def test_a_two_trial_optuna_sweep_with_asha_on_a_local_ray(tmp_path):
         run = tmp_path / "tiny" / "mat" / trial["run"].rsplit("/", 1)[-1]
         assert (run / "UavMec-M2-v0.zip").is_file() and (run / "evaluations.npz").is_file()
         assert load_env_config(run, "UavMec-M2-v0").num_ues == 7  # the scenario of env_kwargs, trained and scored
-        assert 0 < trial["fairness_ue"] <= 1 and trial["energy_ratio"] > 0
+        # the trial's score is its best model flown on seeds 0 and 1: the same by the tests' own loop
+        from sb3_mat import MAT
+        from tests.own_flight import own_fairness
+
+        flying, model = load_env_config(run, "UavMec-M2-v0").as_evaluated(), MAT.load(run / "best_model.zip")
+        own = np.mean([own_fairness(model, flying, seed) for seed in (0, 1)])
+        assert trial["fairness_ue"] == pytest.approx(own, abs=1e-12) and trial["energy_ratio"] > 0
     saved = json.loads((tmp_path / "sweep_UavMec-M2-v0.json").read_text())
     assert saved["summary"] == json.loads(json.dumps(out["summary"]))
     assert (tmp_path / "sweep_UavMec-M2-v0.png").read_bytes()[:4] == b"\x89PNG"
