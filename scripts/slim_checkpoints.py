@@ -72,6 +72,7 @@ def slim(run: Path, keep: str | None, policy_only: bool) -> None:
             continue
         model = MAT.load(path, env=env, device="cpu")
         tmp = path.with_suffix(".slim.zip")
+        model.tensorboard_log = None  # where the run logged: a path of the machine that trained it, not shipped
         model.save(tmp, optimizers=False, policy_only=policy_only)
         obs = env.reset()
         slim_model = MAT.load(tmp, env=env, device="cpu")  # as deployed: deterministic (the running average, if any)

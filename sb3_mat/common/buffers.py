@@ -293,4 +293,14 @@ class MultiAgentReplayBuffer(ReplayBuffer):
         )
 
 
+def __getattr__(name: str) -> object:
+    """Checkpoints saved before the prioritized buffer moved to :mod:`sb3_mat.common.prioritized` name its class here
+    (SB3's full load unpickles ``replay_buffer_class`` by module and name): the same class."""
+    if name == "PrioritizedMultiAgentReplayBuffer":
+        from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
+
+        return PrioritizedMultiAgentReplayBuffer
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = ["MultiAgentReplayBuffer", "MultiAgentReplayBufferSamples"]

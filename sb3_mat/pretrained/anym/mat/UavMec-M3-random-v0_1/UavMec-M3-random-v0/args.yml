@@ -1,18 +1,22 @@
 - - algo
   - mat
 - - checkpoint_every
-  - 100
+  - 38
 - - env
   - UavMec-M3-random-v0
+- - env_kwargs
+  - {}
 - - episodes
-  - 4000
+  - 1500
 - - eval_episodes
   - 5
 - - eval_every
-  - 25
+  - 100
 - - folder
-  - runs/n8-s0
+  - sb3_mat/pretrained/anym
+- - hyperparams
+  - {}
 - - preset
-  - rl-any-episode-n8
+  - mat-any
 - - seed
   - 0

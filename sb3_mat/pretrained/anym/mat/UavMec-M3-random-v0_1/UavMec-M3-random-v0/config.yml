@@ -8,12 +8,11 @@
   - obs_coverage: true
     obs_time: true
     action_encoding: cartesian
+    reward_horizon: episode
     fairness_exponent: 4.0
+    saving_exponent: 3.0
     obs_served: false
     obs_others: probes
-    obs_nearest_ues: 24
-    reward_horizon: episode
-    reward_energy_exponent: 3.0
 - - gamma
   - 0.99
 - - gradient_steps
@@ -23,7 +22,7 @@
 - - learning_starts
   - 2000
 - - n_timesteps
-  - 240000
+  - 90000
 - - noise_decay
   - 0.995
 - - noise_decay_unit
@@ -33,9 +32,11 @@
 - - noise_sigma
   - 0.3
 - - num_envs
-  - 8
+  - 4
 - - parameter_noise
   - true
+- - policy_average
+  - 0.001
 - - policy_delay
   - 2
 - - policy_kwargs
@@ -50,7 +51,6 @@
     n_critics: 2
     critic_layer_norm: true
     waypoint_relative: true
-    actor_agent_id: false
     set_encoder:
       tokens:
       - - 103
@@ -173,6 +173,11 @@
         - 220
         - 221
         - 222
+      - - 223
+        - 224
+        - 225
+        - 226
+        - 227
       context:
       - 0
       - 1
@@ -336,6 +341,8 @@
         - 214
       - - 218
         - 219
+      - - 223
+        - 224
       features:
       - - 105
         - 106
@@ -409,23 +416,25 @@
       - - 220
         - 221
         - 222
-      weight: 1
-      covered: 2
+      - - 225
+        - 226
+        - 227
       radius: 0.2
       reach: 0.2
       softness: 0.02
+    actor_agent_id: false
     waypoint_reach: 0.2
     action_encoding: cartesian
     num_agents: 3
 - - preset
-  - rl-any-episode-n8
+  - mat-any
 - - prioritized
   - true
 - - replay_buffer_kwargs
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    reward_scale: 0.04
+    normalize_reward: true
     num_agents: 3
     gamma: 0.99
 - - reward_centering
@@ -436,5 +445,3 @@
   - 0.2
 - - tau
   - 0.01
-- - train_freq
-  - 1

@@ -45,7 +45,7 @@
 - - obs_coverage
   - true
 - - obs_nearest_ues
-  - 24
+  - 25
 - - obs_others
   - probes
 - - obs_relative_ues
@@ -60,12 +60,12 @@
   - 10.0
 - - random_starts
   - 0.0
-- - reward_credit
-  - shared
 - - reward_energy_exponent
-  - 3.0
+  - 1.0
 - - reward_horizon
   - episode
+- - saving_exponent
+  - 3.0
 - - side_length
   - 100.0
 - - slot_duration
@@ -75,6 +75,8 @@
     - 14.0
 - - tx_power
   - 0.1
+- - uav_energy_weight
+  - 0.0
 - - uav_starts
   - null
 - - ue_cpu_hz

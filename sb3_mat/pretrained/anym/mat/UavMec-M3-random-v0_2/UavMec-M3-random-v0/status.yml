@@ -1,6 +1,6 @@
 - - n_timesteps
-  - 240000
+  - 90000
 - - status
   - finished
 - - timesteps
-  - 240000
+  - 90000

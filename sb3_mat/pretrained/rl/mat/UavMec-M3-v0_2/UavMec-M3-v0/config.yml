@@ -8,13 +8,9 @@
   - obs_coverage: true
     obs_time: true
     action_encoding: cartesian
-    fairness_exponent: 2.95
-    obs_nearest_ues: 24
     reward_horizon: episode
-    reward_energy_exponent: 4.0
-    fairness_schedule:
-    - 4.0
-    - 125
+    fairness_exponent: 4.0
+    saving_exponent: 3.0
 - - gamma
   - 0.99
 - - gradient_steps
@@ -24,7 +20,7 @@
 - - learning_starts
   - 2000
 - - n_timesteps
-  - 180000
+  - 90000
 - - noise_decay
   - 0.995
 - - noise_decay_unit
@@ -175,6 +171,11 @@
         - 245
         - 246
         - 247
+      - - 248
+        - 249
+        - 250
+        - 251
+        - 252
       context:
       - 0
       - 1
@@ -363,6 +364,8 @@
         - 239
       - - 243
         - 244
+      - - 248
+        - 249
       features:
       - - 130
         - 131
@@ -436,6 +439,9 @@
       - - 245
         - 246
         - 247
+      - - 250
+        - 251
+        - 252
       radius: 0.2
       reach: 0.2
       softness: 0.02
@@ -443,14 +449,14 @@
     action_encoding: cartesian
     num_agents: 3
 - - preset
-  - rl-reach
+  - mat
 - - prioritized
   - true
 - - replay_buffer_kwargs
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    reward_scale: 0.04
+    normalize_reward: true
     num_agents: 3
     gamma: 0.99
 - - reward_centering
@@ -461,5 +467,3 @@
   - 0.2
 - - tau
   - 0.01
-- - train_freq
-  - 1

@@ -23,10 +23,9 @@
 - - energy_exponent
   - 3.0
 - - fairness_exponent
-  - 2.95
+  - 4.0
 - - fairness_schedule
-  - - 4.0
-    - 125
+  - null
 - - g0
   - 0.000142
 - - layout_seed
@@ -46,7 +45,7 @@
 - - obs_coverage
   - true
 - - obs_nearest_ues
-  - 24
+  - 25
 - - obs_others
   - list
 - - obs_relative_ues
@@ -61,12 +60,12 @@
   - 10.0
 - - random_starts
   - 0.0
-- - reward_credit
-  - shared
 - - reward_energy_exponent
-  - 4.0
+  - 1.0
 - - reward_horizon
   - episode
+- - saving_exponent
+  - 3.0
 - - side_length
   - 100.0
 - - slot_duration

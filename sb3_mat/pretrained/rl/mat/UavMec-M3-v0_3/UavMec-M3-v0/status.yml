@@ -1,6 +1,6 @@
 - - n_timesteps
-  - 180000
+  - 90000
 - - status
   - finished
 - - timesteps
-  - 180000
+  - 90000

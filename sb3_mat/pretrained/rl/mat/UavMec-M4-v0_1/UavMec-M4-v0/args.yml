@@ -1,12 +1,22 @@
 - - algo
   - mat
 - - checkpoint_every
-  - 100
+  - 38
 - - env
   - UavMec-M4-v0
+- - env_kwargs
+  - {}
+- - episodes
+  - 1500
 - - eval_episodes
   - 5
 - - eval_every
-  - 25
+  - 100
+- - folder
+  - sb3_mat/pretrained/rl
+- - hyperparams
+  - {}
+- - preset
+  - mat
 - - seed
   - 0

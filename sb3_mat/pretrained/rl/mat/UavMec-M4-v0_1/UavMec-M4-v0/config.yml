@@ -8,20 +8,19 @@
   - obs_coverage: true
     obs_time: true
     action_encoding: cartesian
-    fairness_exponent: 4.0
-    obs_nearest_ues: 24
     reward_horizon: episode
-    reward_energy_exponent: 3.0
+    fairness_exponent: 4.0
+    saving_exponent: 3.0
 - - gamma
   - 0.99
 - - gradient_steps
-  - 1
+  - 2
 - - learning_rate
   - 0.001
 - - learning_starts
   - 2000
 - - n_timesteps
-  - 160000
+  - 120000
 - - noise_decay
   - 0.995
 - - noise_decay_unit
@@ -32,6 +31,10 @@
   - 0.3
 - - num_envs
   - 4
+- - parameter_noise
+  - true
+- - policy_average
+  - 0.001
 - - policy_delay
   - 2
 - - policy_kwargs
@@ -168,6 +171,11 @@
         - 249
         - 250
         - 251
+      - - 252
+        - 253
+        - 254
+        - 255
+        - 256
       context:
       - 0
       - 1
@@ -360,6 +368,8 @@
         - 243
       - - 247
         - 248
+      - - 252
+        - 253
       features:
       - - 134
         - 135
@@ -433,6 +443,9 @@
       - - 249
         - 250
         - 251
+      - - 254
+        - 255
+        - 256
       radius: 0.2
       reach: 0.2
       softness: 0.02
@@ -440,15 +453,16 @@
     action_encoding: cartesian
     num_agents: 4
 - - preset
-  - rl-reach
+  - mat
 - - prioritized
   - true
 - - replay_buffer_kwargs
   - alpha: 0.6
     beta: 0.4
     epsilon: 0.001
-    reward_scale: 0.04
+    normalize_reward: true
     num_agents: 4
+    gamma: 0.99
 - - reward_centering
   - 0.001
 - - target_noise_clip
@@ -457,5 +471,3 @@
   - 0.2
 - - tau
   - 0.01
-- - train_freq
-  - 1

@@ -24,6 +24,8 @@
   - 3.0
 - - fairness_exponent
   - 4.0
+- - fairness_schedule
+  - null
 - - g0
   - 0.000142
 - - layout_seed
@@ -43,7 +45,7 @@
 - - obs_coverage
   - true
 - - obs_nearest_ues
-  - 24
+  - 25
 - - obs_others
   - list
 - - obs_relative_ues
@@ -58,12 +60,12 @@
   - 10.0
 - - random_starts
   - 0.0
-- - reward_credit
-  - shared
 - - reward_energy_exponent
-  - 3.0
+  - 1.0
 - - reward_horizon
   - episode
+- - saving_exponent
+  - 3.0
 - - side_length
   - 100.0
 - - slot_duration

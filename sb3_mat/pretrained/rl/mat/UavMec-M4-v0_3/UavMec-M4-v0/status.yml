@@ -1,6 +1,6 @@
 - - n_timesteps
-  - 160000
+  - 120000
 - - status
   - finished
 - - timesteps
-  - 160000
+  - 120000
