@@ -135,3 +135,13 @@ def test_bad_buffer_settings(kw, match):
         make(**kw)
     with pytest.raises(ValueError, match="multiple of num_agents"):
         PrioritizedMultiAgentReplayBuffer(8, OBS, ACT, n_envs=3, num_agents=2)
+
+
+def test_a_checkpoint_naming_the_prioritized_buffer_by_its_old_module_unpickles_to_it():
+    """Runs saved before the class moved to sb3_mat.common.prioritized pickle it as sb3_mat.common.buffers's."""
+    import pickle
+
+    from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
+
+    old = pickle.dumps(PrioritizedMultiAgentReplayBuffer, protocol=0).replace(  # a GLOBAL opcode: module, nameb"sb3_mat.common.prioritized", b"sb3_mat.common.buffers")
+    assert b"sb3_mat.common.buffers" in old and pickle.loads(old) is PrioritizedMultiAgentReplayBuffer
