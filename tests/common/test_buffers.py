@@ -143,5 +143,6 @@ def test_a_checkpoint_naming_the_prioritized_buffer_by_its_old_module_unpickles_
 
     from sb3_mat.common.prioritized import PrioritizedMultiAgentReplayBuffer
 
-    old = pickle.dumps(PrioritizedMultiAgentReplayBuffer, protocol=0).replace(  # a GLOBAL opcode: module, nameb"sb3_mat.common.prioritized", b"sb3_mat.common.buffers")
+    pickled = pickle.dumps(PrioritizedMultiAgentReplayBuffer, protocol=0)  # a GLOBAL opcode: module and name as text
+    old = pickled.replace(b"sb3_mat.common.prioritized", b"sb3_mat.common.buffers")
     assert b"sb3_mat.common.buffers" in old and pickle.loads(old) is PrioritizedMultiAgentReplayBuffer
