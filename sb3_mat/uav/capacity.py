@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from sb3_mat.envs import fast_slot
 from sb3_mat.envs import system_model as sm
@@ -126,7 +127,7 @@ def capacity_rows(
     base = MecConfig(num_uavs=num_uavs, offloading="matching")
     demand, trained = mean_demand(base), trained or {}
     rows: Rows = {}
-    for factor in [None, *capacities]:
+    for factor in tqdm([None, *capacities], desc="capacities", unit="capacity", leave=False, disable=None):
         config = base if factor is None else base.replace(uav_cpu_hz=factor * demand)
         ues = layout_of(config)
         random = run_episodes(make_baseline("RANDOM", config, ues, seed=0), config, episodes, seed=0, name="RANDOM")

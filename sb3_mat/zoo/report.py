@@ -250,6 +250,7 @@ def capacity_report(
 
     name = env_id(m)
     runs = [folder / ALGO / f"{name}_{i}" for i in latest_ids(get_latest_run_id(folder / ALGO, name), seeds)]
+    typer.echo(f"\nflying {name} at finite UAV capacity: RANDOM, GREEDY and {len(runs)} runs, {episodes} episodes each")
     rows, demand = capacity_rows(m, [factor], episodes, {None: runs} if runs else {}, best=load_best, trusted=trusted)
     table = capacity_table(rows)
     figure = f"capacity_M{m}.png"
