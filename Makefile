@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean
+.PHONY: run test lint bench mutate clean
 
 # Torch first, pinned: the CPU build of 2.13.0 lies on this machine's disk, and
 # letting a dependency pick torch would pull a multi-GB CUDA build.
@@ -27,6 +27,10 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_env.py
 	$(BIN)/python scripts/bench_train.py
+
+mutate: $(STAMP)  # mutation testing of the core modules (pyproject's [tool.mutmut]; long: not part of make test)
+	$(BIN)/mutmut run
+	$(BIN)/mutmut results
 
 clean:
 	rm -rf $(VENV) build *.egg-info
