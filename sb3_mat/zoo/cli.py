@@ -24,8 +24,21 @@ class _Commands(TyperGroup):
     def parse_args(self, ctx: Any, args: list[str]) -> list[str]:  # ctx: click's Context (typer vendors click)
         return super().parse_args(ctx, spread_values(args))
 
+    def format_commands(self, ctx: Any, formatter: Any) -> None:
+        """Each command's first sentence in full, wrapped (click cuts it at one line, ending in '...')."""
+        rows = [(name, cmd.get_short_help_str(limit=1000)) for name, cmd in self.commands.items() if not cmd.hidden]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
 
-app = typer.Typer(cls=_Commands, add_completion=False, no_args_is_help=True, help="MAT for multi-UAV mobile edge computing.")
+
+# rich_markup_mode=None: click's plain help, which wraps cleanly at the terminal's width (rich's boxed tables cut cells)
+app = typer.Typer(
+    cls=_Commands,
+    add_completion=False,
+    no_args_is_help=True,
+    rich_markup_mode=None,
+    help="MAT for multi-UAV mobile edge computing.",
+)
 
 
 @app.callback()

@@ -6,6 +6,7 @@ import zipfile
 
 import numpy as np
 import pytest
+import typer
 from typer.testing import CliRunner
 
 from sb3_mat.zoo.cli import app
@@ -622,3 +623,19 @@ def test_bad_train_arguments_are_refused_before_torch_is_imported(args):
     status, line = out.strip().splitlines()
     assert status == "2 False False", out
     assert line.startswith("error: ") and "allowed" in line, line
+
+
+@pytest.mark.parametrize("command", ["", "train", "evaluate", "sweep", "reproduce", "run", "rollout", "presets", "pretrained"])
+def test_help_wraps_at_80_columns(command):
+    """Every command's --help fits an 80-column terminal and cuts no text short (rich's boxed tables ended cells in
+    an ellipsis)."""
+    args = [command, "--help"] if command else ["--help"]
+    result = runner.invoke(app, args, prog_name="sb3-mat", terminal_width=80, env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert max(map(len, lines)) <= 80, max(lines, key=len)
+    assert "…" not in result.output and "Usage: sb3-mat" in result.output
+    if not command:  # the command list gives each command's first sentence whole (click cut it at one line)
+        words = " ".join(result.output.split())
+        for name, cmd in typer.main.get_command(app).commands.items():
+            assert f"{name} {cmd.get_short_help_str(limit=1000)}" in words, name
