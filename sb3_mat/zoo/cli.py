@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
-from typer.core import TyperGroup
 
 from sb3_mat.uav.presets import DEFAULT_PRESET, presets
 from sb3_mat.zoo.errors import CliError, interrupt_on_sigterm, one_line_errors
-from sb3_mat.zoo.parsing import parse_kwargs, spread_values
+from sb3_mat.zoo.parsing import Commands, parse_kwargs
 from sb3_mat.zoo.report import capacity_report, heldout_report, report_folders
 
 PRESETS = presets()
@@ -18,22 +17,9 @@ PRESETS = presets()
 PRESET_HELP = f"hyperparameters: one of {sorted(PRESETS)} (default {DEFAULT_PRESET!r})"
 
 
-class _Commands(TyperGroup):
-    """The commands, reading rl-zoo3's ``--env-kwargs a:1 b:2`` (several values after one flag) as well."""
-
-    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:  # ctx: click's Context (typer vendors click)
-        return super().parse_args(ctx, spread_values(args))
-
-    def format_commands(self, ctx: Any, formatter: Any) -> None:
-        """Each command's first sentence in full, wrapped (click cuts it at one line, ending in '...')."""
-        rows = [(name, cmd.get_short_help_str(limit=1000)) for name, cmd in self.commands.items() if not cmd.hidden]
-        with formatter.section("Commands"):
-            formatter.write_dl(rows)
-
-
 # rich_markup_mode=None: click's plain help, which wraps cleanly at the terminal's width (rich's boxed tables cut cells)
 app = typer.Typer(
-    cls=_Commands,
+    cls=Commands,
     add_completion=False,
     no_args_is_help=True,
     rich_markup_mode=None,

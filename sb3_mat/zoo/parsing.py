@@ -7,6 +7,8 @@ import re
 from collections.abc import Sequence
 from typing import Any
 
+from typer.core import TyperGroup
+
 SEARCH_KINDS = ("loguniform", "uniform", "int", "choice")
 SCIENTIFIC = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+$")
 
@@ -98,9 +100,23 @@ def parse_variants(items: Sequence[str]) -> dict[str, dict[str, Any]]:
 __all__ = [
     "MULTI_VALUE_FLAGS",
     "SEARCH_KINDS",
+    "Commands",
     "parse_assignments",
     "parse_kwargs",
     "parse_search",
     "parse_variants",
     "spread_values",
 ]
+
+
+class Commands(TyperGroup):
+    """The commands, reading rl-zoo3's ``--env-kwargs a:1 b:2`` (several values after one flag) as well."""
+
+    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:  # ctx: click's Context (typer vendors click)
+        return super().parse_args(ctx, spread_values(args))
+
+    def format_commands(self, ctx: Any, formatter: Any) -> None:
+        """Each command's first sentence in full, wrapped (click cuts it at one line, ending in '...')."""
+        rows = [(name, cmd.get_short_help_str(limit=1000)) for name, cmd in self.commands.items() if not cmd.hidden]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
