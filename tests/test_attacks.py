@@ -53,6 +53,21 @@ def test_an_oversized_data_entry_is_refused(model, tmp_path, monkeypatch):
     one_line(err)
 
 
+@pytest.mark.parametrize("name", ["../policy.pth", "/policy.pth", "sub\\..\\policy.pth"])
+def test_a_member_named_as_a_path_outside_the_archive_is_named(model, tmp_path, name):
+    """A checkpoint whose member is renamed to a path outside the archive is refused naming that entry (it was "cannot
+    be loaded as a MAT model: 'policy.optimizer'")."""
+    path, bad = tmp_path / "model.zip", tmp_path / "bad.zip"
+    model.save(path)
+    with zipfile.ZipFile(path) as src, zipfile.ZipFile(bad, "w") as dst:
+        for info in src.infolist():
+            dst.writestr(name if info.filename == "policy.pth" else info.filename, src.read(info))
+    with pytest.raises(ValueError, match=r"holds an entry named .*policy\.pth.*, a path outside the archive") as err:
+        load_mat(bad, model.env)
+    one_line(err)
+    load_mat(path, model.env)  # the same members under their own names load
+
+
 def replay_file(model, tmp_path, **changes):
     """The model's saved replay buffer with entries replaced (or added), as a new .npz."""
     path = tmp_path / "buffer.npz"

@@ -30,6 +30,12 @@ def check_zip_sizes(path: str | os.PathLike, limits: Mapping[str, int] | None = 
         members = archive.infolist()
     total = 0
     for info in members:
+        name = info.filename
+        if name.startswith(("/", "\\")) or "\\" in name or ".." in name.split("/") or ":" in name:
+            raise ValueError(
+                f"{path} holds an entry named {short_repr(name)}, a path outside the archive: allowed plain names "
+                "(as 'data', 'policy.pth'); the file was crafted or damaged"
+            )
         if limits is not None:
             if info.filename not in limits:
                 allowed = ", ".join(sorted(limits))
