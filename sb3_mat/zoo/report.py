@@ -148,7 +148,9 @@ def heldout_report(
         )
         typer.echo(f"\n{summary['table']}")
         figure = f"heldout/heldout_{summary['env']}_layout0.png"
-        section = f"## Layouts never seen: {summary['env']}\n\n{summary['table']}\n"
+        whole = f"heldout/heldout_{summary['env']}.md"  # per layout, and who is served: beside the report
+        (out / whole).write_text(summary["table"] + "\n")
+        section = f"## Layouts never seen: {summary['env']}\n\n{summary['means']}\n\nPer layout: [{whole}]({whole}).\n"
         if refined:
             section += "\n"
             for suffix, knobs in zip(refined_suffixes(len(refinements)), refinements, strict=True):

@@ -422,6 +422,11 @@ def test_run_appends_the_held_out_layouts_to_the_report(trained, tmp_path):
     assert report.startswith("# report\n") and "## Layouts never seen: UavMec-M2-random-v0" in report
     assert "| MAT, RL only (UavMec-M2-v0_1) |" in report and "| MAT, RL only (UavMec-M2-v0_2) |" in report
     assert "| GREEDY |" in report and (tmp_path / "heldout" / "heldout_UavMec-M2-random-v0_layout0.png").is_file()
+    # the report holds the means; the per-layout table and who is served are in the linked file beside it
+    assert "on each held-out layout" not in report and "Who is served" not in report
+    assert "[heldout/heldout_UavMec-M2-random-v0.md](heldout/heldout_UavMec-M2-random-v0.md)" in report
+    whole = (tmp_path / "heldout" / "heldout_UavMec-M2-random-v0.md").read_text()
+    assert "on each held-out layout" in whole and "| MAT, RL only (UavMec-M2-v0_2) |" in whole
 
 
 def test_train_takes_rl_zoo3_env_kwargs_and_hyperparams(tmp_path):
