@@ -21,7 +21,6 @@ class SumTrees:
     """
 
     def __init__(self, num_trees: int, capacity: int) -> None:
-        self.capacity = capacity
         self.size = 1 << max(0, int(capacity - 1).bit_length())
         self.depth = self.size.bit_length() - 1
         self.tree = np.zeros((num_trees, 2 * self.size))

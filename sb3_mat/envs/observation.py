@@ -127,12 +127,10 @@ def coverage_block(
     with ``obs_others="probes"`` then each probe's crowding by the other UAVs and the own load's f^u weight."""
     m = c.num_uavs
     points = sm.coverage_points(positions, c.max_flight, c.coverage_rings, c.coverage_directions)  # (M, P, 2)
-    probes = sm.coverage_features(
-        positions, ue_positions, served, c.coverage_radius, c.side_length, c.max_flight, points=points
-    )
+    probes = sm.coverage_features(points, ue_positions, served, c.coverage_radius, c.side_length)
     others = (positions[None, :, :] - positions[:, None, :]) / c.side_length  # (M, M, 2): j seen from m
     parts = [probes, others[~np.eye(m, dtype=bool)].reshape(m, -1)]
     if c.obs_others == "probes":  # the same probe points
-        parts.append(sm.crowding(positions, c.coverage_radius, c.max_flight, points=points))
+        parts.append(sm.crowding(points, positions, c.coverage_radius))
         parts.append(sm.jain_gradient_weights(load)[:, None])
     return np.concatenate(parts, axis=1)

@@ -59,26 +59,15 @@ def jain_gradient_weights(served: np.ndarray) -> np.ndarray:
 
 
 def coverage_features(
-    positions: np.ndarray,
-    ue_positions: np.ndarray,
-    served: np.ndarray,
-    coverage_radius: float,
-    side_length: float,
-    max_flight: float,
-    rings: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0),
-    directions: int = 8,
-    points: np.ndarray | None = None,
+    points: np.ndarray, ue_positions: np.ndarray, served: np.ndarray, coverage_radius: float, side_length: float
 ) -> np.ndarray:
-    """What each UAV would cover from a few points around it: shape (M, 2 P), P = 1 + len(rings) directions.
+    """What each UAV would cover from its probe points ``points`` (M, P, 2) (:func:`coverage_points`): shape (M, 2 P).
 
-    For every probe point ``q`` of :func:`coverage_points`, two sums over the UEs within ``R^max`` of
-    ``q``: their count (each covered UE offloads, which lowers the UE energy) and their
-    :func:`jain_gradient_weights` (how covering them changes f^e), both divided by ``N pi R^max^2 / L^2``,
-    the count a disk holds on average under a uniform layout. Counts first (P values), then weights. ``points``: the
-    probes (M, P, 2) when the caller has them already.
+    For every probe point ``q``, two sums over the UEs within ``R^max`` of ``q``: their count (each covered UE
+    offloads, which lowers the UE energy) and their :func:`jain_gradient_weights` (how covering them changes f^e), both
+    divided by ``N pi R^max^2 / L^2``, the count a disk holds on average under a uniform layout. Counts first (P
+    values), then weights.
     """
-    if points is None:
-        points = coverage_points(positions, max_flight, rings, directions)  # (M, P, 2)
     d2 = ((points[:, :, None, :] - ue_positions[None, None, :, :]) ** 2).sum(axis=-1)  # (M, P, N)
     inside = (d2 <= coverage_radius * coverage_radius).astype(np.float64)
     scale = side_length * side_length / (len(ue_positions) * np.pi * coverage_radius * coverage_radius)
@@ -87,23 +76,14 @@ def coverage_features(
     return np.concatenate((counts, weights), axis=-1)
 
 
-def crowding(
-    positions: np.ndarray,
-    coverage_radius: float,
-    max_flight: float,
-    rings: tuple[float, ...] = (0.5, 1.0, 2.0, 3.0),
-    directions: int = 8,
-    points: np.ndarray | None = None,
-) -> np.ndarray:
-    """How crowded each UAV's probe points are by the other UAVs: shape (M, P).
+def crowding(points: np.ndarray, positions: np.ndarray, coverage_radius: float) -> np.ndarray:
+    """How crowded each UAV's probe points ``points`` (M, P, 2) (:func:`coverage_points`) are by the other UAVs at
+    ``positions`` (M, 2): shape (M, P).
 
-    For UAV ``m``'s probe ``q`` (:func:`coverage_points`), ``sum_{j != m} max(0, 1 - |q - p_j| / (2 R^max))``: 1 for
-    another UAV at ``q``, falling linearly to 0 where two coverage disks no longer overlap. A sum over the other
-    UAVs, so it has the same size for any M and does not change when the UAVs are listed in another order.
-    ``points``: the probes (M, P, 2) when the caller has them already.
+    For UAV ``m``'s probe ``q``, ``sum_{j != m} max(0, 1 - |q - p_j| / (2 R^max))``: 1 for another UAV at ``q``,
+    falling linearly to 0 where two coverage disks no longer overlap. A sum over the other UAVs, so it has the same
+    size for any M and does not change when the UAVs are listed in another order.
     """
-    if points is None:
-        points = coverage_points(positions, max_flight, rings, directions)  # (M, P, 2)
     gap = np.sqrt(((points[:, :, None, :] - positions[None, None, :, :]) ** 2).sum(axis=-1))  # (M, P, M)
     near = np.maximum(0.0, 1.0 - gap / (2.0 * coverage_radius))
     m = len(positions)
@@ -250,8 +230,7 @@ def energy_weighted(fairness: float, mean_energy: float, energy_power: float = 1
     """``fairness / E * (E_ref / E)^(j - 1)``: the paper's ``fairness / E`` at j = 1, and for j > 1 the mean UE energy
     ``E`` weighted more, relative to ``E_ref`` (a UE's energy to run a mean task locally), so the scale stays that of
     j = 1 within the factor ``(E_ref / E)^(j - 1)``."""
-    value = fairness / mean_energy
-    return value * (energy_ref / mean_energy) ** (energy_power - 1.0) if energy_power != 1.0 else value
+    return fairness / mean_energy * (energy_ref / mean_energy) ** (energy_power - 1.0)
 
 
 def episode_objective(

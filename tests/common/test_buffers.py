@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import torch as th
 from gymnasium import spaces
 from scipy import stats
 
@@ -128,13 +129,124 @@ def test_timeouts_and_dones():
 
 
 @pytest.mark.parametrize(
-    ("kw", "match"), [({"alpha": -1}, "alpha"), ({"epsilon": 0.0}, "epsilon"), ({"beta_anneal_steps": -3}, "beta_anneal")]
+    ("kw", "match"),
+    [
+        ({"alpha": -1}, r"^alpha=-1 is invalid: allowed a finite number >= 0\.0$"),
+        ({"beta": float("nan")}, r"^beta=nan is invalid: allowed a finite number >= 0\.0$"),
+        ({"epsilon": -1.0}, r"^epsilon=-1\.0 is invalid: allowed a finite number >= 0\.0$"),
+        ({"epsilon": 0.0}, r"^epsilon=0 is invalid: allowed a finite number > 0$"),
+        ({"beta_anneal_steps": -3}, r"^beta_anneal_steps=-3 is invalid: allowed an integer >= 0$"),
+        ({"joint": "yes"}, r"^joint='yes' is invalid: allowed True or False$"),
+    ],
 )
 def test_bad_buffer_settings(kw, match):
     with pytest.raises(ValueError, match=match):
         make(**kw)
     with pytest.raises(ValueError, match="multiple of num_agents"):
         PrioritizedMultiAgentReplayBuffer(8, OBS, ACT, n_envs=3, num_agents=2)
+
+
+def test_the_settings_edges_are_allowed_and_beta_stays_fixed_by_default():
+    buffer = make(alpha=0.0, beta=0.0)  # alpha 0: uniform replay; beta 0: no correction
+    add_steps(buffer, 2)
+    buffer = make()
+    add_steps(buffer, 2)
+    for _ in range(3):
+        buffer.sample(4)
+    assert buffer.beta == 0.4  # beta_anneal_steps=0: the paper's fixed beta
+
+
+@pytest.mark.parametrize(("capacity", "size"), [(1, 1), (5, 8), (8, 8), (9, 16)])
+def test_sum_tree_layout(capacity, size):
+    """Leaf j is node size + j, size the capacity rounded up to a power of two: a saved buffer's trees keep this
+    shape, and each tree reads its own row."""
+    trees = SumTrees(2, capacity)
+    assert trees.tree.shape == (2, 2 * size)
+    trees.update(np.array([[0], [capacity - 1]]), np.array([[1.5], [2.5]]))
+    assert trees.leaves(np.array([[0], [capacity - 1]])).tolist() == [[1.5], [2.5]]
+    assert trees.leaves(np.array([[capacity - 1], [0]])).tolist() == [
+        [1.5 if capacity == 1 else 0.0],
+        [2.5 if capacity == 1 else 0.0],
+    ]
+    assert trees.total().tolist() == [1.5, 2.5]
+
+
+def test_stratified_draws_are_independent_across_segments_and_agents():
+    """One uniform draw per segment and agent: with equal priorities over 8 slots and 2 segments, the two slots of a
+    batch are 4 apart only when both draws fall at the same offset (1 in 4)."""
+    np.random.seed(0)
+    buffer = make(size=8, copies=1)
+    add_steps(buffer, 8, copies=1)
+    draws = [buffer.sample(2).indices for _ in range(40)]
+    gaps = [int(d[0, 1] - d[0, 0]) for d in draws]
+    assert all(0 <= d[0, 0] < 4 <= d[0, 1] < 8 for d in draws)
+    assert gaps.count(4) < 25  # about 10 of 40 expected
+    assert sum(int(d[0, 0] != d[1, 0]) for d in draws) > 15  # the agents' draws differ (about 30 expected)
+
+
+def test_prioritized_samples_are_float32_weights_and_refuse_vecnormalize():
+    buffer = make()
+    add_steps(buffer, 4)
+    assert buffer.sample(4).weights.dtype == th.float32
+    with pytest.raises(ValueError, match="VecNormalize is not supported"):
+        buffer.sample(4, env=object())
+
+
+def saved_state(**changes):
+    buffer = make(beta_anneal_steps=10)
+    add_steps(buffer, 3)
+    buffer.update_priorities(np.array([[0, 1], [0, 1]]), np.array([[3.0, 0.0], [0.5, 0.1]]))
+    buffer.sample(4)
+    state = dict(buffer.state_dict())
+    state.update(changes)
+    return buffer, state
+
+
+def test_a_loaded_buffer_has_the_saved_priorities_and_schedule():
+    buffer, state = saved_state(max_priority=np.array([0.5, 2.0]), num_samples=np.array(5, dtype=np.int64))
+    fresh = make(beta_anneal_steps=10)
+    fresh.load_state_dict(state)
+    np.testing.assert_array_equal(fresh.trees.tree, buffer.trees.tree)
+    assert fresh.max_priority.tolist() == [0.5, 2.0]
+    assert fresh.beta == pytest.approx(0.4 + 0.6 * 5 / 10)
+    fresh.load_state_dict(saved_state(num_samples=np.array(0, dtype=np.int64))[1])  # no sample yet: allowed
+    assert fresh.beta == pytest.approx(0.4)
+
+
+HELD = "^the replay buffer holds "
+BAD_TREES = r"^the replay buffer's priorities hold NaN, inf or negative values: allowed finite priorities >= 0$"
+
+
+@pytest.mark.parametrize(
+    ("changes", "joint", "match"),
+    [
+        ({"trees": None}, False, HELD + r"no priorities \(a uniform buffer\): this model's buffer is prioritized$"),
+        ({"trees": lambda t: t[:1]}, False, HELD + r"joint priorities: this model's buffer has priorities per agent "
+         r"\(replay_buffer_kwargs joint=False\)$"),
+        ({}, True, HELD + r"priorities per agent: this model's buffer has joint priorities "
+         r"\(replay_buffer_kwargs joint=True\)$"),
+        ({"trees": lambda t: t[0]}, False, HELD + r"shape \(\d+,\): this model's buffer has priorities per agent"),
+        ({"trees": lambda t: t.astype(np.int64)}, False, BAD_TREES),
+        ({"trees": lambda t: np.full_like(t, np.nan)}, False, BAD_TREES),
+        ({"max_priority": np.ones(3)}, False, r"^the replay buffer's max_priority .* is invalid: allowed 2 finite "
+         r"numbers > 0$"),
+        ({"max_priority": np.array([np.inf, 1.0])}, False, r"max_priority array\(\[inf, +1\.\]\) is invalid"),
+        ({"max_priority": np.array([0.0, 1.0])}, False, r"max_priority array\(\[0\., 1\.\]\) is invalid"),
+        ({"num_samples": np.array(3.0)}, False, r"^the replay buffer's num_samples array\(3\.\) is invalid: "
+         r"allowed an integer >= 0$"),
+        ({"num_samples": np.array([1, 2])}, False, r"num_samples array\(\[1, 2\]\) is invalid"),
+        ({"num_samples": np.array(-1)}, False, r"num_samples array\(-1\) is invalid"),
+    ],
+)  # fmt: skip
+def test_a_bad_saved_priority_state_is_one_line(changes, joint, match):
+    _, state = saved_state()
+    for key, change in changes.items():
+        if change is None:
+            del state[key]
+        else:
+            state[key] = change(state[key]) if callable(change) else change
+    with pytest.raises(ValueError, match=match):
+        make(joint=joint, beta_anneal_steps=10).load_state_dict(state)
 
 
 def test_a_checkpoint_naming_the_prioritized_buffer_by_its_old_module_unpickles_to_it():

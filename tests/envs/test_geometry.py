@@ -109,7 +109,8 @@ def test_coverage_features_by_hand():
     # (50, 50), (70, 50), (50, 70), (30, 50), (50, 30).
     ues = np.array([[50.0, 60.0], [75.0, 50.0]])  # UE 0 is 10 m north; UE 1 is 25 m east
     served = np.array([0.0, 2.0])  # w = 1 - 2 S_n / 4 = (1, 0)
-    f = sm.coverage_features(np.array([[50.0, 50.0]]), ues, served, 20.0, 100.0, 20.0, rings=(1.0,), directions=4)
+    points = sm.coverage_points(np.array([[50.0, 50.0]]), 20.0, rings=(1.0,), directions=4)
+    f = sm.coverage_features(points, ues, served, 20.0, 100.0)
     # within 20 m of each probe: centre {0}; east (70,50) {0 (dist 22.4 no), 1 (5)} = {1}; north (50,70) {0};
     # west (30,50): none (UE 0 at 22.4); south (50,30): none (UE 0 at 30)
     scale = 100.0**2 / (2 * math.pi * 20.0**2)

@@ -1,6 +1,7 @@
 """Hand-worked checks of the system model (MODEL.md), numbers derived from the equations by hand."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -213,3 +214,57 @@ class TestMotion:
         env = self.env([(50.0, 50.0)])
         _, _, _, _, infos = env.step({"uav_0": np.array([-7.0, 3.0])})  # clipped to (-1, 1): east 20 m
         assert infos["uav_0"]["position"] == pytest.approx([70.0, 50.0])
+
+
+# Edges and defaults that mutation testing (make mutate, docs/mutation.md) found unchecked; each value by hand.
+
+
+def test_the_area_includes_its_edges():
+    points = np.array([[0.0, 0.0], [100.0, 100.0], [0.0, 100.0], [-1e-9, 50.0], [50.0, 100.0 + 1e-9]])
+    assert sm.inside_area(points, 100.0).tolist() == [True, True, True, False, False]
+    assert sm.inside_area(np.array([100.0, 0.0]), 100.0)  # one point (2,) gives one answer
+
+
+def test_uavs_exactly_min_separation_apart_are_not_too_close():
+    positions = np.array([[10.0, 50.0], [40.0, 50.0]])  # 30 m apart; both hover
+    hover = (np.zeros(2), np.zeros(2))
+    _, stays = sm.move_uavs(positions, *hover, side_length=100.0, min_separation=30.0)
+    assert stays.tolist() == [False, False]  # R^u = 30 m: 30 m apart is allowed
+    _, stays = sm.move_uavs(positions, *hover, side_length=100.0, min_separation=30.0 + 1e-9)
+    assert stays.tolist() == [True, True]
+
+
+def test_jain_index_of_fractions_and_of_a_batch():
+    # (0.5 + 0.5)^2 / (2 * 0.5) = 1; (0.2 + 0.6)^2 / (2 * 0.4) = 0.8; all zero: 0
+    assert sm.jain_index(np.array([0.5, 0.5])) == pytest.approx(1.0)
+    assert sm.jain_index(np.array([0.2, 0.6])) == pytest.approx(0.8)
+    batch = np.array([[0.5, 0.5], [0.2, 0.6], [0.0, 0.0]])  # 3 rows of 2: the batch branch
+    np.testing.assert_allclose(sm.jain_index(batch), [1.0, 0.8, 0.0])
+
+
+def test_the_reward_functions_default_to_the_paper_and_weigh_energy_by_its_power():
+    # eq. 26 with k = j = 1: f^u f^e / mean E - p = 0.9 * 0.5 / 2 - (0, 1)
+    np.testing.assert_allclose(sm.reward(0.9, 0.5, np.array([1.0, 3.0]), np.array([0.0, 1.0])), [0.225, -0.775])
+    assert sm.energy_weighted(0.6, 2.0) == pytest.approx(0.3)
+    assert sm.energy_weighted(0.6, 2.0, 2.0, 4.0) == pytest.approx(0.3 * 4.0 / 2.0)  # j = 2: times E_ref / E
+    assert sm.episode_objective(1.0, 0.5, 6.0, 3, 1) == pytest.approx(0.25)  # a mean of 2 J: 0.5 / 2
+
+
+def test_deadlines_at_their_edges():
+    """A task that runs locally in exactly T^max is in time (T^L <= T^max); offloading needs T^tr < T^max (eq. 32
+    divides by T^max - T^tr), and a UE exactly R^max away is covered."""
+    c = SimpleNamespace(coverage_radius=20.0, slot_duration=1.0)
+    distance = np.array([[20.0, 20.0 + 1e-9, 5.0]])
+    time_local, energy_local = np.array([1.0]), np.array([2.0])
+    time_tr, energy_tr = np.array([[0.5, 0.5, 1.0]]), np.array([[0.1, 0.1, 0.1]])
+    _, local_ok, _, offload_ok = sm.decision_inputs(c, (distance, time_local, energy_local, time_tr, energy_tr))
+    assert local_ok.tolist() == [True]
+    assert offload_ok.tolist() == [[True, False, False]]
+
+
+@pytest.mark.parametrize(("distance", "slot"), [(20.0, 0.5), (20.0, 2.0)])
+def test_flight_energy_is_the_power_at_the_slots_speed_times_the_slot(distance, slot):
+    speed = distance / slot  # 40 and 10 m/s
+    expected = sm.propulsion_power(np.array([speed]))[0] * slot
+    assert sm.propulsion_energy(np.array([distance]), slot)[0] == pytest.approx(expected)
+    assert expected != pytest.approx(sm.propulsion_power(np.array([distance * slot]))[0] * slot)  # the test can tell

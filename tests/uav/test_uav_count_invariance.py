@@ -20,12 +20,12 @@ def test_crowding_by_hand():
     # UAV 0 at (50, 50), UAV 1 at (70, 50); R^max 20: no overlap beyond 40 m. One ring at d^max = 20 m, 4 headings:
     # probes (50, 50), (70, 50), (50, 70), (30, 50), (50, 30), at 20, 0, 28.28, 40, 28.28 m from UAV 1.
     positions = np.array([[50.0, 50.0], [70.0, 50.0]])
-    got = sm.crowding(positions, coverage_radius=20.0, max_flight=20.0, rings=(1.0,), directions=4)
+    got = sm.crowding(sm.coverage_points(positions, 20.0, (1.0,), 4), positions, coverage_radius=20.0)
     d = np.sqrt(800.0)
     np.testing.assert_allclose(got[0], [0.5, 1.0, 1 - d / 40, 0.0, 1 - d / 40], atol=1e-12)
     # UAV 1's probes (70, 50), (90, 50), (70, 70), (50, 50), (70, 30) lie 20, 40, 28.28, 0, 28.28 m from UAV 0
     np.testing.assert_allclose(got[1], [0.5, 0.0, 1 - d / 40, 1.0, 1 - d / 40], atol=1e-12)
-    alone = sm.crowding(positions[:1], 20.0, 20.0, (1.0,), 4)
+    alone = sm.crowding(sm.coverage_points(positions[:1], 20.0, (1.0,), 4), positions[:1], 20.0)
     np.testing.assert_array_equal(alone, np.zeros((1, 5)))  # a UAV does not crowd itself
 
 
@@ -43,7 +43,8 @@ def test_the_probe_view_is_the_list_view_without_its_per_uav_blocks_plus_crowdin
     o_probe, _ = probed.reset(seed=3)
     rng = np.random.default_rng(1)
     for _ in range(5):
-        crowd = sm.crowding(probed.positions, c.coverage_radius, c.max_flight, c.coverage_rings, c.coverage_directions)
+        points = sm.coverage_points(probed.positions, c.max_flight, c.coverage_rings, c.coverage_directions)
+        crowd = sm.crowding(points, probed.positions, c.coverage_radius)
         weight = 1.0 - probed.load * probed.load.sum() / (probed.load**2).sum() if probed.load.any() else np.ones(m)
         for k, a in enumerate(probed.agents):
             np.testing.assert_array_equal(o_probe[a][: -(p + 1)], np.delete(o_list[a], drop))
