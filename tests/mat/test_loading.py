@@ -153,3 +153,99 @@ def test_replay_buffer_of_another_model_is_refused(saved, tmp_path):
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match=r"junk.npz is not a replay buffer saved by MAT.save_replay_buffer"):
         three.load_replay_buffer(tmp_path / "junk.npz")
+
+
+# What mutation testing (docs/mutation.md) found unchecked in the loading path.
+
+
+def with_data(source, target, change):
+    """A copy of the zip ``source`` whose ``data`` mapping is replaced by ``change(data)``."""
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w") as zout:
+        for item in zin.infolist():
+            content = zin.read(item.filename)
+            if item.filename == "data":
+                content = json.dumps(change(json.loads(content))).encode()
+            zout.writestr(item, content)
+    return target
+
+
+def test_register_policy_takes_matpolicy_subclasses_only():
+    from sb3_mat.mat.loading import POLICIES, register_policy
+    from sb3_mat.policies.mat_policy import MATPolicy
+
+    for bad in (int, "MATPolicy"):
+        with pytest.raises(ValueError, match=rf"^register_policy\({bad!r}\) is invalid: allowed a MATPolicy subclass$"):
+            register_policy(bad)
+
+    class TestedPolicy(MATPolicy):
+        pass
+
+    assert register_policy(TestedPolicy) is TestedPolicy
+    key = f"{__name__}.test_register_policy_takes_matpolicy_subclasses_only.<locals>.TestedPolicy"
+    assert POLICIES.pop(key) is TestedPolicy
+    assert MAT.policy_aliases.pop("TestedPolicy") is TestedPolicy  # MAT("TestedPolicy", env) names it
+
+
+def test_an_unregistered_policy_name_is_named_and_cut_short(saved, tmp_path):
+    env, _, path = saved
+    name = "x" * 100
+    bad = with_data(path, tmp_path / "bad.zip", lambda data: {**data, "policy_name": name})
+    with pytest.raises(UnsafeCheckpoint, match=r"its policy_name 'x{80}' is not a registered policy: allowed \[") as err:
+        load_mat(bad, env)
+    assert "'sb3_mat.policies.mat_policy.MATPolicy'" in str(err.value)
+    assert str(err.value).endswith(
+        "(import the module that defines it first, as sb3_mat.uav.policy, which calls "
+        "sb3_mat.mat.loading.register_policy); load it with trusted=True only if you trust the file"
+    )
+
+
+@pytest.mark.parametrize("key", ["waypoint_reach", "critic_reach", "action_encoding", "waypoint_relative"])
+def test_a_checkpoint_from_before_policy_name_is_read_by_its_kwargs(key):
+    """Checkpoints saved before ``policy_name`` was recorded name the UAV policy when their kwargs hold one of its
+    keys, MATPolicy otherwise (and a saved policy_name wins)."""
+    from sb3_mat.mat.loading import _legacy_policy_name, _policy_class
+    from sb3_mat.policies.mat_policy import MATPolicy
+    from sb3_mat.uav.policy import UavPolicy
+
+    assert _legacy_policy_name({"policy_kwargs": {key: 1, "net_arch": [8]}}) == "sb3_mat.uav.policy.UavPolicy"
+    assert _policy_class({"policy_kwargs": {key: 1}}, None) is UavPolicy
+    assert _policy_class({"policy_kwargs": {"net_arch": [8]}}, None) is MATPolicy
+    assert _policy_class({"policy_kwargs": None}, None) is MATPolicy
+    named = {"policy_name": "sb3_mat.policies.mat_policy.MATPolicy", "policy_kwargs": {key: 1}}
+    assert _policy_class(named, None) is MATPolicy
+
+
+def test_a_data_entry_that_is_not_a_mapping_is_named(saved, tmp_path):
+    env, _, path = saved
+    bad = with_data(path, tmp_path / "bad.zip", lambda data: [1, 2])
+    with pytest.raises(UnsafeCheckpoint, match=r"bad\.zip is not an SB3 checkpoint: its 'data' entry is not a mapping$"):
+        load_mat(bad, env)
+
+
+def test_trusted_loading_is_sb3s_own_and_keeps_the_env(saved, monkeypatch):
+    """``trusted=True`` hands the path, the env and the device to MAT.load; the safe path passes the env and device
+    too, with its rebuilt objects."""
+    env, _, path = saved
+    calls = []
+    real = MAT.load.__func__
+
+    def spy(cls, *args, **kwargs):
+        calls.append(kwargs)
+        return real(cls, *args, **kwargs)
+
+    monkeypatch.setattr(MAT, "load", classmethod(spy))
+    load_mat(path, env, device="cpu", trusted=True)
+    load_mat(path, env, device="cpu")
+    assert calls[0] == {"env": env, "device": "cpu"}
+    assert calls[1]["env"] is env and calls[1]["device"] == "cpu" and "policy_class" in calls[1]["custom_objects"]
+
+
+def test_an_unknown_pickled_entry_says_how_to_load_it_anyway(saved, tmp_path):
+    env, _, path = saved
+    crafted(path, tmp_path / "bad.zip", "something_new", tmp_path / "marker")
+    with pytest.raises(UnsafeCheckpoint) as err:
+        load_mat(tmp_path / "bad.zip", env)
+    assert str(err.value).endswith(
+        "bad.zip: its 'something_new' entry is a pickled object that sb3_mat does not rebuild; load it with "
+        "trusted=True (sb3-mat --trusted) only if you trust the file"
+    )
