@@ -63,14 +63,12 @@ class CorruptCheckpoint(ValueError):
     """A checkpoint that loads but holds weights no policy can fly with (NaN or inf)."""
 
 
-def _schedule(key: str) -> Callable[[dict[str, Any], Any], Any]:
-    def rebuild(data: dict[str, Any], env: Any) -> Any:
-        value = data.get(key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise UnsafeCheckpoint(f"its {key} is not a number (a pickled schedule)")
-        return FloatSchedule(float(value))
-
-    return rebuild
+def _schedule(data: dict[str, Any], key: str) -> FloatSchedule:
+    """The constant schedule of ``data[key]``, a number (SB3 pickles the schedule itself)."""
+    value = data.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise UnsafeCheckpoint(f"its {key} is not a number (a pickled schedule)")
+    return FloatSchedule(float(value))
 
 
 # How each pickled entry of a MAT zip is rebuilt without its pickle.
@@ -102,8 +100,8 @@ REBUILT: dict[str, Callable[[dict[str, Any], Any], Any]] = {
         PrioritizedMultiAgentReplayBuffer if data.get("prioritized", True) else MultiAgentReplayBuffer
     ),
     "train_freq": lambda data, env: TrainFreq(1, TrainFrequencyUnit.STEP),
-    "lr_schedule": _schedule("learning_rate"),
-    "actor_lr_schedule": _schedule("actor_learning_rate"),
+    "lr_schedule": lambda data, env: _schedule(data, "learning_rate"),
+    "actor_lr_schedule": lambda data, env: _schedule(data, "actor_learning_rate"),
     "action_noise": lambda data, env: None,  # MAT builds its default noise from noise_sigma, noise_decay, ...
     "_last_obs": lambda data, env: None,
     "_last_episode_starts": lambda data, env: None,

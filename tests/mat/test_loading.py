@@ -249,3 +249,25 @@ def test_an_unknown_pickled_entry_says_how_to_load_it_anyway(saved, tmp_path):
         "bad.zip: its 'something_new' entry is a pickled object that sb3_mat does not rebuild; load it with "
         "trusted=True (sb3-mat --trusted) only if you trust the file"
     )
+
+
+def test_the_data_cap_allows_its_own_size(saved, tmp_path, monkeypatch):
+    from sb3_mat.mat import loading
+
+    env, _, path = saved
+    with zipfile.ZipFile(path) as archive:
+        size = archive.getinfo("data").file_size
+    monkeypatch.setattr(loading, "MAX_DATA_BYTES", size)
+    load_mat(path, env)  # exactly at the cap: allowed
+    monkeypatch.setattr(loading, "MAX_DATA_BYTES", size - 1)
+    with pytest.raises(UnsafeCheckpoint, match=rf"its 'data' entry is over {size - 1} bytes"):
+        load_mat(path, env)
+
+
+@pytest.mark.parametrize("value", [True, "1e-3", None])
+def test_a_schedule_that_is_not_a_number_is_refused(value):
+    from sb3_mat.mat.loading import _schedule
+
+    with pytest.raises(UnsafeCheckpoint, match=r"^its learning_rate is not a number \(a pickled schedule\)$"):
+        _schedule({"learning_rate": value}, "learning_rate")
+    assert _schedule({"learning_rate": 3}, "learning_rate")(0.5) == 3.0 and _schedule({"x": 2e-4}, "x")(1.0) == 2e-4
