@@ -258,3 +258,68 @@ def test_a_checkpoint_naming_the_prioritized_buffer_by_its_old_module_unpickles_
     pickled = pickle.dumps(PrioritizedMultiAgentReplayBuffer, protocol=0)  # a GLOBAL opcode: module and name as text
     old = pickled.replace(b"sb3_mat.common.prioritized", b"sb3_mat.common.buffers")
     assert b"sb3_mat.common.buffers" in old and pickle.loads(old) is PrioritizedMultiAgentReplayBuffer
+
+
+# The uniform buffer's bookkeeping, by hand (what mutation testing found unchecked; docs/mutation.md).
+
+
+def test_scaled_rewards_running_returns_and_their_spread_by_hand():
+    """One copy of 2 agents, rewards (10 t, 1 + 10 t) scaled by 2, gamma 0.5, the episode ending at t = 1: the running
+    returns are R_0 = (0, 2), R_1 = 0.5 R_0 + (20, 22) = (20, 23), reset to 0 at the end, then R_2 = (40, 42). The
+    spread is the standard deviation of (R_0, R_1): sqrt(100) and sqrt(110.25) (the prior's weight 1e-4 aside)."""
+    buffer = make(MultiAgentReplayBuffer, size=8, copies=1, reward_scale=2.0, gamma=0.5, normalize_reward=True)
+    assert buffer.reward_std().tolist() == pytest.approx([1.0, 1.0])  # before any return: the prior, var 1
+    add_steps(buffer, 1, copies=1)
+    np.testing.assert_allclose(buffer.running_returns[0], [0.0, 2.0])
+    add_steps(buffer, 2, copies=1, done_at=1)  # t = 0 again (fills row 1), then t = 1 ends the episode
+    np.testing.assert_allclose(buffer.rewards[:3, 0], [[0.0, 2.0], [0.0, 2.0], [20.0, 22.0]])
+    np.testing.assert_array_equal(buffer.running_returns, 0.0)
+    add_steps(buffer, 3, copies=1)  # rows 3-5: t = 0, 1, 2
+    np.testing.assert_allclose(buffer.running_returns[0], [0.25 * 0 + 0.5 * 20 + 40, 0.25 * 2 + 0.5 * 22 + 42])
+
+
+def test_the_spread_of_two_returns_by_hand():
+    buffer = make(MultiAgentReplayBuffer, size=8, copies=1, gamma=0.5, normalize_reward=True)
+    add_steps(buffer, 2, copies=1)  # R_0 = (0, 1), R_1 = (0 * 0.5 + 10, 0.5 + 11) = (10, 11.5)
+    np.testing.assert_allclose(buffer.reward_std(), [np.sqrt(25.0), np.sqrt(5.25**2)], rtol=1e-3)
+    assert make(MultiAgentReplayBuffer).reward_std().tolist() == [1.0, 1.0]  # without normalize_reward: 1
+
+
+def test_time_limits_are_not_ends_and_the_rows_wrap():
+    buffer = make(MultiAgentReplayBuffer, size=4, copies=1)
+    n = 2
+    obs = np.zeros((n, 3), np.float32)
+    truncated = [{"TimeLimit.truncated": True}, {"TimeLimit.truncated": True}]
+    buffer.add(obs, obs, np.zeros((n, 2)), np.zeros(n, np.float32), np.ones(n), truncated)
+    buffer.add(obs, obs, np.zeros((n, 2)), np.zeros(n, np.float32), np.ones(n), [{}, {}])  # no key: a true end
+    assert buffer.timeouts[:2, 0].tolist() == [1.0, 0.0]
+    data = buffer._get_samples(np.array([[0, 1], [0, 1]]))
+    assert data.dones[0, :, 0].tolist() == [0.0, 1.0]
+    add_steps(buffer, 3, copies=1)
+    assert buffer.pos == 1 and buffer.full
+
+
+def test_uniform_samples_cover_every_slot_independently():
+    np.random.seed(0)
+    buffer = make(MultiAgentReplayBuffer, size=8, copies=1)
+    add_steps(buffer, 8, copies=1)
+    draws = np.concatenate([buffer.sample(4).indices for _ in range(50)], axis=1)
+    assert set(draws[0].tolist()) == set(range(8))  # slot 0 included
+    assert (draws[0] == draws[1]).all()  # one joint sample for every agent
+    assert len({tuple(buffer.sample(4).indices[0]) for _ in range(5)}) > 1
+    assert buffer.sample(4).indices.shape == (2, 4)
+    with pytest.raises(ValueError, match="VecNormalize is not supported"):
+        buffer.sample(4, env=object())
+
+
+def test_a_full_normalized_buffer_round_trips():
+    buffer = make(MultiAgentReplayBuffer, size=4, copies=1, gamma=0.5, normalize_reward=True)
+    add_steps(buffer, 5, copies=1)
+    fresh = make(MultiAgentReplayBuffer, size=4, copies=1, gamma=0.5, normalize_reward=True)
+    fresh.load_state_dict(buffer.state_dict())
+    assert (fresh.pos, fresh.full) == (1, True)
+    np.testing.assert_array_equal(fresh.observations, buffer.observations)
+    np.testing.assert_array_equal(fresh.running_returns, buffer.running_returns)
+    np.testing.assert_array_equal(fresh.return_rms.mean, buffer.return_rms.mean)
+    np.testing.assert_array_equal(fresh.return_rms.var, buffer.return_rms.var)
+    assert fresh.return_rms.count == buffer.return_rms.count
