@@ -323,3 +323,67 @@ def test_a_full_normalized_buffer_round_trips():
     np.testing.assert_array_equal(fresh.return_rms.mean, buffer.return_rms.mean)
     np.testing.assert_array_equal(fresh.return_rms.var, buffer.return_rms.var)
     assert fresh.return_rms.count == buffer.return_rms.count
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"normalize_reward": "yes"}, r"^normalize_reward='yes' is invalid: allowed True or False$"),
+        ({"reward_scale": 0.0}, r"^reward_scale=0\.0 is invalid: allowed a finite number > 0$"),
+        ({"reward_scale": np.inf}, r"^reward_scale=inf is invalid"),
+        ({"gamma": 1.5}, r"^gamma=1\.5 is invalid: allowed a number in \[0, 1\]$"),
+        ({"optimize_memory_usage": True},
+         r"^optimize_memory_usage=True is not supported by MultiAgentReplayBuffer: allowed False$"),
+        ({"n_envs": 3}, r"^the replay buffer's n_envs has 3 sub-envs, not a multiple of num_agents=2"),
+    ],
+)  # fmt: skip
+def test_bad_uniform_buffer_settings(kw, match):
+    settings = {"device": "cpu", "n_envs": 4, "num_agents": 2, **kw}
+    with pytest.raises(ValueError, match=match):
+        MultiAgentReplayBuffer(8, OBS, ACT, **settings)
+    for gamma in (0.0, 1.0):  # the ends are allowed
+        MultiAgentReplayBuffer(8, OBS, ACT, device="cpu", n_envs=4, num_agents=2, gamma=gamma)
+    with pytest.raises(ValueError, match=r"^observation_space=Box\(.*\) is not supported: allowed a flat Box$"):
+        MultiAgentReplayBuffer(8, spaces.Box(0, 1, (2, 3)), ACT, device="cpu", n_envs=4, num_agents=2)
+
+
+def normalized_state(**changes):
+    buffer = make(MultiAgentReplayBuffer, size=4, copies=1, normalize_reward=True)
+    add_steps(buffer, 4, copies=1)  # full, back at row 0
+    state = dict(buffer.state_dict())
+    state.update(changes)
+    return state
+
+
+def test_a_buffer_full_at_row_zero_loads():
+    state = normalized_state(return_rms=np.array([[0.0, 0.0], [0.0, 0.5], [5.0, 5.0]]))  # variances 0 and 0.5: allowed
+    fresh = make(MultiAgentReplayBuffer, size=4, copies=1, normalize_reward=True)
+    fresh.load_state_dict(state)
+    assert (fresh.pos, fresh.full) == (0, True) and fresh.return_rms.var.tolist() == [0.0, 0.5]
+
+
+POSITION = r"^the replay buffer's position "
+STATS = r"^the replay buffer's return statistics hold NaN, inf or a negative variance$"
+
+
+@pytest.mark.parametrize(
+    ("changes", "normalize", "match"),
+    [
+        ({"position": np.array([1.0, 0.0])}, True, POSITION + r"has shape \(2,\) \(float64\): allowed 2 integers$"),
+        ({"position": np.array([4, 0])}, True, POSITION + r"4 \(full=0\) is invalid: allowed 0 <= position < 4$"),
+        ({"observations": lambda a: a[:2]}, True, r"allowed \(4, 1, 6\) numbers \(position 0, full=True\)$"),
+        ({}, False, r"^the replay buffer was filled with normalize_reward=True: this model's normalize_reward is False$"),
+        ({"reward_scale": np.array(2.0)}, True, r"^the replay buffer's rewards are scaled by array\(2\.\): this model's"),
+        ({"return_rms": np.ones((3, 3))}, True, r"^the replay buffer's return statistics have shapes \(3, 3\), \(1, 2\): "
+         r"allowed \(3, 2\), \(1, 2\)$"),
+        ({"return_rms": np.array([[0.0, 0.0], [-1.0, 1.0], [1.0, 1.0]])}, True, STATS),
+        ({"running_returns": np.full((1, 2), np.nan)}, True, STATS),
+        ({"return_rms": np.full((3, 2), np.nan)}, True, STATS),
+    ],
+)  # fmt: skip
+def test_a_bad_saved_buffer_state_is_one_line(changes, normalize, match):
+    state = normalized_state()
+    for key, change in changes.items():
+        state[key] = change(state[key]) if callable(change) else change
+    with pytest.raises(ValueError, match=match):
+        make(MultiAgentReplayBuffer, size=4, copies=1, normalize_reward=normalize).load_state_dict(state)
