@@ -387,3 +387,22 @@ def test_a_bad_saved_buffer_state_is_one_line(changes, normalize, match):
         state[key] = change(state[key]) if callable(change) else change
     with pytest.raises(ValueError, match=match):
         make(MultiAgentReplayBuffer, size=4, copies=1, normalize_reward=normalize).load_state_dict(state)
+
+
+def test_sampled_rewards_are_divided_by_their_spread_and_one_batch_holds_many_slots():
+    np.random.seed(1)
+    buffer = make(MultiAgentReplayBuffer, size=8, copies=1, gamma=0.5, normalize_reward=True)
+    add_steps(buffer, 8, copies=1)
+    data = buffer._get_samples(np.array([[3, 5], [3, 5]]))
+    expected = buffer.rewards[[3, 5], 0].T / buffer.reward_std()[:, None]  # agent m's reward / its spread
+    np.testing.assert_allclose(data.rewards.numpy()[..., 0], expected, rtol=1e-6)
+    assert max(len(set(buffer.sample(4).indices[0].tolist())) for _ in range(5)) > 1
+    with pytest.raises(ValueError, match=r"^VecNormalize is not supported by MultiAgentReplayBuffer: allowed env=None$"):
+        buffer.sample(4, env=object())
+
+
+def test_an_unknown_name_of_the_buffers_module_is_an_attribute_error():
+    import sb3_mat.common.buffers as buffers
+
+    with pytest.raises(AttributeError, match="NoSuchBuffer"):
+        buffers.NoSuchBuffer  # noqa: B018
