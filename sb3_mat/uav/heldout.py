@@ -159,7 +159,7 @@ def evaluate_heldout(
         figure = out / f"heldout_{tag}_across.png"
         summary["across"], summary["across_label"] = str(figure), label
         plot_trajectories(shown, base, figure, f"{label} on held-out layouts it never saw ({tag})")
-    summary["table"], summary["means"] = table, heldout_table(rows, seeds, tag, whole=False).strip()
+    summary["table"], summary["means"] = table, heldout_means(rows, seeds)
     return summary
 
 
@@ -187,17 +187,10 @@ def served_summary(served: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
-def heldout_table(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int], tag: str, whole: bool = True) -> str:
-    """f^e at T per layout (one column each), then the means ± 95% intervals over the layouts, then who is served;
-    ``whole=False``: the means alone (the report's table)."""
-    head = "| policy | " + " | ".join(f"layout {s - seeds[0]}" for s in seeds) + " |"
-    lines = [f"{tag}: f^e at T on each held-out layout (reset seeds {seeds[0]}..{seeds[-1]})\n", head,
-             "|---" * (len(seeds) + 1) + "|"]  # fmt: skip
-    lines += [f"| {label} | " + " | ".join(f"{v:.3f}" for v in row["fairness_ue"]) + " |" for label, row in rows.items()]
-    if not whole:
-        lines = []
-    lines += [
-        f"\nMean ± 95% interval over the {len(seeds)} layouts\n",
+def heldout_means(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int]) -> str:
+    """The means ± 95% intervals over the layouts (the report's table)."""
+    lines = [
+        f"Mean ± 95% interval over the {len(seeds)} layouts\n",
         "| policy | f^e at T | f^u at T | energy / RANDOM (same layout) | penalties / episode |",
         "|---|---|---|---|---|",
     ]
@@ -206,8 +199,18 @@ def heldout_table(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int],
             "{:.3f} ± {:.3f}".format(*mean_ci(np.array(row[k]))) for k in ("fairness_ue", "fairness_load", "energy_ratio")
         )
         lines.append(f"| {label} | {cells} | {np.mean(row['penalties']):.2f} |")
+    return "\n".join(lines)
+
+
+def heldout_table(rows: dict[str, dict[str, list[float]]], seeds: Sequence[int], tag: str) -> str:
+    """f^e at T per layout (one column each), then :func:`heldout_means`, then who is served."""
+    head = "| policy | " + " | ".join(f"layout {s - seeds[0]}" for s in seeds) + " |"
+    lines = [f"{tag}: f^e at T on each held-out layout (reset seeds {seeds[0]}..{seeds[-1]})\n", head,
+             "|---" * (len(seeds) + 1) + "|"]  # fmt: skip
+    lines += [f"| {label} | " + " | ".join(f"{v:.3f}" for v in row["fairness_ue"]) + " |" for label, row in rows.items()]
+    lines += ["\n" + heldout_means(rows, seeds)]
     served = [label for label, row in rows.items() if "served_cv" in row]
-    if served and whole:
+    if served:
         lines += [
             f"\nWho is served: the served counts S_n at T, mean over the {len(seeds)} layouts\n",
             "| policy | " + " | ".join(SERVED_COLUMNS.values()) + " |",
@@ -222,6 +225,7 @@ __all__ = [
     "HELDOUT_BASELINES",
     "evaluate_heldout",
     "fly_heldout",
+    "heldout_means",
     "heldout_table",
     "is_refined",
     "refined_suffixes",

@@ -192,6 +192,17 @@ def test_prioritized_samples_are_float32_weights_and_refuse_vecnormalize():
         buffer.sample(4, env=object())
 
 
+def changed(state, changes):
+    """``state`` with each entry of ``changes`` applied: None deletes it, a callable maps it, a value replaces it."""
+    state = dict(state)
+    for key, change in changes.items():
+        if change is None:
+            del state[key]
+        else:
+            state[key] = change(state[key]) if callable(change) else change
+    return state
+
+
 def saved_state(**changes):
     buffer = make(beta_anneal_steps=10)
     add_steps(buffer, 3)
@@ -239,12 +250,7 @@ BAD_TREES = r"^the replay buffer's priorities hold NaN, inf or negative values: 
     ],
 )  # fmt: skip
 def test_a_bad_saved_priority_state_is_one_line(changes, joint, match):
-    _, state = saved_state()
-    for key, change in changes.items():
-        if change is None:
-            del state[key]
-        else:
-            state[key] = change(state[key]) if callable(change) else change
+    state = changed(saved_state()[1], changes)
     with pytest.raises(ValueError, match=match):
         make(joint=joint, beta_anneal_steps=10).load_state_dict(state)
 
@@ -382,9 +388,7 @@ STATS = r"^the replay buffer's return statistics hold NaN, inf or a negative var
     ],
 )  # fmt: skip
 def test_a_bad_saved_buffer_state_is_one_line(changes, normalize, match):
-    state = normalized_state()
-    for key, change in changes.items():
-        state[key] = change(state[key]) if callable(change) else change
+    state = changed(normalized_state(), changes)
     with pytest.raises(ValueError, match=match):
         make(MultiAgentReplayBuffer, size=4, copies=1, normalize_reward=normalize).load_state_dict(state)
 
